@@ -1,0 +1,1 @@
+//! TODO(issue 6): frame loop, resume, GIF assembly.

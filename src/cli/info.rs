@@ -1,0 +1,8 @@
+//! `icefall info`: not implemented yet.
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("`icefall info` is not implemented yet")
+}

@@ -1,0 +1,74 @@
+//! BSDFs in a local shading frame where the surface normal is +Z. CONTRACT (the integrator uses
+//! exactly these signatures; the owner of this folder implements them, one model per file):
+//!
+//! Conventions: `wo` points towards the viewer (the way light leaves), `wi` towards the light
+//! (the way the path continues), both unit vectors in the local frame. `wo.z > 0` is the outside
+//! (the side the normal points to). For dielectrics `eta` = IOR inside / IOR outside. Values are
+//! for radiance transport from the camera (the 1/eta² factor on transmission is included).
+
+use glam::{Vec2, Vec3A};
+
+use crate::scene::Distribution;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bsdf {
+    Lambert {
+        reflectance: Vec3A,
+    },
+    Mirror {
+        reflectance: Vec3A,
+    },
+    Dielectric {
+        tint: Vec3A,
+        eta: f32,
+    },
+    RoughDielectric {
+        tint: Vec3A,
+        eta: f32,
+        alpha: f32,
+        distribution: Distribution,
+    },
+    Conductor {
+        eta: Vec3A,
+        k: Vec3A,
+        alpha: f32,
+        distribution: Distribution,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BsdfSample {
+    /// The sampled direction (towards the light), local frame.
+    pub wi: Vec3A,
+    /// f(wo, wi) · |cos θi| / pdf: what the path throughput is multiplied by.
+    pub weight: Vec3A,
+    /// Solid-angle pdf of `wi` (for MIS); meaningless when `specular`.
+    pub pdf: f32,
+    /// A delta lobe was chosen (mirror, smooth glass): no light sampling or MIS on this bounce.
+    pub specular: bool,
+}
+
+impl Bsdf {
+    /// f(wo, wi), without the cosine. Zero for delta lobes.
+    pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Vec3A {
+        let _ = (wo, wi);
+        todo!("bsdf owner")
+    }
+
+    /// Solid-angle density with which `sample` produces `wi`. Zero for delta lobes.
+    pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
+        let _ = (wo, wi);
+        todo!("bsdf owner")
+    }
+
+    /// Samples `wi` with one uniform number for the lobe choice and two for the direction.
+    pub fn sample(&self, wo: Vec3A, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        let _ = (wo, u_lobe, u);
+        todo!("bsdf owner")
+    }
+
+    /// True when every lobe is a delta (no light sampling is worth doing).
+    pub fn is_specular(&self) -> bool {
+        matches!(self, Bsdf::Mirror { .. } | Bsdf::Dielectric { .. })
+    }
+}

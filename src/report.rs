@@ -1,0 +1,1 @@
+//! TODO(issue 7): error against run time, stability table.
