@@ -1,14 +1,31 @@
 //! The scene as read from a COLLADA file: geometry, a node tree with world transforms, materials,
 //! lights and a camera, all in Blender's convention (Z up, metres).
 //!
-//! Data flows one way: `collada_read` builds a [`Scene`], the simulation reads it to build rigid
-//! bodies, the renderer reads it plus per-frame poses, and `collada_write` writes it back.
+//! Data flows one way: `collada_read` builds a [`Scene`], `overrides` replaces the materials that
+//! COLLADA cannot express (glass), the simulation reads it to build rigid bodies, the renderer reads
+//! it plus per-frame poses, and `collada_write` writes it back.
 
 pub mod collada_read;
 pub mod collada_write;
 pub mod error;
+mod mesh;
 pub mod overrides;
 mod types;
 
+use std::path::Path;
+
 pub use error::SceneError;
 pub use types::*;
+
+/// Reads a scene and applies its material overrides: `materials` when given, else
+/// `SCENE.materials.toml` beside the scene when that file exists.
+pub fn load(path: &Path, materials: Option<&Path>) -> Result<Scene, SceneError> {
+    let mut scene = collada_read::read_file(path)?;
+    let beside = overrides::beside(path);
+    match materials {
+        Some(file) => overrides::apply_file(&mut scene, file)?,
+        None if beside.is_file() => overrides::apply_file(&mut scene, &beside)?,
+        None => {}
+    }
+    Ok(scene)
+}

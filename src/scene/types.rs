@@ -205,3 +205,19 @@ impl Scene {
             .collect()
     }
 }
+
+impl Scene {
+    /// A copy of the scene whose nodes sit at the given world transforms (one per node, as from
+    /// [`Scene::posed_world_transforms`]); local transforms are recomputed from the parents.
+    pub fn with_world_transforms(&self, world: &[DMat4]) -> Scene {
+        let mut out = self.clone();
+        for (i, node) in out.nodes.iter_mut().enumerate() {
+            node.world = world[i];
+            node.local = match node.parent {
+                Some(p) => world[p].inverse() * world[i],
+                None => world[i],
+            };
+        }
+        out
+    }
+}
