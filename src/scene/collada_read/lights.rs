@@ -1,0 +1,117 @@
+//! `<light>`: Blender's extra, the course renderer's area light, or plain COLLADA.
+//!
+//! All lights face their local −Z. `frame` is the light's file frame in Z-up metres (`C·M`, see
+//! `basis`); the light keeps its rigid part and area sizes take its scale.
+//!
+//! - Blender (`<extra><technique profile="blender">`): `type` 0 point, 1 sun, 2 spot, 3 hemi
+//!   (read as a sun, as Blender 2.8+ does), 4 area; `energy` is the power in watts (a sun's
+//!   irradiance in W/m²), `red/green/blue` the colour; areas have `area_shape` (0 square,
+//!   1 rectangle, 2 disk, 3 ellipse), `area_size`, `area_sizey`; spots `spotsize` (full cone angle,
+//!   degrees) and `spotblend`.
+//! - CGL/CMU462 `<area><color>`: a rectangle centred on M·0 with edges M·X and M·Y whose emitted
+//!   radiance is `color`; so `color` = that radiance and power = π·A, as L = P/(π A)·color.
+//! - Plain `<point>`, `<directional>`, `<spot>`: COLLADA's colour is the light's colour times its
+//!   strength (Blender writes energy·rgb there), so the power is the largest component and the
+//!   colour is the given colour divided by it. `<ambient>` lights are not read.
+
+use std::f64::consts::PI;
+
+use glam::{DMat4, DVec3};
+use roxmltree::Node;
+
+use super::basis::rigid_frame;
+use super::xml::{Doc, Result, blender_technique, child, course_technique, first_element};
+use crate::scene::{AreaShape, Light, LightKind};
+
+/// `None` for an ambient light (which has no place in a path tracer).
+pub(super) fn read_light(
+    doc: &Doc,
+    light: Node,
+    at: Node,
+    name: &str,
+    frame: DMat4,
+) -> Result<Option<Light>> {
+    let world = rigid_frame(frame).ok_or_else(|| doc.error(at, "the light's node transform is singular"))?;
+    let scale_x = frame.transform_vector3(DVec3::X).length();
+    let scale_y = frame.transform_vector3(DVec3::Y).length();
+    let make = |kind, color, power_w| Light {
+        name: name.to_string(),
+        kind,
+        color,
+        power_w,
+        world,
+    };
+
+    let course_area = course_technique(light)
+        .and_then(|t| child(t, "area"))
+        .or_else(|| child(light, "technique_common").and_then(|t| child(t, "area")));
+    if let Some(area) = course_area {
+        let color = doc.color(doc.require(area, "color")?)?;
+        let kind = LightKind::Area {
+            shape: AreaShape::Rectangle,
+            size_x: scale_x,
+            size_y: scale_y,
+        };
+        return Ok(Some(make(kind, color, PI * scale_x * scale_y)));
+    }
+
+    if let Some(blender) = blender_technique(light) {
+        let num = |name: &str, default: f64| -> Result<f64> {
+            child(blender, name).map_or(Ok(default), |n| doc.float(n))
+        };
+        let ty = child(blender, "type").ok_or_else(|| doc.error(blender, "missing <type>"))?;
+        let kind = match doc.float(ty)? as i64 {
+            0 => LightKind::Point,
+            1 | 3 => LightKind::Sun,
+            2 => LightKind::Spot {
+                angle_deg: num("spotsize", 45.0)?,
+                blend: num("spotblend", 0.15)?,
+            },
+            4 => {
+                let size = num("area_size", 1.0)?;
+                let shape_node = child(blender, "area_shape");
+                let (shape, size_y) = match shape_node.map(|n| doc.float(n)).transpose()?.map(|s| s as i64) {
+                    None | Some(0) => (AreaShape::Square, size),
+                    Some(1) => (AreaShape::Rectangle, num("area_sizey", 1.0)?),
+                    Some(2) => (AreaShape::Disk, size),
+                    Some(3) => (AreaShape::Ellipse, num("area_sizey", 1.0)?),
+                    Some(other) => {
+                        return Err(doc.error(
+                            shape_node.unwrap_or(blender),
+                            format!("unknown area_shape {other}"),
+                        ));
+                    }
+                };
+                LightKind::Area {
+                    shape,
+                    size_x: size * scale_x,
+                    size_y: size_y * scale_y,
+                }
+            }
+            other => return Err(doc.error(ty, format!("unknown Blender light type {other}"))),
+        };
+        let color = [num("red", 1.0)?, num("green", 1.0)?, num("blue", 1.0)?];
+        return Ok(Some(make(kind, color, num("energy", 1.0)?)));
+    }
+
+    let common = doc.require(light, "technique_common")?;
+    let shape = first_element(common).ok_or_else(|| doc.error(common, "is empty"))?;
+    let kind = match shape.tag_name().name() {
+        "point" => LightKind::Point,
+        "directional" => LightKind::Sun,
+        "spot" => LightKind::Spot {
+            angle_deg: child(shape, "falloff_angle").map_or(Ok(180.0), |n| doc.float(n))?,
+            blend: 0.0,
+        },
+        "ambient" => return Ok(None),
+        other => return Err(doc.error(shape, format!("unknown light type <{other}>"))),
+    };
+    let given = doc.color(doc.require(shape, "color")?)?;
+    let power = given.iter().copied().fold(0.0, f64::max);
+    let color = if power > 0.0 {
+        given.map(|c| c / power)
+    } else {
+        [1.0; 3]
+    };
+    Ok(Some(make(kind, color, power)))
+}

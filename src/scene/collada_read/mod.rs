@@ -1,0 +1,153 @@
+//! COLLADA 1.4/1.5 reader (roxmltree): what Blender (4.x and 2.7x), Maya-like tools and the
+//! course renderer's scenes contain, turned into a [`Scene`] in Z-up metres.
+//!
+//! Every problem is a [`SceneError`] located at the element that is wrong; nothing from the file
+//! is trusted before it is checked (declared counts against the data, indices against their
+//! sources, references against the ids present, nesting and `<instance_node>` expansion against
+//! fixed limits), so malformed input never panics, hangs or allocates without bound.
+
+mod basis;
+mod camera;
+mod geometry;
+mod lights;
+mod materials;
+mod nodes;
+mod xml;
+
+use std::path::Path;
+
+use roxmltree::{Document, ParsingOptions};
+
+pub use camera::DEFAULT_ASPECT;
+pub use materials::NEUTRAL_GREY;
+
+use super::{Scene, SceneError, Shape};
+use basis::Basis;
+use nodes::NodeWalk;
+use xml::{Doc, child, quote};
+
+/// XML nodes a document may have (a 100 MB mesh has about 10 million).
+const MAX_XML_NODES: u32 = 50_000_000;
+
+/// Reads and parses a `.dae` file.
+pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| SceneError {
+        file: file.clone(),
+        pos: None,
+        element: "file".into(),
+        message: e.to_string(),
+    })?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| SceneError {
+        file: file.clone(),
+        pos: Some(line_col(&bytes, e.valid_up_to())),
+        element: "file".into(),
+        message: format!("not UTF-8 text (a binary file?) at byte {}", e.valid_up_to()),
+    })?;
+    parse_str(text, &file)
+}
+
+/// Parses COLLADA text; `file` names it in error messages.
+pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let options = ParsingOptions {
+        allow_dtd: false,
+        nodes_limit: MAX_XML_NODES,
+        ..ParsingOptions::default()
+    };
+    let xml = Document::parse_with_options(text, options).map_err(|e| xml_error(text, file, &e))?;
+    let doc = Doc::new(file, &xml);
+    let root = xml.root_element();
+    if root.tag_name().name() != "COLLADA" {
+        return Err(doc.error(
+            root,
+            "not a COLLADA document (the root element must be <COLLADA>)",
+        ));
+    }
+    let basis = read_asset(&doc)?;
+    let visual_scene = match child(root, "scene").and_then(|s| child(s, "instance_visual_scene")) {
+        Some(instance) => doc.resolve(instance, "url", "visual_scene")?,
+        None => child(root, "library_visual_scenes")
+            .and_then(|l| child(l, "visual_scene"))
+            .ok_or_else(|| doc.error(root, "has no <visual_scene>"))?,
+    };
+    let parts = NodeWalk::new(&doc, &basis)?.walk(visual_scene)?;
+    let instanced_something = parts.nodes.iter().filter_map(|n| n.instance.as_ref()).any(|i| {
+        match &parts.geometries[i.geometry].shape {
+            Shape::Mesh(mesh) => !mesh.triangles.is_empty(),
+            Shape::Sphere { .. } => true,
+        }
+    });
+    if !instanced_something {
+        return Err(doc.error(
+            visual_scene,
+            "the scene has no geometry (no triangles or spheres are instanced)",
+        ));
+    }
+    Ok(Scene {
+        file: file.to_string(),
+        up_axis: basis.up_axis.clone(),
+        meter: basis.meter,
+        geometries: parts.geometries,
+        nodes: parts.nodes,
+        materials: parts.materials,
+        lights: parts.lights,
+        camera: parts.camera,
+    })
+}
+
+/// `<asset>`'s `<up_axis>` (COLLADA's default is Y_UP) and `<unit meter>` (default 1).
+fn read_asset(doc: &Doc) -> Result<Basis, SceneError> {
+    let asset = child(doc.xml.root_element(), "asset");
+    let unit = asset.and_then(|a| child(a, "unit"));
+    let meter = match unit.and_then(|u| u.attribute("meter")) {
+        Some(m) => match m.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => x,
+            _ => {
+                return Err(doc.error(
+                    unit.unwrap(),
+                    format!("meter={} is not a positive number", quote(m)),
+                ));
+            }
+        },
+        None => 1.0,
+    };
+    let up = asset.and_then(|a| child(a, "up_axis"));
+    let up_axis = up.and_then(|u| u.text()).map_or("Y_UP", str::trim);
+    Basis::new(up_axis, meter).ok_or_else(|| {
+        doc.error(
+            up.unwrap_or(doc.xml.root_element()),
+            format!("{} is not X_UP, Y_UP or Z_UP", quote(up_axis)),
+        )
+    })
+}
+
+/// An XML syntax error, located where roxmltree found it (a truncated file: at its end).
+fn xml_error(text: &str, file: &str, e: &roxmltree::Error) -> SceneError {
+    use roxmltree::Error as E;
+    let pos = match e {
+        E::UnexpectedEndOfStream | E::UnclosedRootNode | E::NoRootNode => {
+            line_col(text.as_bytes(), text.len())
+        }
+        _ => (e.pos().row, e.pos().col),
+    };
+    let message = e.to_string().replace(&format!(" at {}", e.pos()), "");
+    SceneError {
+        file: file.to_string(),
+        pos: Some(pos),
+        element: "XML".into(),
+        message,
+    }
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+fn line_col(bytes: &[u8], offset: usize) -> (u32, u32) {
+    let before = &bytes[..offset.min(bytes.len())];
+    let line_start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = String::from_utf8_lossy(&before[line_start..]).chars().count() + 1;
+    (
+        line.min(u32::MAX as usize) as u32,
+        column.min(u32::MAX as usize) as u32,
+    )
+}
