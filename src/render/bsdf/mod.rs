@@ -6,6 +6,12 @@
 //! (the side the normal points to). For dielectrics `eta` = IOR inside / IOR outside. Values are
 //! for radiance transport from the camera (the 1/eta² factor on transmission is included).
 
+mod dielectric;
+mod frame;
+mod fresnel;
+mod lambert;
+mod mirror;
+
 use glam::{Vec2, Vec3A};
 
 use crate::scene::Distribution;
@@ -51,20 +57,30 @@ pub struct BsdfSample {
 impl Bsdf {
     /// f(wo, wi), without the cosine. Zero for delta lobes.
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Vec3A {
-        let _ = (wo, wi);
-        todo!("bsdf owner")
+        match *self {
+            Bsdf::Lambert { reflectance } => lambert::eval(reflectance, wo, wi),
+            Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => Vec3A::ZERO,
+            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+        }
     }
 
     /// Solid-angle density with which `sample` produces `wi`. Zero for delta lobes.
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
-        let _ = (wo, wi);
-        todo!("bsdf owner")
+        match *self {
+            Bsdf::Lambert { .. } => lambert::pdf(wo, wi),
+            Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => 0.0,
+            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+        }
     }
 
     /// Samples `wi` with one uniform number for the lobe choice and two for the direction.
     pub fn sample(&self, wo: Vec3A, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        let _ = (wo, u_lobe, u);
-        todo!("bsdf owner")
+        match *self {
+            Bsdf::Lambert { reflectance } => lambert::sample(reflectance, wo, u),
+            Bsdf::Mirror { reflectance } => mirror::sample(reflectance, wo),
+            Bsdf::Dielectric { tint, eta } => dielectric::sample(tint, eta, wo, u_lobe),
+            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+        }
     }
 
     /// True when every lobe is a delta (no light sampling is worth doing).

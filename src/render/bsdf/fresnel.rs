@@ -1,0 +1,61 @@
+//! Fresnel equations: the fraction of light an interface reflects, averaged over the two
+//! polarisations (s and p), for unpolarised light.
+
+use glam::Vec3A;
+
+/// Reflectance of a dielectric interface. `cos_i` is the cosine between the incident direction
+/// and the normal (negative when the ray arrives from the side the normal points away from);
+/// `eta` is the IOR behind the normal over the IOR in front of it. Returns 1 under total
+/// internal reflection.
+#[inline]
+pub fn dielectric(cos_i: f32, eta: f32) -> f32 {
+    let (cos_i, eta) = if cos_i < 0.0 {
+        (-cos_i, 1.0 / eta)
+    } else {
+        (cos_i, eta)
+    };
+    let cos_i = cos_i.min(1.0);
+    // Snell: sin θt = sin θi / η.
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
+    // Amplitude reflection coefficients for p (parallel) and s (perpendicular) polarisation.
+    let r_parl = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    0.5 * (r_parl * r_parl + r_perp * r_perp)
+}
+
+/// Reflectance of a conductor with complex IOR η + iκ (relative to the outside medium), per
+/// colour channel, for |cos θi| = `cos_i`.
+#[inline]
+pub fn conductor(cos_i: f32, eta: Vec3A, k: Vec3A) -> Vec3A {
+    let c = cos_i.abs().min(1.0);
+    Vec3A::new(
+        conductor_channel(c, eta.x, k.x),
+        conductor_channel(c, eta.y, k.y),
+        conductor_channel(c, eta.z, k.z),
+    )
+}
+
+/// Exact Fresnel reflectance of an absorbing medium. With a² + b² = |(η + iκ)² − sin²θ|
+/// (the squared modulus of the complex cos θt scaled by the IOR), the s and p reflectances are
+///   Rs = (a²+b² + cos²θ − 2a cos θ) / (a²+b² + cos²θ + 2a cos θ),
+///   Rp = Rs · (cos²θ (a²+b²) + sin⁴θ − 2a cos θ sin²θ) / (cos²θ (a²+b²) + sin⁴θ + 2a cos θ sin²θ).
+/// For κ = 0 this reduces to the dielectric formula.
+#[inline]
+fn conductor_channel(cos_i: f32, eta: f32, k: f32) -> f32 {
+    let cos2 = cos_i * cos_i;
+    let sin2 = 1.0 - cos2;
+    let t0 = eta * eta - k * k - sin2;
+    let a2b2 = (t0 * t0 + 4.0 * eta * eta * k * k).max(0.0).sqrt();
+    let a = (0.5 * (a2b2 + t0)).max(0.0).sqrt();
+    let t1 = a2b2 + cos2;
+    let t2 = 2.0 * a * cos_i;
+    let rs = (t1 - t2) / (t1 + t2).max(f32::MIN_POSITIVE);
+    let t3 = cos2 * a2b2 + sin2 * sin2;
+    let t4 = t2 * sin2;
+    let rp = rs * (t3 - t4) / (t3 + t4).max(f32::MIN_POSITIVE);
+    (0.5 * (rs + rp)).clamp(0.0, 1.0)
+}
