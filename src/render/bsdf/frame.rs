@@ -11,12 +11,6 @@ pub fn cos_theta(w: Vec3A) -> f32 {
     w.z
 }
 
-/// |cos θ|.
-#[inline]
-pub fn abs_cos_theta(w: Vec3A) -> f32 {
-    w.z.abs()
-}
-
 /// sin²θ = x² + y² (not 1 − z², which loses precision near the normal).
 #[inline]
 pub fn sin2_theta(w: Vec3A) -> f32 {

@@ -6,15 +6,22 @@
 //! (the side the normal points to). For dielectrics `eta` = IOR inside / IOR outside. Values are
 //! for radiance transport from the camera (the 1/eta² factor on transmission is included).
 
+mod conductor;
 mod dielectric;
+mod erf;
 mod frame;
 mod fresnel;
 mod lambert;
+mod microfacet;
 mod mirror;
+mod rough_dielectric;
+#[cfg(test)]
+mod tests;
 
 use glam::{Vec2, Vec3A};
 
 use crate::scene::Distribution;
+use microfacet::{Microfacet, SMOOTH_ALPHA};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Bsdf {
@@ -60,7 +67,29 @@ impl Bsdf {
         match *self {
             Bsdf::Lambert { reflectance } => lambert::eval(reflectance, wo, wi),
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => Vec3A::ZERO,
-            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+            Bsdf::RoughDielectric {
+                tint,
+                eta,
+                alpha,
+                distribution,
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return Vec3A::ZERO;
+                }
+                let mf = Microfacet::new(alpha, distribution);
+                rough_dielectric::eval(tint, eta, &mf, wo, wi)
+            }
+            Bsdf::Conductor {
+                eta,
+                k,
+                alpha,
+                distribution,
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return Vec3A::ZERO;
+                }
+                conductor::eval(eta, k, &Microfacet::new(alpha, distribution), wo, wi)
+            }
         }
     }
 
@@ -69,7 +98,27 @@ impl Bsdf {
         match *self {
             Bsdf::Lambert { .. } => lambert::pdf(wo, wi),
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => 0.0,
-            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+            Bsdf::RoughDielectric {
+                eta,
+                alpha,
+                distribution,
+                ..
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return 0.0;
+                }
+                rough_dielectric::pdf(eta, &Microfacet::new(alpha, distribution), wo, wi)
+            }
+            Bsdf::Conductor {
+                alpha,
+                distribution,
+                ..
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return 0.0;
+                }
+                conductor::pdf(&Microfacet::new(alpha, distribution), wo, wi)
+            }
         }
     }
 
@@ -79,12 +128,41 @@ impl Bsdf {
             Bsdf::Lambert { reflectance } => lambert::sample(reflectance, wo, u),
             Bsdf::Mirror { reflectance } => mirror::sample(reflectance, wo),
             Bsdf::Dielectric { tint, eta } => dielectric::sample(tint, eta, wo, u_lobe),
-            Bsdf::RoughDielectric { .. } | Bsdf::Conductor { .. } => todo!("bsdf owner"),
+            Bsdf::RoughDielectric {
+                tint,
+                eta,
+                alpha,
+                distribution,
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return dielectric::sample(tint, eta, wo, u_lobe);
+                }
+                let mf = Microfacet::new(alpha, distribution);
+                rough_dielectric::sample(tint, eta, &mf, wo, u_lobe, u)
+            }
+            Bsdf::Conductor {
+                eta,
+                k,
+                alpha,
+                distribution,
+            } => {
+                if alpha < SMOOTH_ALPHA {
+                    return conductor::sample_smooth(eta, k, wo);
+                }
+                conductor::sample(eta, k, &Microfacet::new(alpha, distribution), wo, u)
+            }
         }
     }
 
-    /// True when every lobe is a delta (no light sampling is worth doing).
+    /// True when every lobe is a delta (no light sampling is worth doing). Microfacet models
+    /// with α below `SMOOTH_ALPHA` are treated as smooth.
     pub fn is_specular(&self) -> bool {
-        matches!(self, Bsdf::Mirror { .. } | Bsdf::Dielectric { .. })
+        match *self {
+            Bsdf::Lambert { .. } => false,
+            Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
+            Bsdf::RoughDielectric { alpha, .. } | Bsdf::Conductor { alpha, .. } => {
+                alpha < SMOOTH_ALPHA
+            }
+        }
     }
 }

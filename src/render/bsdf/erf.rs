@@ -1,0 +1,80 @@
+//! The error function and its inverse in f32, for the Beckmann distribution (its slopes are
+//! Gaussian, so its masking function and its visible-normal sampler need erf and erf⁻¹).
+
+/// erf(x), absolute error below 1.5e-7 (Abramowitz & Stegun 7.1.26).
+#[inline]
+pub fn erf(x: f32) -> f32 {
+    let a = x.abs();
+    let t = 1.0 / (1.0 + 0.327_591_1 * a);
+    let poly = t
+        * (0.254_829_6
+            + t * (-0.284_496_74 + t * (1.421_413_8 + t * (-1.453_152 + t * 1.061_405_4))));
+    let erfc = poly * (-a * a).exp();
+    (1.0 - erfc).copysign(x)
+}
+
+/// erf⁻¹(x) for x in (−1, 1), relative error about 1e-7 (M. Giles, "Approximating the erfinv
+/// function", GPU Computing Gems, 2011). The argument is clamped to the largest f32 below 1
+/// in magnitude, so the result stays finite (|erf⁻¹| ≤ 3.8).
+#[inline]
+pub fn erfinv(x: f32) -> f32 {
+    const BELOW_ONE: f32 = 1.0 - f32::EPSILON / 2.0;
+    let x = x.clamp(-BELOW_ONE, BELOW_ONE);
+    let w = -((1.0 - x) * (1.0 + x)).ln();
+    let p = if w < 5.0 {
+        let w = w - 2.5;
+        let mut p = 2.810_226_4e-8;
+        p = 3.432_739_4e-7 + p * w;
+        p = -3.523_387_7e-6 + p * w;
+        p = -4.391_506_5e-6 + p * w;
+        p = 2.185_808_7e-4 + p * w;
+        p = -1.253_725e-3 + p * w;
+        p = -4.177_681_6e-3 + p * w;
+        p = 2.466_407_3e-1 + p * w;
+        1.501_409_4 + p * w
+    } else {
+        let w = w.sqrt() - 3.0;
+        let mut p = -2.002_142_6e-4;
+        p = 1.009_505_6e-4 + p * w;
+        p = 1.349_343_2e-3 + p * w;
+        p = -3.673_428_4e-3 + p * w;
+        p = 5.739_507_7e-3 + p * w;
+        p = -7.622_461_3e-3 + p * w;
+        p = 9.438_870_5e-3 + p * w;
+        p = 1.001_674_1 + p * w;
+        2.832_976_8 + p * w
+    };
+    p * x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference values of erf from tables (10 digits).
+    #[test]
+    fn erf_matches_table() {
+        for (x, e) in [
+            (0.0f32, 0.0f32),
+            (0.1, 0.112_462_916),
+            (0.5, 0.520_499_876),
+            (1.0, 0.842_700_793),
+            (2.0, 0.995_322_265),
+            (3.0, 0.999_977_910),
+            (-1.0, -0.842_700_793),
+        ] {
+            assert!((erf(x) - e).abs() < 3e-7, "erf({x}) = {} vs {e}", erf(x));
+        }
+    }
+
+    #[test]
+    fn erfinv_inverts_erf() {
+        for i in -99..=99 {
+            let y = i as f32 / 100.0;
+            let x = erfinv(y);
+            assert!((erf(x) - y).abs() < 5e-7, "erf(erfinv({y})) = {}", erf(x));
+        }
+        assert!(erfinv(1.0).is_finite() && erfinv(1.0) > 3.5);
+        assert!(erfinv(-1.0).is_finite() && erfinv(-1.0) < -3.5);
+    }
+}
