@@ -4,7 +4,7 @@
 //! (adaptive Simpson) gives the expected counts, bins expecting fewer than 5 samples are pooled,
 //! and Pearson's statistic is compared to the χ² distribution. Samples that `sample` rejects
 //! form one more bin, expecting N·(1 − ∫pdf). The significance level 1% is shared by all cases
-//! (Šidák: each case must have p > 1 − 0.99^(1/cases)).
+//! (Šidák: each case must have p > 1 − 0.99^(1/cases)). Each case also checks ∫pdf ≤ 1.
 
 use std::f64::consts::TAU;
 
@@ -54,9 +54,10 @@ fn cases() -> Vec<Case> {
     ] {
         for alpha in [0.05, 0.2, 0.6] {
             for eta in [ICE, 1.0 / ICE] {
-                // Normal and grazing incidence from outside. With η = 1/1.31 (light inside ice
-                // seen from... the outside is the optically thinner side) 80° is beyond the
-                // critical angle of 49.8°: mostly total internal reflection.
+                // Normal and grazing incidence on the side the normal points to. With
+                // η = 1/1.31 that side is the denser one (the inside of an air bubble's wall
+                // seen from the ice), and 80° is beyond the critical angle of 49.8°: (mostly)
+                // total internal reflection.
                 for theta in [0.0, 80.0] {
                     let name = format!("{dist:?} α={alpha} η={eta:.3} θo={theta}°");
                     push(group, name, rough_glass(eta, alpha, dist), dir_deg(theta, 30.0));
@@ -95,7 +96,7 @@ fn bin_of(w: Vec3A) -> usize {
 }
 
 /// Sampled and expected counts per bin; the last entry is the rejected samples.
-fn histograms(case: &Case, seed: u64) -> (Vec<f64>, Vec<f64>) {
+fn histograms(case: &Case, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
     let nbins = COS_BINS * PHI_BINS;
     let mut observed = vec![0.0; nbins + 1];
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -123,7 +124,7 @@ fn histograms(case: &Case, seed: u64) -> (Vec<f64>, Vec<f64>) {
         }
     }
     expected[nbins] = ((1.0 - total) * SAMPLES as f64).max(0.0);
-    (observed, expected)
+    (observed, expected, total)
 }
 
 /// Pearson's χ² with low-expectation bins pooled (as pbrt-v4 does). Returns (χ², dof), or an
@@ -161,11 +162,16 @@ fn run_group(group: Group) {
     let level = 1.0 - (1.0 - SIGNIFICANCE).powf(1.0 / all.len() as f64);
     let mut failures = Vec::new();
     for (index, case) in all.iter().enumerate().filter(|(_, c)| c.group == group) {
-        let (observed, expected) = histograms(case, 0x5eed_0000 + index as u64);
+        let (observed, expected, total) = histograms(case, 0x5eed_0000 + index as u64);
+        // The pdf integrates to at most 1 (less where the sampler rejects, e.g. reflections
+        // below the surface), up to the quadrature error of 1e-7 per bin.
+        if total > 1.0 + 1e-3 {
+            failures.push(format!("{}: ∫pdf = {total}", case.name));
+        }
         match pearson(&observed, &expected) {
             Ok((chi2, dof)) => {
                 let p = chi2_tail(chi2, dof);
-                println!("{}: χ² = {chi2:.1}, dof = {dof}, p = {p:.4}", case.name);
+                println!("{}: ∫pdf = {total:.5}, χ² = {chi2:.1}, dof = {dof}, p = {p:.4}", case.name);
                 if !(p > level) {
                     failures.push(format!("{}: p = {p:.2e} < {level:.2e}", case.name));
                 }
