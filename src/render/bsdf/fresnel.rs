@@ -59,3 +59,45 @@ fn conductor_channel(cos_i: f32, eta: f32, k: f32) -> f32 {
     let rp = rs * (t3 - t4) / (t3 + t4).max(f32::MIN_POSITIVE);
     (0.5 * (rs + rp)).clamp(0.0, 1.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dielectric_known_values() {
+        // Normal incidence: ((η − 1)/(η + 1))², the same from both sides.
+        let r0 = ((1.31f32 - 1.0) / (1.31 + 1.0)).powi(2);
+        assert!((dielectric(1.0, 1.31) - r0).abs() < 1e-7);
+        assert!((dielectric(-1.0, 1.31) - r0).abs() < 1e-7);
+        assert!((dielectric(1.0, 1.0 / 1.31) - r0).abs() < 1e-7);
+        // Glass (1.5) at 60°: Rs = 0.176571, Rp = 0.001802 (Snell + Fresnel, in f64).
+        let c60 = 60f32.to_radians().cos();
+        assert!((dielectric(c60, 1.5) - 0.089_186_7).abs() < 1e-6);
+        // Grazing from outside reflects everything; from inside past the critical angle
+        // asin(1/1.31) = 49.76° too, and just below it not.
+        assert_eq!(dielectric(0.0, 1.31), 1.0);
+        assert_eq!(dielectric(-50f32.to_radians().cos(), 1.31), 1.0);
+        assert!(dielectric(-49.5f32.to_radians().cos(), 1.31) < 1.0);
+        // Matched media reflect nothing.
+        assert!(dielectric(0.3, 1.0) < 1e-12);
+    }
+
+    #[test]
+    fn conductor_known_values() {
+        let (eta, k) = (Vec3A::new(0.143, 1.442, 1.31), Vec3A::new(3.983, 1.603, 0.0));
+        // Normal incidence: ((n − 1)² + κ²) / ((n + 1)² + κ²).
+        let f = conductor(1.0, eta, k);
+        let r0 = |n: f32, k: f32| ((n - 1.0).powi(2) + k * k) / ((n + 1.0).powi(2) + k * k);
+        assert!((f.x - r0(0.143, 3.983)).abs() < 1e-6);
+        assert!((f.y - r0(1.442, 1.603)).abs() < 1e-6);
+        // Oblique: complex Snell + Fresnel evaluated in f64 with complex arithmetic.
+        assert!((conductor(45f32.to_radians().cos(), eta, k).x - 0.965_302_4).abs() < 1e-5);
+        assert!((conductor(80f32.to_radians().cos(), eta, k).y - 0.591_710_2).abs() < 1e-5);
+        // κ = 0 is a dielectric.
+        for c in [1.0, 0.7, 0.2] {
+            assert!((conductor(c, eta, k).z - dielectric(c, 1.31)).abs() < 1e-6);
+        }
+        assert!((conductor(0.0, eta, k) - Vec3A::ONE).abs().max_element() < 1e-6);
+    }
+}

@@ -110,9 +110,7 @@ impl Bsdf {
                 rough_dielectric::pdf(eta, &Microfacet::new(alpha, distribution), wo, wi)
             }
             Bsdf::Conductor {
-                alpha,
-                distribution,
-                ..
+                alpha, distribution, ..
             } => {
                 if alpha < SMOOTH_ALPHA {
                     return 0.0;
@@ -160,9 +158,7 @@ impl Bsdf {
         match *self {
             Bsdf::Lambert { .. } => false,
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
-            Bsdf::RoughDielectric { alpha, .. } | Bsdf::Conductor { alpha, .. } => {
-                alpha < SMOOTH_ALPHA
-            }
+            Bsdf::RoughDielectric { alpha, .. } | Bsdf::Conductor { alpha, .. } => alpha < SMOOTH_ALPHA,
         }
     }
 }

@@ -87,14 +87,7 @@ pub fn pdf(eta: f32, mf: &Microfacet, wo: Vec3A, wi: Vec3A) -> f32 {
 }
 
 #[inline]
-pub fn sample(
-    tint: Vec3A,
-    eta: f32,
-    mf: &Microfacet,
-    wo: Vec3A,
-    u_lobe: f32,
-    u: Vec2,
-) -> Option<BsdfSample> {
+pub fn sample(tint: Vec3A, eta: f32, mf: &Microfacet, wo: Vec3A, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
     if wo.z == 0.0 {
         return None;
     }

@@ -65,7 +65,12 @@ fn cases() -> Vec<Case> {
             }
             // Total internal reflection just past the critical angle.
             let name = format!("{dist:?} α={alpha} η=1/1.31 θo=55° (TIR)");
-            push(group, name, rough_glass(1.0 / ICE, alpha, dist), dir_deg(55.0, 100.0));
+            push(
+                group,
+                name,
+                rough_glass(1.0 / ICE, alpha, dist),
+                dir_deg(55.0, 100.0),
+            );
             // Viewed from inside the ice (wo.z < 0), at 60°: past the critical angle too.
             let name = format!("{dist:?} α={alpha} η=1.31 θo=120° (inside, TIR)");
             push(group, name, rough_glass(ICE, alpha, dist), dir_deg(120.0, 200.0));
@@ -83,7 +88,12 @@ fn cases() -> Vec<Case> {
         let bsdf = Bsdf::Lambert {
             reflectance: Vec3A::splat(0.7),
         };
-        push(Group::Other, format!("lambert θo={theta}°"), bsdf, dir_deg(theta, 0.0));
+        push(
+            Group::Other,
+            format!("lambert θo={theta}°"),
+            bsdf,
+            dir_deg(theta, 0.0),
+        );
     }
     cases
 }
@@ -171,8 +181,11 @@ fn run_group(group: Group) {
         match pearson(&observed, &expected) {
             Ok((chi2, dof)) => {
                 let p = chi2_tail(chi2, dof);
-                println!("{}: ∫pdf = {total:.5}, χ² = {chi2:.1}, dof = {dof}, p = {p:.4}", case.name);
-                if !(p > level) {
+                println!(
+                    "{}: ∫pdf = {total:.5}, χ² = {chi2:.1}, dof = {dof}, p = {p:.4}",
+                    case.name
+                );
+                if p.is_nan() || p <= level {
                     failures.push(format!("{}: p = {p:.2e} < {level:.2e}", case.name));
                 }
             }

@@ -44,7 +44,10 @@ fn rough_glass_matches_mitsuba_roughdielectric() {
             close(ours_eval_cos, eval_cos, rel),
             "{what}: f·cos {ours_eval_cos} vs Mitsuba {eval_cos}"
         );
-        assert!(close(ours_pdf, pdf, rel), "{what}: pdf {ours_pdf} vs Mitsuba {pdf}");
+        assert!(
+            close(ours_pdf, pdf, rel),
+            "{what}: pdf {ours_pdf} vs Mitsuba {pdf}"
+        );
         if eval_cos > 1e-4 {
             nonzero += 1;
             let r = ((ours_eval_cos - eval_cos) / eval_cos)

@@ -2,6 +2,7 @@
 //! reciprocity, limits, robustness) and against Mitsuba 3 (`mitsuba.rs`).
 
 mod chi2;
+mod microfacet;
 mod mitsuba;
 mod properties;
 mod stats;

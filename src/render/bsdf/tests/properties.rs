@@ -56,7 +56,11 @@ fn sample_weight_is_eval_cos_over_pdf() {
                 continue;
             };
             assert!(!s.specular, "{name}");
-            assert!((s.wi.length() - 1.0).abs() < 1e-4, "{name}: |wi| = {}", s.wi.length());
+            assert!(
+                (s.wi.length() - 1.0).abs() < 1e-4,
+                "{name}: |wi| = {}",
+                s.wi.length()
+            );
             let pdf = bsdf.pdf(wo, s.wi);
             let f = bsdf.eval(wo, s.wi);
             // Skip grazing directions where f32 cannot reproduce the half vector.
@@ -258,7 +262,10 @@ fn degenerate_inputs_give_finite_values() {
             for wi in wis {
                 let f = bsdf.eval(wo, wi);
                 let p = bsdf.pdf(wo, wi);
-                assert!(f.is_finite() && f.min_element() >= 0.0, "{name}: f({wo}, {wi}) = {f}");
+                assert!(
+                    f.is_finite() && f.min_element() >= 0.0,
+                    "{name}: f({wo}, {wi}) = {f}"
+                );
                 assert!(p.is_finite() && p >= 0.0, "{name}: pdf({wo}, {wi}) = {p}");
             }
             for ul in us {

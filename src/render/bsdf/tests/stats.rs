@@ -143,7 +143,10 @@ mod tests {
             (135.806_7, 100, 0.01),
         ] {
             let q = chi2_tail(x, k);
-            assert!((q - p).abs() < 1e-5 * p.max(1e-3) * 100.0, "k={k} x={x}: {q} vs {p}");
+            assert!(
+                (q - p).abs() < 1e-5 * p.max(1e-3) * 100.0,
+                "k={k} x={x}: {q} vs {p}"
+            );
         }
     }
 
