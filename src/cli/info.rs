@@ -183,7 +183,7 @@ impl Info {
         for l in &self.lights {
             let _ = writeln!(
                 s,
-                "  {:<24} {:<6} at {}  {} W",
+                "  {:<24} {:<6} at {}  {:.4} W",
                 l.name,
                 l.kind,
                 v(l.position),
