@@ -66,6 +66,24 @@ fn course_kind(doc: &Doc, bsdf: Node) -> Result<Option<MaterialKind>> {
     };
     let scalar =
         |name: &str, default: f64| -> Result<f64> { child(bsdf, name).map_or(Ok(default), |n| doc.float(n)) };
+    // icefall's own addition (written by collada_write): the microfacet distribution of rough
+    // glass and conductors, `beckmann` (the course renderer's, the default) or `ggx`.
+    let distribution = || -> Result<Distribution> {
+        let Some(node) = child(bsdf, "distribution") else {
+            return Ok(Distribution::Beckmann);
+        };
+        match node.text().map(str::trim) {
+            Some("beckmann") => Ok(Distribution::Beckmann),
+            Some("ggx") => Ok(Distribution::Ggx),
+            other => Err(doc.error(
+                node,
+                format!(
+                    "unknown distribution {:?} (expected beckmann or ggx)",
+                    other.unwrap_or("")
+                ),
+            )),
+        }
+    };
     let kind = match bsdf.tag_name().name() {
         "lambertian" => MaterialKind::Lambert {
             reflectance: rgb("reflectance", NEUTRAL_GREY)?,
@@ -87,7 +105,7 @@ fn course_kind(doc: &Doc, bsdf: Node) -> Result<Option<MaterialKind>> {
                     tint,
                     ior,
                     alpha,
-                    distribution: Distribution::Beckmann,
+                    distribution: distribution()?,
                 }
             } else {
                 MaterialKind::Glass { tint, ior }
@@ -98,7 +116,7 @@ fn course_kind(doc: &Doc, bsdf: Node) -> Result<Option<MaterialKind>> {
             eta: rgb("eta", [1.0; 3])?,
             k: rgb("k", [0.0; 3])?,
             alpha: positive(doc, bsdf, "alpha", scalar("alpha", 0.5)?)?,
-            distribution: Distribution::Beckmann,
+            distribution: distribution()?,
         },
         _ => return Ok(None),
     };
