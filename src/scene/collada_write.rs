@@ -20,6 +20,7 @@
 //! (atomic, via `crate::output`).
 
 mod geometry;
+mod hosts;
 mod icosphere;
 mod ids;
 mod material;
@@ -31,6 +32,7 @@ use std::path::Path;
 use glam::DMat4;
 
 use super::{AreaShape, Camera, Light, LightKind, Scene};
+use hosts::Hosts;
 use ids::SceneIds;
 use xml::{Xml, empty, leaf, nums, open};
 
@@ -49,6 +51,7 @@ pub fn write_file(scene: &Scene, path: &Path) -> io::Result<()> {
 /// Streams the document into `out`.
 pub fn write_to<W: Write>(scene: &Scene, out: W) -> io::Result<()> {
     let ids = SceneIds::new(scene);
+    let hosts = Hosts::new(scene);
     let mut w = quick_xml::Writer::new_with_indent(out, b' ', 2);
     w.get_mut()
         .write_all(b"<?xml version=\"1.0\" encoding=\"utf-8\"?>\n")?;
@@ -68,8 +71,10 @@ pub fn write_to<W: Write>(scene: &Scene, out: W) -> io::Result<()> {
             }
             if !scene.lights.is_empty() {
                 open(w, "library_lights", &[], |w| {
-                    for (light, id) in scene.lights.iter().zip(&ids.lights) {
-                        write_light(w, light, &id.resource)?;
+                    for (i, (light, id)) in scene.lights.iter().zip(&ids.lights).enumerate() {
+                        // Blender's sizes are before the node's scale; the scene's include it.
+                        let frame = hosts.light[i].map_or(&light.world, |n| &scene.nodes[n].world);
+                        write_light(w, light, &id.resource, axis_scales(frame))?;
                     }
                     Ok(())
                 })?;
@@ -98,7 +103,7 @@ pub fn write_to<W: Write>(scene: &Scene, out: W) -> io::Result<()> {
             }
             open(w, "library_visual_scenes", &[], |w| {
                 open(w, "visual_scene", &[("id", "Scene"), ("name", "Scene")], |w| {
-                    write_visual_scene(w, scene, &ids)
+                    write_visual_scene(w, scene, &ids, &hosts)
                 })
             })?;
             open(w, "scene", &[], |w| {
@@ -148,7 +153,7 @@ fn write_camera<W: Write>(w: &mut Xml<W>, camera: &Camera, id: &ids::Pair) -> io
 /// Blender's light: a `<technique_common>` COLLADA can read (an area light is exported as a
 /// `<point>`, as Blender does) plus the `blender` extra that carries the type, the power in
 /// watts (`energy`), the colour and the area light's shape and sizes.
-fn write_light<W: Write>(w: &mut Xml<W>, light: &Light, id: &str) -> io::Result<()> {
+fn write_light<W: Write>(w: &mut Xml<W>, light: &Light, id: &str, (sx, sy): (f64, f64)) -> io::Result<()> {
     let [r, g, b] = light.color;
     let p = light.power_w;
     let coloured_power = nums([p * r, p * g, p * b]);
@@ -209,8 +214,6 @@ fn write_light<W: Write>(w: &mut Xml<W>, light: &Light, id: &str) -> io::Result<
                         size_x,
                         size_y,
                     } => {
-                        // The scene's sizes include the node's scale; Blender's are before it.
-                        let (sx, sy) = axis_scales(&light.world);
                         let code = match shape {
                             AreaShape::Square => "0",
                             AreaShape::Rectangle => "1",
@@ -249,9 +252,14 @@ fn axis_scales(m: &DMat4) -> (f64, f64) {
     (len(m.x_axis), len(m.y_axis))
 }
 
-/// The node tree, nested as in the scene (children inside their parent), then one node per light
-/// and one for the camera.
-fn write_visual_scene<W: Write>(w: &mut Xml<W>, scene: &Scene, ids: &SceneIds) -> io::Result<()> {
+/// The node tree, nested as in the scene (children inside their parent); lights and the camera
+/// inside the nodes they were read from, else in nodes of their own at the top level.
+fn write_visual_scene<W: Write>(
+    w: &mut Xml<W>,
+    scene: &Scene,
+    ids: &SceneIds,
+    hosts: &Hosts,
+) -> io::Result<()> {
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); scene.nodes.len()];
     let mut roots = Vec::new();
     for (i, node) in scene.nodes.iter().enumerate() {
@@ -262,10 +270,19 @@ fn write_visual_scene<W: Write>(w: &mut Xml<W>, scene: &Scene, ids: &SceneIds) -
             _ => roots.push(i),
         }
     }
+    let tree = Tree {
+        scene,
+        ids,
+        hosts,
+        children,
+    };
     for &root in &roots {
-        write_node(w, scene, ids, &children, root)?;
+        tree.write_node(w, root)?;
     }
-    for (light, id) in scene.lights.iter().zip(&ids.lights) {
+    for (i, (light, id)) in scene.lights.iter().zip(&ids.lights).enumerate() {
+        if hosts.light[i].is_some() {
+            continue;
+        }
         open(
             w,
             "node",
@@ -276,7 +293,7 @@ fn write_visual_scene<W: Write>(w: &mut Xml<W>, scene: &Scene, ids: &SceneIds) -
             },
         )?;
     }
-    if let Some(camera) = &scene.camera {
+    if let (Some(camera), None) = (&scene.camera, hosts.camera) {
         let id = &ids.camera;
         open(
             w,
@@ -291,29 +308,54 @@ fn write_visual_scene<W: Write>(w: &mut Xml<W>, scene: &Scene, ids: &SceneIds) -
     Ok(())
 }
 
-fn write_node<W: Write>(
-    w: &mut Xml<W>,
-    scene: &Scene,
-    ids: &SceneIds,
-    children: &[Vec<usize>],
-    index: usize,
-) -> io::Result<()> {
-    let node = &scene.nodes[index];
-    open(
-        w,
-        "node",
-        &[("id", &ids.nodes[index]), ("name", &node.name), ("type", "NODE")],
-        |w| {
+struct Tree<'a> {
+    scene: &'a Scene,
+    ids: &'a SceneIds,
+    hosts: &'a Hosts,
+    children: Vec<Vec<usize>>,
+}
+
+impl Tree<'_> {
+    /// A `<node>`: its matrix, then (in the schema's order) the camera, geometry and lights it
+    /// instances, then its children.
+    fn write_node<W: Write>(&self, w: &mut Xml<W>, index: usize) -> io::Result<()> {
+        let node = &self.scene.nodes[index];
+        let attrs = [
+            ("id", self.ids.nodes[index].as_str()),
+            ("name", &node.name),
+            ("type", "NODE"),
+        ];
+        open(w, "node", &attrs, |w| {
             write_matrix(w, &node.local)?;
-            if let Some(inst) = &node.instance {
-                geometry::write_instance(w, ids, node, inst)?;
+            if self.hosts.camera == Some(index) {
+                empty(
+                    w,
+                    "instance_camera",
+                    &[("url", &format!("#{}", self.ids.camera.resource))],
+                )?;
             }
-            for &child in &children[index] {
-                write_node(w, scene, ids, children, child)?;
+            if let Some(inst) = &node.instance {
+                geometry::write_instance(w, self.ids, node, inst)?;
+            }
+            for (light, _) in self
+                .hosts
+                .light
+                .iter()
+                .enumerate()
+                .filter(|(_, h)| **h == Some(index))
+            {
+                empty(
+                    w,
+                    "instance_light",
+                    &[("url", &format!("#{}", self.ids.lights[light].resource))],
+                )?;
+            }
+            for &child in &self.children[index] {
+                self.write_node(w, child)?;
             }
             Ok(())
-        },
-    )
+        })
+    }
 }
 
 /// `<matrix sid="transform">`: 16 numbers, row-major (glam stores columns, so transpose).

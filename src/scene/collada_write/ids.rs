@@ -77,20 +77,29 @@ impl SceneIds {
                 MaterialIds { material, effect }
             })
             .collect();
+        // Library ids first, then the scene's node ids (so a node keeps its id), then the nodes
+        // the writer adds for lights and the camera that no scene node hosts.
+        let light_resources: Vec<String> = scene
+            .lights
+            .iter()
+            .map(|l| used.take(&format!("{}-light", l.name), "light"))
+            .collect();
+        let camera_name = scene.camera.as_ref().map_or("Camera", |c| &c.name);
+        let camera_resource = used.take(&format!("{camera_name}-camera"), "camera");
+        let nodes = scene.nodes.iter().map(|n| used.take(&n.id, &n.name)).collect();
         let lights = scene
             .lights
             .iter()
-            .map(|l| Pair {
-                resource: used.take(&format!("{}-light", l.name), "light"),
+            .zip(light_resources)
+            .map(|(l, resource)| Pair {
+                resource,
                 node: used.take(&l.name, "light"),
             })
             .collect();
-        let camera_name = scene.camera.as_ref().map_or("Camera", |c| &c.name);
         let camera = Pair {
-            resource: used.take(&format!("{camera_name}-camera"), "camera"),
+            resource: camera_resource,
             node: used.take(camera_name, "camera"),
         };
-        let nodes = scene.nodes.iter().map(|n| used.take(&n.id, &n.name)).collect();
         SceneIds {
             geometries,
             materials,
