@@ -560,12 +560,471 @@ fn writing_is_deterministic() {
     assert_eq!(write_string(&sample_scene()), write_string(&sample_scene()));
 }
 
-/// Writes the sample scene for a look in Blender:
-/// `ICEFALL_SAMPLE_OUT=/tmp/sample.dae cargo test --release --test collada_write -- --ignored`
-/// then `python3 tools/check_blender_import.py /tmp/sample.dae`.
+/// Writes a scene for a look in Blender: the sample scene, or the scene in `ICEFALL_SAMPLE_IN`
+/// (read with its overrides) written back by icefall:
+/// `ICEFALL_SAMPLE_IN=fractures/cube_cracked.dae ICEFALL_SAMPLE_OUT=/tmp/out.dae \
+///  cargo test --release --test collada_write -- --ignored`
+/// then `python3 tools/check_blender_import.py /tmp/out.dae`.
 #[test]
 #[ignore]
 fn write_sample_for_blender() {
     let path = std::env::var("ICEFALL_SAMPLE_OUT").unwrap_or_else(|_| "/tmp/icefall_sample.dae".into());
-    write_file(&sample_scene(), std::path::Path::new(&path)).unwrap();
+    let scene = match std::env::var("ICEFALL_SAMPLE_IN") {
+        Ok(input) => load(std::path::Path::new(&input), None).unwrap(),
+        Err(_) => sample_scene(),
+    };
+    write_file(&scene, std::path::Path::new(&path)).unwrap();
+}
+
+// ---- Round trips through icefall's reader -------------------------------------------------
+
+use icefall::scene::collada_read::{parse_str, read_file};
+
+/// Relative tolerance on transforms after a round trip (the bound).
+const TRANSFORM_TOL: f64 = 1e-9;
+
+fn close_mat(a: &DMat4, b: &DMat4) -> bool {
+    let scale = a.to_cols_array().iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    a.to_cols_array()
+        .iter()
+        .zip(b.to_cols_array())
+        .all(|(x, y)| (x - y).abs() <= TRANSFORM_TOL * scale)
+}
+
+/// `a` and `b` are the same scene: everything equal, transforms to [`TRANSFORM_TOL`], area light
+/// sizes to 1e-12 relative. Returns what differs.
+fn same_scene(a: &Scene, b: &Scene) -> Result<(), String> {
+    let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(what) };
+    check(a.up_axis == b.up_axis && a.meter == b.meter, "asset".into())?;
+    check(a.geometries == b.geometries, "geometries differ".into())?;
+    check(
+        a.materials == b.materials,
+        format!("materials: {:?} vs {:?}", a.materials, b.materials),
+    )?;
+    check(
+        a.nodes.len() == b.nodes.len(),
+        format!("{} vs {} nodes", a.nodes.len(), b.nodes.len()),
+    )?;
+    for (x, y) in a.nodes.iter().zip(&b.nodes) {
+        check(
+            x.name == y.name && x.id == y.id && x.parent == y.parent && x.instance == y.instance,
+            format!("node {x:?} vs {y:?}"),
+        )?;
+        check(
+            close_mat(&x.local, &y.local) && close_mat(&x.world, &y.world),
+            format!("transform of {}", x.name),
+        )?;
+    }
+    check(a.lights.len() == b.lights.len(), "light count".into())?;
+    for (x, y) in a.lights.iter().zip(&b.lights) {
+        let kind = match (x.kind, y.kind) {
+            (
+                LightKind::Area {
+                    shape: s1,
+                    size_x: x1,
+                    size_y: y1,
+                },
+                LightKind::Area {
+                    shape: s2,
+                    size_x: x2,
+                    size_y: y2,
+                },
+            ) => s1 == s2 && (x1 - x2).abs() <= 1e-12 * x1 && (y1 - y2).abs() <= 1e-12 * y1,
+            (k1, k2) => k1 == k2,
+        };
+        check(
+            x.name == y.name
+                && kind
+                && x.color == y.color
+                && x.power_w == y.power_w
+                && close_mat(&x.world, &y.world),
+            format!("light {x:?} vs {y:?}"),
+        )?;
+    }
+    match (&a.camera, &b.camera) {
+        (None, None) => Ok(()),
+        (Some(x), Some(y)) => check(
+            x.name == y.name
+                && x.xfov_deg == y.xfov_deg
+                && x.aspect_ratio == y.aspect_ratio
+                && close_mat(&x.world, &y.world),
+            format!("camera {x:?} vs {y:?}"),
+        ),
+        _ => Err("camera present in one only".into()),
+    }
+}
+
+fn round_trip(scene: &Scene) -> Scene {
+    let text = write_string(scene);
+    parse_str(&text, "written.dae").unwrap_or_else(|e| panic!("icefall cannot read what it wrote: {e}"))
+}
+
+fn fixtures() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/blender");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "dae"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 8, "fixtures missing: {files:?}");
+    files
+}
+
+#[test]
+fn blender_fixtures_round_trip_exactly() {
+    for path in fixtures() {
+        let scene = read_file(&path).unwrap();
+        let back = round_trip(&scene);
+        same_scene(&scene, &back).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // And the same bytes the second time: writing is a fixed point after one trip.
+        assert_eq!(
+            write_string(&back),
+            write_string(&round_trip(&back)),
+            "{}",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn the_shipped_scene_round_trips() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures/cube_cracked.dae");
+    let scene = load(&path, None).unwrap();
+    same_scene(&scene, &round_trip(&scene)).unwrap();
+    // The override made the ice rough glass, and the written file keeps that without the TOML.
+    let ice = scene.materials.iter().find(|m| m.name == "ice").unwrap();
+    assert!(matches!(ice.kind, MaterialKind::RoughGlass { .. }));
+}
+
+/// The facts tools/make_fixtures.py wrote (see tests/fixtures/blender/README.md) hold for what
+/// icefall reads, and still after a write/read round trip.
+#[test]
+fn fixtures_keep_their_facts_through_a_round_trip() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/blender");
+    let facts: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("facts.json")).unwrap()).unwrap();
+    for path in fixtures() {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        let f = &facts[name];
+        for scene in [read_file(&path).unwrap(), round_trip(&read_file(&path).unwrap())] {
+            let (mut pieces, mut triangles, mut volume) = (0, 0, 0.0);
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for n in &scene.nodes {
+                let Some(inst) = &n.instance else { continue };
+                let Shape::Mesh(mesh) = &scene.geometries[inst.geometry].shape else {
+                    continue;
+                };
+                if !mesh.is_closed() {
+                    continue;
+                }
+                pieces += 1;
+                triangles += mesh.triangles.len();
+                let (a, b) = mesh.bounds(&n.world).unwrap();
+                lo = lo.min(a);
+                hi = hi.max(b);
+                for t in &mesh.triangles {
+                    let [p, q, r] = t.map(|i| n.world.transform_point3(mesh.positions[i as usize]));
+                    volume += p.dot(q.cross(r)) / 6.0;
+                }
+            }
+            assert_eq!(pieces, f["pieces"].as_u64().unwrap() as usize, "{name}");
+            assert_eq!(
+                triangles,
+                f["piece_triangles"].as_u64().unwrap() as usize,
+                "{name}"
+            );
+            let want = f["total_volume"].as_f64().unwrap();
+            assert!(
+                (volume - want).abs() <= 1e-5 * want,
+                "{name}: volume {volume} vs {want}"
+            );
+            for k in 0..3 {
+                let (a, b) = (
+                    f["bbox_min"][k].as_f64().unwrap(),
+                    f["bbox_max"][k].as_f64().unwrap(),
+                );
+                assert!(
+                    (lo[k] - a).abs() <= 1e-5 && (hi[k] - b).abs() <= 1e-5,
+                    "{name}: bbox {lo} {hi}"
+                );
+            }
+            assert_eq!(
+                scene.lights.len(),
+                f["lights"].as_u64().unwrap() as usize,
+                "{name}"
+            );
+            assert_eq!(
+                scene.camera.is_some(),
+                f["cameras"].as_u64().unwrap() == 1,
+                "{name}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_sample_scene_round_trips() {
+    let scene = sample_scene();
+    let back = round_trip(&scene);
+    // What the reader adds: the nodes the writer gave the lights and the camera, and the
+    // sphere's proxy mesh. Everything else is the scene itself.
+    let names: Vec<&str> = back.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "Empty",
+            "piece_000",
+            "ball",
+            "piece_001",
+            "Area",
+            "Point",
+            "Sun",
+            "Spot",
+            "Camera"
+        ]
+    );
+    let mut expected = scene.clone();
+    let Shape::Sphere { proxy, .. } = &mut expected.geometries[1].shape else {
+        unreachable!()
+    };
+    let Shape::Sphere {
+        proxy: read_proxy, ..
+    } = &back.geometries[1].shape
+    else {
+        panic!("the sphere came back as {:?}", back.geometries[1].shape)
+    };
+    assert_eq!(read_proxy.as_ref().map(|p| p.triangles.len()), Some(320));
+    *proxy = read_proxy.clone();
+    expected.nodes.extend(back.nodes[4..].iter().cloned());
+    same_scene(&expected, &back).unwrap();
+    // Now the lights and camera have nodes of their own, and the next trip changes nothing.
+    same_scene(&back, &round_trip(&back)).unwrap();
+}
+
+#[test]
+fn moved_nodes_are_written_where_they_moved() {
+    // The simulation's per-frame files: new world transforms for some nodes, children follow.
+    let scene = read_file(
+        &fixtures()
+            .into_iter()
+            .find(|p| p.ends_with("cube40_parented.dae"))
+            .unwrap(),
+    )
+    .unwrap();
+    let moves: Vec<(usize, DMat4)> = scene
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.instance.is_some())
+        .map(|(i, _)| {
+            let t = i as f64;
+            (
+                i,
+                DMat4::from_rotation_translation(
+                    DQuat::from_rotation_z(0.1 * t),
+                    DVec3::new(0.01 * t, -0.5, 1e3),
+                ),
+            )
+        })
+        .collect();
+    let moved = scene.with_world_transforms(&scene.posed_world_transforms(&moves));
+    let back = round_trip(&moved);
+    same_scene(&moved, &back).unwrap();
+    assert!(!close_mat(&back.nodes[1].world, &scene.nodes[1].world));
+}
+
+// ---- Property test: random scenes survive a round trip --------------------------------------
+
+mod random_scenes {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn rigid() -> impl Strategy<Value = DMat4> {
+        (
+            prop::array::uniform3(-1.0f64..1.0),
+            -3.2f64..3.2,
+            prop::array::uniform3(-100.0f64..100.0),
+        )
+            .prop_map(|(axis, angle, t)| {
+                let axis = DVec3::from_array(axis).try_normalize().unwrap_or(DVec3::Z);
+                DMat4::from_rotation_translation(DQuat::from_axis_angle(axis, angle), DVec3::from_array(t))
+            })
+    }
+
+    fn transform() -> impl Strategy<Value = DMat4> {
+        (rigid(), prop::array::uniform3(0.01f64..100.0))
+            .prop_map(|(r, s)| r * DMat4::from_scale(DVec3::from_array(s)))
+    }
+
+    fn mesh() -> impl Strategy<Value = TriMesh> {
+        (3usize..12, 1usize..4).prop_flat_map(|(n, groups)| {
+            (
+                prop::collection::vec(prop::array::uniform3(-1e3f64..1e3), n),
+                prop::collection::vec((prop::array::uniform3(0..n as u32), 0..groups as u32), 1..20),
+                Just(groups),
+            )
+                .prop_map(|(p, mut tris, groups)| {
+                    // Contiguous groups, as a reader produces them (one block after another),
+                    // and every group used.
+                    tris.sort_by_key(|(_, g)| *g);
+                    let used: Vec<u32> = {
+                        let mut u: Vec<u32> = tris.iter().map(|(_, g)| *g).collect();
+                        u.dedup();
+                        u
+                    };
+                    TriMesh {
+                        positions: p.into_iter().map(DVec3::from_array).collect(),
+                        triangles: tris.iter().map(|(t, _)| *t).collect(),
+                        triangle_group: tris
+                            .iter()
+                            .map(|(_, g)| used.iter().position(|u| u == g).unwrap() as u32)
+                            .collect(),
+                        groups: (0..used.len().min(groups)).map(|i| format!("m{i}")).collect(),
+                    }
+                })
+        })
+    }
+
+    fn rgb() -> impl Strategy<Value = [f64; 3]> {
+        prop::array::uniform3(0.0f64..1.0)
+    }
+
+    fn kind() -> impl Strategy<Value = MaterialKind> {
+        let d = prop_oneof![Just(Distribution::Beckmann), Just(Distribution::Ggx)];
+        prop_oneof![
+            rgb().prop_map(|reflectance| MaterialKind::Lambert { reflectance }),
+            rgb().prop_map(|reflectance| MaterialKind::Mirror { reflectance }),
+            (rgb(), 1.0f64..3.0).prop_map(|(tint, ior)| MaterialKind::Glass { tint, ior }),
+            (rgb(), 1.0f64..3.0, 0.001f64..1.0, d.clone()).prop_map(|(tint, ior, alpha, distribution)| {
+                MaterialKind::RoughGlass {
+                    tint,
+                    ior,
+                    alpha,
+                    distribution,
+                }
+            }),
+            (prop::array::uniform3(0.1f64..3.0), rgb(), 0.001f64..1.0, d).prop_map(
+                |(eta, k, alpha, distribution)| MaterialKind::Conductor {
+                    eta,
+                    k,
+                    alpha,
+                    distribution
+                }
+            ),
+            prop::array::uniform3(0.001f64..100.0).prop_map(|radiance| MaterialKind::Emitter { radiance }),
+        ]
+    }
+
+    fn light_kind() -> impl Strategy<Value = LightKind> {
+        let shape = prop_oneof![
+            Just(AreaShape::Square),
+            Just(AreaShape::Rectangle),
+            Just(AreaShape::Disk),
+            Just(AreaShape::Ellipse)
+        ];
+        prop_oneof![
+            Just(LightKind::Point),
+            Just(LightKind::Sun),
+            (1.0f64..180.0, 0.0f64..1.0).prop_map(|(angle_deg, blend)| LightKind::Spot { angle_deg, blend }),
+            (shape, 0.01f64..10.0, 0.01f64..10.0).prop_map(|(shape, x, y)| {
+                // Square and disk have one size.
+                let y = if matches!(shape, AreaShape::Square | AreaShape::Disk) {
+                    x
+                } else {
+                    y
+                };
+                LightKind::Area {
+                    shape,
+                    size_x: x,
+                    size_y: y,
+                }
+            }),
+        ]
+    }
+
+    prop_compose! {
+        fn scene()(
+            meshes in prop::collection::vec(mesh(), 1..4),
+            kinds in prop::collection::vec((kind(), prop::option::of(1.0f64..2.0)), 1..5),
+            tree in prop::collection::vec((0usize..8, transform(), any::<bool>(), any::<u32>()), 1..10),
+            lights in prop::collection::vec((light_kind(), rgb(), 0.1f64..1e4, rigid()), 0..3),
+            camera in prop::option::of((rigid(), 1.0f64..170.0, 0.2f64..5.0)),
+        ) -> Scene {
+            let materials: Vec<Material> = kinds
+                .into_iter()
+                .enumerate()
+                .map(|(i, (kind, ior))| Material { id: format!("mat{i}-material"), name: format!("mat{i}"), kind, ior })
+                .collect();
+            // Nodes in depth-first order: each new node's parent is on the path to the previous one.
+            let mut nodes: Vec<Node> = Vec::new();
+            let mut path: Vec<usize> = Vec::new();
+            let mut instanced = vec![false; meshes.len()];
+            let mut geometry_order: Vec<usize> = Vec::new();
+            for (i, (depth, local, has_mesh, pick)) in tree.into_iter().enumerate() {
+                path.truncate(depth.min(path.len()));
+                let parent = path.last().copied();
+                let world = parent.map_or(local, |p| nodes[p].world * local);
+                let instance = (has_mesh || i == 0).then(|| {
+                    let g = pick as usize % meshes.len();
+                    if !instanced[g] {
+                        instanced[g] = true;
+                        geometry_order.push(g);
+                    }
+                    let groups = meshes[g].groups.len();
+                    GeometryInstance {
+                        geometry: g,
+                        materials: (0..groups)
+                            .map(|k| (pick as usize + k) % (materials.len() + 1))
+                            .map(|m| m.checked_sub(1))
+                            .collect(),
+                    }
+                });
+                nodes.push(Node { name: format!("node{i}"), id: format!("node{i}"), parent, local, world, instance });
+                path.push(i);
+            }
+            // Geometries in the order of their first instance (the reader's order), unused ones dropped.
+            for n in nodes.iter_mut() {
+                if let Some(inst) = &mut n.instance {
+                    inst.geometry = geometry_order.iter().position(|&g| g == inst.geometry).unwrap();
+                }
+            }
+            let geometries = geometry_order
+                .iter()
+                .map(|&g| Geometry { id: format!("geom{g}-mesh"), name: format!("geom{g}"), shape: Shape::Mesh(meshes[g].clone()) })
+                .collect();
+            // Lights and the camera with nodes of their own, as a file read from Blender has.
+            let add_host = |name: &str, world: DMat4, nodes: &mut Vec<Node>| {
+                nodes.push(Node { name: name.into(), id: name.into(), parent: None, local: world, world, instance: None });
+            };
+            let lights = lights
+                .into_iter()
+                .enumerate()
+                .map(|(i, (kind, color, power_w, world))| {
+                    let name = format!("Light{i}");
+                    add_host(&name, world, &mut nodes);
+                    Light { name, kind, color, power_w, world }
+                })
+                .collect();
+            let camera = camera.map(|(world, xfov_deg, aspect_ratio)| {
+                add_host("Camera", world, &mut nodes);
+                Camera { name: "Camera".into(), world, xfov_deg, aspect_ratio }
+            });
+            Scene { file: "random.dae".into(), up_axis: "Z_UP".into(), meter: 1.0, geometries, nodes, materials, lights, camera }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        /// read(write(scene)) == scene for random node trees, transforms, meshes with several
+        /// material blocks (some unbound), every material kind, all light kinds and a camera.
+        #[test]
+        fn random_scenes_round_trip(scene in scene()) {
+            let back = round_trip(&scene);
+            if let Err(e) = same_scene(&scene, &back) {
+                return Err(TestCaseError::fail(e));
+            }
+        }
+    }
 }
