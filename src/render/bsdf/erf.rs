@@ -1,15 +1,13 @@
-//! The error function and its inverse in f32, for the Beckmann distribution (its slopes are
-//! Gaussian, so its masking function and its visible-normal sampler need erf and erf⁻¹).
+//! The error function (scaled complement) and its inverse in f32, for the Beckmann
+//! distribution: its slopes are Gaussian, so its masking function and its visible-normal
+//! sampler need erf and erf⁻¹.
 
-/// erf(x), absolute error below 1.5e-7 (Abramowitz & Stegun 7.1.26).
+/// e^(x²)·erfc(x) for x ≥ 0 (Abramowitz & Stegun 7.1.26: erf(x) = 1 − e^(−x²)·this, absolute
+/// error below 1.5e-7), so that callers that also need e^(−x²) pay for one exponential.
 #[inline]
-pub fn erf(x: f32) -> f32 {
-    let a = x.abs();
-    let t = 1.0 / (1.0 + 0.327_591_1 * a);
-    let poly =
-        t * (0.254_829_6 + t * (-0.284_496_74 + t * (1.421_413_8 + t * (-1.453_152 + t * 1.061_405_4))));
-    let erfc = poly * (-a * a).exp();
-    (1.0 - erfc).copysign(x)
+pub fn erfc_scaled(x: f32) -> f32 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    t * (0.254_829_6 + t * (-0.284_496_74 + t * (1.421_413_8 + t * (-1.453_152 + t * 1.061_405_4))))
 }
 
 /// erf⁻¹(x) for x in (−1, 1), relative error about 1e-7 (M. Giles, "Approximating the erfinv
@@ -49,6 +47,11 @@ pub fn erfinv(x: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn erf(x: f32) -> f32 {
+        let a = x.abs();
+        (1.0 - erfc_scaled(a) * (-a * a).exp()).copysign(x)
+    }
 
     /// Reference values of erf from tables (10 digits).
     #[test]

@@ -18,7 +18,7 @@ use std::f32::consts::{FRAC_1_PI, TAU};
 
 use glam::{Vec2, Vec3A};
 
-use super::erf::{erf, erfinv};
+use super::erf::{erfc_scaled, erfinv};
 use super::frame::{cos_theta, sin2_theta, tan2_theta};
 use crate::scene::Distribution;
 
@@ -80,9 +80,12 @@ impl Microfacet {
         }
         match self.distribution {
             Distribution::Beckmann => {
-                // a = cot θ / α; Λ = (e^(−a²)/(a√π) − erfc(a)) / 2.
+                // a = cot θ / α; Λ = (e^(−a²)/(a√π) − erfc(a)) / 2, below 1e-9 for a > 4.
                 let a = w.z.abs() / (self.alpha * sin2.sqrt());
-                0.5 * ((-a * a).exp() * FRAC_1_SQRT_PI / a - (1.0 - erf(a)))
+                if a > 4.0 {
+                    return 0.0;
+                }
+                0.5 * (-a * a).exp() * (FRAC_1_SQRT_PI / a - erfc_scaled(a))
             }
             Distribution::Ggx => {
                 let a2_tan2 = self.alpha * self.alpha * tan2_theta(w);
@@ -173,8 +176,9 @@ fn sample_beckmann_visible_unit(ws: Vec3A, alpha: f32, u: Vec2) -> Vec3A {
     let tan_t = sin_t / cos_t;
     let cot_t = cos_t / sin_t; // +∞ at normal incidence: erf → 1, e^(−cot²) → 0.
     let k = tan_t * FRAC_1_SQRT_PI;
-    let (mut lo, mut hi) = (-1.0f32, erf(cot_t));
-    let norm = 1.0 / (1.0 + hi + k * (-cot_t * cot_t).exp());
+    let e = (-cot_t * cot_t).exp();
+    let (mut lo, mut hi) = (-1.0f32, 1.0 - erfc_scaled(cot_t) * e); // hi = erf(cot θ)
+    let norm = 1.0 / (1.0 + hi + k * e);
     let target = u.x;
     // Exact at normal incidence (then C is linear in b).
     let mut b = -1.0 + (1.0 + hi) * target;

@@ -73,7 +73,7 @@ impl Bsdf {
                 alpha,
                 distribution,
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return Vec3A::ZERO;
                 }
                 let mf = Microfacet::new(alpha, distribution);
@@ -104,7 +104,7 @@ impl Bsdf {
                 distribution,
                 ..
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return 0.0;
                 }
                 rough_dielectric::pdf(eta, &Microfacet::new(alpha, distribution), wo, wi)
@@ -132,7 +132,7 @@ impl Bsdf {
                 alpha,
                 distribution,
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return dielectric::sample(tint, eta, wo, u_lobe);
                 }
                 let mf = Microfacet::new(alpha, distribution);
@@ -158,7 +158,16 @@ impl Bsdf {
         match *self {
             Bsdf::Lambert { .. } => false,
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
-            Bsdf::RoughDielectric { alpha, .. } | Bsdf::Conductor { alpha, .. } => alpha < SMOOTH_ALPHA,
+            Bsdf::RoughDielectric { alpha, eta, .. } => rough_dielectric_is_delta(alpha, eta),
+            Bsdf::Conductor { alpha, .. } => alpha < SMOOTH_ALPHA,
         }
     }
+}
+
+/// A rough dielectric is a delta lobe when smooth, and also when both sides have the same IOR:
+/// then the interface does not exist optically (no reflection, light passes straight through
+/// whatever the facets), and Walter's refraction Jacobian would divide by zero.
+#[inline]
+fn rough_dielectric_is_delta(alpha: f32, eta: f32) -> bool {
+    alpha < SMOOTH_ALPHA || (eta - 1.0).abs() < 1e-4
 }

@@ -227,6 +227,7 @@ fn degenerate_inputs_give_finite_values() {
         bsdfs.push(("smooth rough glass".into(), rough_glass(ICE, 1e-4, d)));
         bsdfs.push(("smooth gold".into(), gold(0.0, d)));
         bsdfs.push(("rough glass α=3".into(), rough_glass(ICE, 3.0, d)));
+        bsdfs.push(("rough index-matched".into(), rough_glass(1.0, 0.3, d)));
     }
     bsdfs.push((
         "glass".into(),
@@ -306,4 +307,9 @@ fn smooth_glass_splits_by_fresnel() {
     let s = glass.sample(inside, 0.999, Vec2::ZERO).unwrap();
     assert!(s.wi.z > 0.0 && (s.weight.x - ICE * ICE).abs() < 1e-5);
     assert!(glass.is_specular() && glass.eval(wo, t.wi) == Vec3A::ZERO);
+    // Index-matched rough glass is no interface at all: straight through, as a delta.
+    let matched = rough_glass(1.0, 0.3, Distribution::Ggx);
+    let s = matched.sample(wo, 0.5, Vec2::new(0.3, 0.7)).unwrap();
+    assert!(matched.is_specular() && s.specular && (s.wi + wo).length() < 1e-6);
+    assert_eq!(s.weight, Vec3A::ONE);
 }
