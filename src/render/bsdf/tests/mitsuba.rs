@@ -1,7 +1,7 @@
-//! icefall's rough glass against Mitsuba 3's `roughdielectric` (Walter et al. 2007 with
-//! visible-normal sampling, the same model): `eval` and `pdf` on a grid of (distribution, α,
-//! η, wo, wi), from tests/fixtures/mitsuba_roughdielectric.json, written by
-//! tools/mitsuba_bsdf_reference.py. Mitsuba's eval includes |cos θi| and its `si.wi` is our
+//! icefall's rough glass and rough metal against Mitsuba 3's `roughdielectric` and
+//! `roughconductor` (the same models: Walter et al. 2007, visible-normal sampling): `eval` and
+//! `pdf` on a grid of (distribution, α, η, wo, wi), from tests/fixtures/mitsuba_*.json, written
+//! by tools/mitsuba_bsdf_reference.py. Mitsuba's eval includes |cos θi| and its `si.wi` is our
 //! `wo` (see the script).
 //!
 //! Tolerance: GGX to a relative 1e-4 (f32 rounding; measured 1e-5). Beckmann to a relative 1%
@@ -11,9 +11,31 @@
 
 use glam::Vec3A;
 
-use super::{Distribution, rough_glass};
+use super::{Distribution, gold, rough_glass};
 
-const FIXTURE: &str = include_str!("../../../../tests/fixtures/mitsuba_roughdielectric.json");
+const DIELECTRIC: &str = include_str!("../../../../tests/fixtures/mitsuba_roughdielectric.json");
+const CONDUCTOR: &str = include_str!("../../../../tests/fixtures/mitsuba_roughconductor.json");
+
+/// The rows of a fixture, each with its distribution and the relative tolerance for it.
+fn rows(fixture: &str) -> Vec<(Distribution, f32, Vec<f32>)> {
+    let doc: serde_json::Value = serde_json::from_str(fixture).expect("fixture is JSON");
+    let rows = doc["rows"].as_array().expect("rows");
+    rows.iter()
+        .map(|row| {
+            let row = row.as_array().expect("row");
+            let (distribution, rel) = match row[0].as_str() {
+                Some("beckmann") => (Distribution::Beckmann, 1e-2),
+                Some("ggx") => (Distribution::Ggx, 1e-4),
+                other => panic!("distribution {other:?}"),
+            };
+            let nums = row[1..]
+                .iter()
+                .map(|v| v.as_f64().expect("number") as f32)
+                .collect();
+            (distribution, rel, nums)
+        })
+        .collect()
+}
 
 fn close(ours: f32, theirs: f32, rel: f32) -> bool {
     (ours - theirs).abs() <= rel * ours.abs().max(theirs.abs()) + 1e-4
@@ -21,21 +43,14 @@ fn close(ours: f32, theirs: f32, rel: f32) -> bool {
 
 #[test]
 fn rough_glass_matches_mitsuba_roughdielectric() {
-    let doc: serde_json::Value = serde_json::from_str(FIXTURE).expect("fixture is JSON");
-    let rows = doc["rows"].as_array().expect("rows");
+    let rows = rows(DIELECTRIC);
     assert!(rows.len() >= 600, "{} rows", rows.len());
     let (mut worst_beckmann, mut worst_ggx, mut nonzero) = (0.0f32, 0.0f32, 0);
-    for row in rows {
-        let num = |i: usize| row[i].as_f64().expect("number") as f32;
-        let (distribution, rel) = match row[0].as_str() {
-            Some("beckmann") => (Distribution::Beckmann, 1e-2),
-            Some("ggx") => (Distribution::Ggx, 1e-4),
-            other => panic!("distribution {other:?}"),
-        };
-        let (alpha, eta) = (num(1), num(2));
-        let wo = Vec3A::new(num(3), num(4), num(5));
-        let wi = Vec3A::new(num(6), num(7), num(8));
-        let (eval_cos, pdf) = (num(9), num(10));
+    for (distribution, rel, n) in rows {
+        let (alpha, eta) = (n[0], n[1]);
+        let wo = Vec3A::new(n[2], n[3], n[4]);
+        let wi = Vec3A::new(n[5], n[6], n[7]);
+        let (eval_cos, pdf) = (n[8], n[9]);
         let bsdf = rough_glass(eta, alpha, distribution);
         let ours_eval_cos = bsdf.eval(wo, wi).x * wi.z.abs();
         let ours_pdf = bsdf.pdf(wo, wi);
@@ -62,4 +77,33 @@ fn rough_glass_matches_mitsuba_roughdielectric() {
     println!("worst relative difference: Beckmann {worst_beckmann:e}, GGX {worst_ggx:e}");
     // The grid must exercise the model, not only its zeros.
     assert!(nonzero > 200, "only {nonzero} nonzero reference values");
+}
+
+#[test]
+fn gold_matches_mitsuba_roughconductor() {
+    let rows = rows(CONDUCTOR);
+    assert!(rows.len() >= 90, "{} rows", rows.len());
+    let mut nonzero = 0;
+    for (distribution, rel, n) in rows {
+        let alpha = n[0];
+        let wo = Vec3A::new(n[1], n[2], n[3]);
+        let wi = Vec3A::new(n[4], n[5], n[6]);
+        let (eval_cos, pdf) = (Vec3A::new(n[7], n[8], n[9]), n[10]);
+        let bsdf = gold(alpha, distribution);
+        let ours = bsdf.eval(wo, wi) * wi.z.abs();
+        let ours_pdf = bsdf.pdf(wo, wi);
+        let what = format!("gold {distribution:?} α={alpha} wo={wo} wi={wi}");
+        for c in 0..3 {
+            assert!(
+                close(ours[c], eval_cos[c], rel),
+                "{what}: f·cos {ours} vs Mitsuba {eval_cos}"
+            );
+        }
+        assert!(
+            close(ours_pdf, pdf, rel),
+            "{what}: pdf {ours_pdf} vs Mitsuba {pdf}"
+        );
+        nonzero += usize::from(eval_cos.x > 1e-4);
+    }
+    assert!(nonzero > 60, "only {nonzero} nonzero reference values");
 }
