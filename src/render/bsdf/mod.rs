@@ -5,6 +5,17 @@
 //! (the way the path continues), both unit vectors in the local frame. `wo.z > 0` is the outside
 //! (the side the normal points to). For dielectrics `eta` = IOR inside / IOR outside. Values are
 //! for radiance transport from the camera (the 1/eta² factor on transmission is included).
+//!
+//! The models, one per file: `lambert` (two-sided diffuse), `mirror`, `dielectric` (smooth
+//! glass), `rough_dielectric` (Walter et al. 2007), `conductor` (complex-IOR Fresnel, rough or
+//! smooth, two-sided); their parts: `frame` (local-frame trigonometry), `fresnel`, `microfacet`
+//! (Beckmann and GGX: D, Smith G, visible-normal sampling), `erf`. Further conventions:
+//! - A dielectric's `tint` colours transmitted light only; its reflection is white, as in
+//!   Mitsuba's `dielectric`/`roughdielectric` (`specular_transmittance`).
+//! - Microfacet models with α < `SMOOTH_ALPHA` (1e-3) are their smooth (delta) limits, and so
+//!   is a rough dielectric with eta = 1 (no interface); `is_specular` reports it.
+//! - For a sampled delta lobe `pdf` is the probability of the lobe that was chosen (F or 1 − F
+//!   for glass, 1 for a mirror).
 
 mod conductor;
 mod dielectric;
