@@ -28,36 +28,28 @@ pub fn dielectric(cos_i: f32, eta: f32) -> f32 {
 }
 
 /// Reflectance of a conductor with complex IOR η + iκ (relative to the outside medium), per
-/// colour channel, for |cos θi| = `cos_i`.
+/// colour channel, for |cos θi| = `cos_i`. Exact Fresnel for an absorbing medium: with
+/// a² + b² = |(η + iκ)² − sin²θ| (the modulus of the squared complex cos θt, scaled by the
+/// IOR²) and a its real part's square root term, the s and p reflectances are
+///   Rs = (a²+b² + cos²θ − 2a cos θ) / (a²+b² + cos²θ + 2a cos θ),
+///   Rp = Rs · (cos²θ (a²+b²) + sin⁴θ − 2a cos θ sin²θ) / (cos²θ (a²+b²) + sin⁴θ + 2a cos θ sin²θ).
+/// For κ = 0 this reduces to the dielectric formula. The three channels are computed at once.
 #[inline]
 pub fn conductor(cos_i: f32, eta: Vec3A, k: Vec3A) -> Vec3A {
     let c = cos_i.abs().min(1.0);
-    Vec3A::new(
-        conductor_channel(c, eta.x, k.x),
-        conductor_channel(c, eta.y, k.y),
-        conductor_channel(c, eta.z, k.z),
-    )
-}
-
-/// Exact Fresnel reflectance of an absorbing medium. With a² + b² = |(η + iκ)² − sin²θ|
-/// (the squared modulus of the complex cos θt scaled by the IOR), the s and p reflectances are
-///   Rs = (a²+b² + cos²θ − 2a cos θ) / (a²+b² + cos²θ + 2a cos θ),
-///   Rp = Rs · (cos²θ (a²+b²) + sin⁴θ − 2a cos θ sin²θ) / (cos²θ (a²+b²) + sin⁴θ + 2a cos θ sin²θ).
-/// For κ = 0 this reduces to the dielectric formula.
-#[inline]
-fn conductor_channel(cos_i: f32, eta: f32, k: f32) -> f32 {
-    let cos2 = cos_i * cos_i;
+    let cos2 = c * c;
     let sin2 = 1.0 - cos2;
-    let t0 = eta * eta - k * k - sin2;
-    let a2b2 = (t0 * t0 + 4.0 * eta * eta * k * k).max(0.0).sqrt();
-    let a = (0.5 * (a2b2 + t0)).max(0.0).sqrt();
-    let t1 = a2b2 + cos2;
-    let t2 = 2.0 * a * cos_i;
-    let rs = (t1 - t2) / (t1 + t2).max(f32::MIN_POSITIVE);
-    let t3 = cos2 * a2b2 + sin2 * sin2;
+    let t0 = eta * eta - k * k - Vec3A::splat(sin2);
+    let a2b2 = (t0 * t0 + 4.0 * eta * eta * k * k).max(Vec3A::ZERO).sqrt();
+    let a = (0.5 * (a2b2 + t0)).max(Vec3A::ZERO).sqrt();
+    let t1 = a2b2 + Vec3A::splat(cos2);
+    let t2 = 2.0 * c * a;
+    let tiny = Vec3A::splat(f32::MIN_POSITIVE);
+    let rs = (t1 - t2) / (t1 + t2).max(tiny);
+    let t3 = cos2 * a2b2 + Vec3A::splat(sin2 * sin2);
     let t4 = t2 * sin2;
-    let rp = rs * (t3 - t4) / (t3 + t4).max(f32::MIN_POSITIVE);
-    (0.5 * (rs + rp)).clamp(0.0, 1.0)
+    let rp = rs * (t3 - t4) / (t3 + t4).max(tiny);
+    (0.5 * (rs + rp)).clamp(Vec3A::ZERO, Vec3A::ONE)
 }
 
 #[cfg(test)]
