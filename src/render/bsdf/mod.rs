@@ -5,6 +5,17 @@
 //! (the way the path continues), both unit vectors in the local frame. `wo.z > 0` is the outside
 //! (the side the normal points to). For dielectrics `eta` = IOR inside / IOR outside. Values are
 //! for radiance transport from the camera (the 1/eta² factor on transmission is included).
+//!
+//! The models, one per file: `lambert` (two-sided diffuse), `mirror`, `dielectric` (smooth
+//! glass), `rough_dielectric` (Walter et al. 2007), `conductor` (complex-IOR Fresnel, rough or
+//! smooth, two-sided); their parts: `frame` (local-frame trigonometry), `fresnel`, `microfacet`
+//! (Beckmann and GGX: D, Smith G, visible-normal sampling), `erf`. Further conventions:
+//! - A dielectric's `tint` colours transmitted light only; its reflection is white, as in
+//!   Mitsuba's `dielectric`/`roughdielectric` (`specular_transmittance`).
+//! - Microfacet models with α < `SMOOTH_ALPHA` (1e-3) are their smooth (delta) limits, and so
+//!   is a rough dielectric with eta = 1 (no interface); `is_specular` reports it.
+//! - For a sampled delta lobe `pdf` is the probability of the lobe that was chosen (F or 1 − F
+//!   for glass, 1 for a mirror).
 
 mod conductor;
 mod dielectric;
@@ -73,7 +84,7 @@ impl Bsdf {
                 alpha,
                 distribution,
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return Vec3A::ZERO;
                 }
                 let mf = Microfacet::new(alpha, distribution);
@@ -104,7 +115,7 @@ impl Bsdf {
                 distribution,
                 ..
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return 0.0;
                 }
                 rough_dielectric::pdf(eta, &Microfacet::new(alpha, distribution), wo, wi)
@@ -132,7 +143,7 @@ impl Bsdf {
                 alpha,
                 distribution,
             } => {
-                if alpha < SMOOTH_ALPHA {
+                if rough_dielectric_is_delta(alpha, eta) {
                     return dielectric::sample(tint, eta, wo, u_lobe);
                 }
                 let mf = Microfacet::new(alpha, distribution);
@@ -158,7 +169,16 @@ impl Bsdf {
         match *self {
             Bsdf::Lambert { .. } => false,
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
-            Bsdf::RoughDielectric { alpha, .. } | Bsdf::Conductor { alpha, .. } => alpha < SMOOTH_ALPHA,
+            Bsdf::RoughDielectric { alpha, eta, .. } => rough_dielectric_is_delta(alpha, eta),
+            Bsdf::Conductor { alpha, .. } => alpha < SMOOTH_ALPHA,
         }
     }
+}
+
+/// A rough dielectric is a delta lobe when smooth, and also when both sides have the same IOR:
+/// then the interface does not exist optically (no reflection, light passes straight through
+/// whatever the facets), and Walter's refraction Jacobian would divide by zero.
+#[inline]
+fn rough_dielectric_is_delta(alpha: f32, eta: f32) -> bool {
+    alpha < SMOOTH_ALPHA || (eta - 1.0).abs() < 1e-4
 }
