@@ -1,0 +1,187 @@
+//! One rigid piece: constant mass properties and its state (centre of mass, orientation, linear
+//! velocity, angular momentum), with the free-flight step.
+//!
+//! The state is kept about the centre of mass: position x (world), velocity v, orientation q
+//! (principal frame → world) and world angular momentum L (constant in flight, so torque-free
+//! flight conserves it exactly). The loaded pose is x = c₀, q = q_p (the principal axes of the
+//! loaded piece); the rigid motion from the loaded pose is then p ↦ x + R(q q_p⁻¹)(p − c₀), which
+//! is the seed's "translate by the displacement, rotate about the piece's own centre".
+
+use glam::{DMat3, DMat4, DQuat, DVec3};
+
+use super::mass_properties::MassProperties;
+use super::pieces::PieceSolid;
+use super::{Integrator, integrator, rotation};
+
+/// The moving part of a body, for trying a step and taking it back.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct State {
+    x: DVec3,
+    v: DVec3,
+    q: DQuat,
+    l: DVec3,
+}
+
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// Scene node index and name.
+    pub node: usize,
+    pub name: String,
+    /// Mass (kg), volume (m³), loaded centre of mass (world) and inertia about it (world axes, kg·m²).
+    pub mass: f64,
+    pub volume: f64,
+    pub com0: DVec3,
+    pub inertia0: DMat3,
+    /// Principal moments of inertia and their inverses.
+    principal: DVec3,
+    inv_principal: DVec3,
+    /// Principal frame → loaded world axes.
+    q_principal: DQuat,
+    /// Vertices relative to the centre of mass, in the principal frame.
+    vertices: Vec<DVec3>,
+    /// Largest distance of a vertex from the centre of mass.
+    radius: f64,
+    pub(crate) x: DVec3,
+    pub(crate) v: DVec3,
+    pub(crate) q: DQuat,
+    pub(crate) l: DVec3,
+    /// At rest on the floor: no longer integrated.
+    pub(crate) asleep: bool,
+    /// How long the body has been slow and touching the floor (s).
+    pub(crate) calm: f64,
+}
+
+impl Body {
+    pub fn new(solid: &PieceSolid, density: f64) -> Body {
+        let MassProperties { volume, com, inertia } = solid.props;
+        let inertia0 = inertia * density;
+        let (principal, q_principal) = rotation::principal_axes(inertia0);
+        let to_body = q_principal.inverse();
+        let vertices: Vec<DVec3> = solid.vertices.iter().map(|&p| to_body * (p - com)).collect();
+        let radius = vertices.iter().map(|b| b.length()).fold(0.0, f64::max);
+        Body {
+            node: solid.node,
+            name: solid.name.clone(),
+            mass: volume * density,
+            volume,
+            com0: com,
+            inertia0,
+            principal,
+            inv_principal: principal.recip(),
+            q_principal,
+            vertices,
+            radius,
+            x: com,
+            v: DVec3::ZERO,
+            q: q_principal,
+            l: DVec3::ZERO,
+            asleep: false,
+            calm: 0.0,
+        }
+    }
+
+    /// World centre of mass.
+    pub fn position(&self) -> DVec3 {
+        self.x
+    }
+    /// Rotation from the loaded pose (world frame).
+    pub fn orientation(&self) -> DQuat {
+        (self.q * self.q_principal.inverse()).normalize()
+    }
+    /// Linear velocity of the centre of mass (world).
+    pub fn velocity(&self) -> DVec3 {
+        self.v
+    }
+    /// Angular momentum about the centre of mass (world).
+    pub fn angular_momentum(&self) -> DVec3 {
+        self.l
+    }
+    /// Angular velocity (world): ω = R J Rᵀ L.
+    pub fn angular_velocity(&self) -> DVec3 {
+        self.q * (self.inv_principal * (self.q.inverse() * self.l))
+    }
+    /// Kinetic energy, translational plus rotational (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.v.length_squared() + 0.5 * self.l.dot(self.angular_velocity())
+    }
+    /// Inertia tensor about the centre of mass in the current pose (world axes).
+    pub fn inertia(&self) -> DMat3 {
+        let r = DMat3::from_quat(self.q);
+        r * DMat3::from_diagonal(self.principal) * r.transpose()
+    }
+    /// Principal moments of inertia (kg·m²).
+    pub fn principal_moments(&self) -> DVec3 {
+        self.principal
+    }
+    /// Distance from the centre of mass to the farthest vertex.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// True once the body has come to rest on the floor.
+    pub fn is_asleep(&self) -> bool {
+        self.asleep
+    }
+
+    /// Sets the linear and angular velocity (world).
+    pub fn set_velocity(&mut self, v: DVec3, omega: DVec3) {
+        self.v = v;
+        self.l = self.inertia() * omega;
+    }
+
+    /// The rigid transform from the loaded world pose to the current one:
+    /// T(x) · R · T(−c₀), i.e. rotation about the loaded centre, then translation to x.
+    pub fn delta(&self) -> DMat4 {
+        DMat4::from_translation(self.x)
+            * DMat4::from_quat(self.orientation())
+            * DMat4::from_translation(-self.com0)
+    }
+
+    /// Vertex offsets from the centre of mass in the current pose (world axes).
+    pub(crate) fn offsets(&self) -> impl Iterator<Item = DVec3> + '_ {
+        let r = DMat3::from_quat(self.q);
+        self.vertices.iter().map(move |&b| r * b)
+    }
+
+    /// Height of the lowest vertex.
+    pub fn lowest_z(&self) -> f64 {
+        let r = DMat3::from_quat(self.q);
+        let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
+        self.x.z
+            + self
+                .vertices
+                .iter()
+                .map(|&b| row.dot(b))
+                .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Free flight over `h`: gravity on the centre of mass by `integrator`, torque-free rotation.
+    pub(crate) fn fly(&mut self, integrator: Integrator, gravity: DVec3, h: f64) {
+        (self.x, self.v) = integrator::step(integrator, self.x, self.v, h, |_, _| gravity);
+        if self.l != DVec3::ZERO {
+            self.q = rotation::free_rotation(self.q, self.l, self.inv_principal, h);
+        }
+    }
+
+    pub(crate) fn state(&self) -> State {
+        State {
+            x: self.x,
+            v: self.v,
+            q: self.q,
+            l: self.l,
+        }
+    }
+
+    pub(crate) fn set_state(&mut self, s: State) {
+        (self.x, self.v, self.q, self.l) = (s.x, s.v, s.q, s.l);
+    }
+
+    pub(crate) fn inv_principal(&self) -> DVec3 {
+        self.inv_principal
+    }
+
+    /// Inverse inertia tensor in the current pose (world axes).
+    pub(crate) fn inv_inertia(&self) -> DMat3 {
+        let r = DMat3::from_quat(self.q);
+        r * DMat3::from_diagonal(self.inv_principal) * r.transpose()
+    }
+}

@@ -1,0 +1,74 @@
+//! A whole run: build the world, step it frame by frame, stream the trajectory, write the
+//! per-frame scenes and the summary. The animation calls [`simulate`] with a frame callback that
+//! renders.
+
+use std::io::{self, Write};
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::trajectory::{Summary, TrajectoryWriter};
+use super::{SimParams, World};
+use crate::output;
+use crate::scene::Scene;
+
+/// Where a run writes (each optional).
+#[derive(Debug, Clone, Default)]
+pub struct Outputs {
+    pub trajectory: Option<PathBuf>,
+    pub summary: Option<PathBuf>,
+    pub export_dae: Option<PathBuf>,
+}
+
+/// Simulates `frames` frames of `scene`. `on_frame(frame, world)` is called for frame 0 (the
+/// loaded state) and after each frame's steps. Warnings are printed to stderr as they are found
+/// and kept in the summary.
+pub fn simulate(
+    scene: &Scene,
+    params: &SimParams,
+    frames: u64,
+    outputs: &Outputs,
+    mut on_frame: impl FnMut(u64, &World) -> anyhow::Result<()>,
+) -> anyhow::Result<Summary> {
+    let mut world = World::from_scene(scene, params).with_context(|| format!("{}", scene.file))?;
+    for w in world.warnings() {
+        eprintln!("warning: {w}");
+    }
+    let mut each_frame = |world: &World, rows: &mut Option<TrajectoryWriter<&mut dyn Write>>| {
+        if let Some(rows) = rows {
+            rows.write_frame(world).context("writing the trajectory")?;
+        }
+        on_frame(world.frame(), world)
+    };
+    let mut run = |rows: Option<&mut dyn Write>| -> anyhow::Result<()> {
+        let mut rows = rows.map(TrajectoryWriter::new).transpose()?;
+        each_frame(&world, &mut rows)?;
+        for _ in 0..frames {
+            world.step_frame();
+            each_frame(&world, &mut rows)?;
+        }
+        Ok(())
+    };
+    match &outputs.trajectory {
+        Some(path) => {
+            let mut failure = None;
+            let written = output::write_atomic_with(path, |w| {
+                run(Some(w)).map_err(|e| {
+                    failure = Some(e);
+                    io::Error::other("simulation stopped")
+                })
+            });
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            written.with_context(|| format!("writing {}", path.display()))?;
+        }
+        None => run(None)?,
+    }
+    let summary = Summary::of(&world);
+    if let Some(path) = &outputs.summary {
+        let json = serde_json::to_string_pretty(&summary)? + "\n";
+        output::write_atomic(path, json.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(summary)
+}

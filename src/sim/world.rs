@@ -1,0 +1,189 @@
+//! The world: all pieces, the floor, the clock, and the model's two phases.
+//!
+//! Before impact all pieces share one motion, gravity along −Z from the initial downward speed
+//! `v0`, advanced by the chosen integrator (explicit Euler by default, as the seed). Impact is the
+//! first step after which the mass-weighted centre of the pieces, moving down, is at or below
+//! floor + impact height, or after which any piece touches the floor, whichever comes first (if a
+//! piece went below the floor in that step, the whole object is first lifted back onto it). Then
+//! [`impact::apply`] gives each piece its rebound, burst and spin, and from then on each piece flies
+//! on its own and meets the floor through [`contact::advance`].
+
+use glam::{DMat4, DVec3};
+
+use super::body::Body;
+use super::contact::{self, Floor};
+use super::impact::{self, Burst};
+use super::{SimError, SimParams, floor, pieces};
+use crate::scene::Scene;
+
+/// When and how fast the object hit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Impact {
+    /// Simulated time of the impact step's end (s).
+    pub time: f64,
+    /// The frame whose steps contain the impact (1-based: frame k covers steps (k−1)·substeps+1 ..= k·substeps).
+    pub frame: u64,
+    /// The step (1-based).
+    pub step: u64,
+    /// Speed of the object's centre of mass at impact (m/s).
+    pub speed: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct World {
+    params: SimParams,
+    bodies: Vec<Body>,
+    nodes: Vec<usize>,
+    floor: Floor,
+    gravity: DVec3,
+    dt: f64,
+    steps: u64,
+    impact: Option<Impact>,
+    warnings: Vec<String>,
+}
+
+impl World {
+    /// One rigid body per piece node of `scene`, at rest in its loaded pose moving down at `v0`.
+    pub fn from_scene(scene: &Scene, params: &SimParams) -> Result<World, SimError> {
+        params.validate()?;
+        let nodes = pieces::select(scene, params.pieces.as_deref(), params.statics.as_deref())?;
+        let mut warnings = Vec::new();
+        let mut bodies = Vec::with_capacity(nodes.len());
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &node in &nodes {
+            let solid = pieces::solid(scene, node, &mut warnings)?;
+            for &p in &solid.vertices {
+                (lo, hi) = (lo.min(p), hi.max(p));
+            }
+            let mut body = Body::new(&solid, params.density);
+            body.set_velocity(DVec3::new(0.0, 0.0, -params.v0), DVec3::ZERO);
+            bodies.push(body);
+        }
+        let floor_z = params.floor.unwrap_or_else(|| floor::find(scene, &nodes, lo, hi));
+        Ok(World {
+            floor: Floor {
+                z: floor_z,
+                restitution: params.restitution,
+                friction: params.friction,
+            },
+            gravity: DVec3::new(0.0, 0.0, -params.gravity),
+            dt: params.dt(),
+            params: params.clone(),
+            bodies,
+            nodes,
+            steps: 0,
+            impact: None,
+            warnings,
+        })
+    }
+
+    /// One frame: `substeps` steps.
+    pub fn step_frame(&mut self) {
+        for _ in 0..self.params.substeps {
+            self.step();
+        }
+    }
+
+    /// One step of length [`World::dt`].
+    pub fn step(&mut self) {
+        let (integrator, h) = (self.params.integrator, self.dt);
+        if self.impact.is_some() {
+            for body in &mut self.bodies {
+                contact::advance(body, integrator, self.gravity, h, &self.floor);
+            }
+            self.steps += 1;
+            return;
+        }
+        for body in &mut self.bodies {
+            body.fly(integrator, self.gravity, h);
+        }
+        self.steps += 1;
+        self.detect_impact();
+    }
+
+    fn detect_impact(&mut self) {
+        let (centre, velocity) = impact::centre_of_mass(&self.bodies);
+        let lowest = self
+            .bodies
+            .iter()
+            .filter(|b| b.position().z - b.radius() <= self.floor.z)
+            .map(Body::lowest_z)
+            .fold(f64::INFINITY, f64::min);
+        let low_enough = velocity.z < 0.0 && centre.z <= self.floor.z + self.params.impact_height;
+        if !(low_enough || lowest <= self.floor.z) {
+            return;
+        }
+        if lowest < self.floor.z {
+            let lift = self.floor.z - lowest;
+            self.bodies.iter_mut().for_each(|b| b.x.z += lift);
+        }
+        let substeps = u64::from(self.params.substeps);
+        self.impact = Some(Impact {
+            time: self.time(),
+            frame: self.steps.div_ceil(substeps),
+            step: self.steps,
+            speed: velocity.length(),
+        });
+        let burst = Burst {
+            restitution: self.params.restitution,
+            burst: self.params.burst,
+            spin: self.params.spin,
+            seed: self.params.seed,
+        };
+        impact::apply(&mut self.bodies, velocity.length(), &burst);
+    }
+
+    /// Frames done so far.
+    pub fn frame(&self) -> u64 {
+        self.steps / u64::from(self.params.substeps)
+    }
+    /// Steps done so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+    /// The step length (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    pub fn floor_z(&self) -> f64 {
+        self.floor.z
+    }
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+    /// The impact, once it happened.
+    pub fn impact(&self) -> Option<Impact> {
+        self.impact
+    }
+    /// Scene node index of each piece.
+    pub fn piece_nodes(&self) -> &[usize] {
+        &self.nodes
+    }
+    /// The pieces, in the order of [`World::piece_nodes`].
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// Problems that did not stop the simulation (e.g. an inverted mesh that was flipped).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+    /// Total energy: kinetic plus potential m·g·(z − floor) (J).
+    pub fn energy(&self) -> f64 {
+        self.bodies
+            .iter()
+            .map(|b| b.kinetic_energy() - b.mass * self.gravity.z * (b.position().z - self.floor.z))
+            .sum()
+    }
+    /// Per piece node, the rigid transform from its loaded world pose to the current one.
+    pub fn deltas(&self) -> Vec<(usize, DMat4)> {
+        self.nodes
+            .iter()
+            .zip(&self.bodies)
+            .map(|(&n, b)| (n, b.delta()))
+            .collect()
+    }
+}
