@@ -10,7 +10,7 @@ use anyhow::Context;
 use super::trajectory::{Summary, TrajectoryWriter};
 use super::{SimParams, World};
 use crate::output;
-use crate::scene::Scene;
+use crate::scene::{Scene, collada_write};
 
 /// Where a run writes (each optional).
 #[derive(Debug, Clone, Default)]
@@ -21,7 +21,8 @@ pub struct Outputs {
 }
 
 /// Simulates `frames` frames of `scene`. `on_frame(frame, world)` is called for frame 0 (the
-/// loaded state) and after each frame's steps. Warnings are printed to stderr as they are found
+/// loaded state) and after each frame's steps. With `export_dae`, frame k is also written as
+/// `DIR/frame_kkkk.dae` (frame_0000 the loaded state), every piece node moved. Warnings are printed to stderr as they are found
 /// and kept in the summary.
 pub fn simulate(
     scene: &Scene,
@@ -37,6 +38,12 @@ pub fn simulate(
     let mut each_frame = |world: &World, rows: &mut Option<TrajectoryWriter<&mut dyn Write>>| {
         if let Some(rows) = rows {
             rows.write_frame(world).context("writing the trajectory")?;
+        }
+        if let Some(dir) = &outputs.export_dae {
+            let path = dir.join(format!("frame_{:04}.dae", world.frame()));
+            let posed = scene.with_world_transforms(&scene.posed_world_transforms(&world.deltas()));
+            collada_write::write_file(&posed, &path)
+                .with_context(|| format!("writing {}", path.display()))?;
         }
         on_frame(world.frame(), world)
     };

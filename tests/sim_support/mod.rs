@@ -1,0 +1,221 @@
+//! Scenes built in code for the simulation tests and benchmark: boxes, convex cells made by
+//! cutting a box with planes (Voronoi cells of a cube), and scenes holding them.
+#![allow(dead_code)] // each test file uses a different part
+
+use glam::{DMat4, DVec3};
+use icefall::scene::{Geometry, GeometryInstance, Node, Scene, Shape, TriMesh};
+
+/// A convex polyhedron as outward polygons (counter-clockwise seen from outside).
+#[derive(Debug, Clone)]
+pub struct Polyhedron {
+    pub faces: Vec<Vec<DVec3>>,
+}
+
+impl Polyhedron {
+    pub fn cuboid(lo: DVec3, hi: DVec3) -> Polyhedron {
+        let c = |x: bool, y: bool, z: bool| {
+            DVec3::new(
+                if x { hi.x } else { lo.x },
+                if y { hi.y } else { lo.y },
+                if z { hi.z } else { lo.z },
+            )
+        };
+        let (f, t) = (false, true);
+        Polyhedron {
+            faces: vec![
+                vec![c(f, f, f), c(f, t, f), c(t, t, f), c(t, f, f)], // bottom (−z)
+                vec![c(f, f, t), c(t, f, t), c(t, t, t), c(f, t, t)], // top
+                vec![c(f, f, f), c(t, f, f), c(t, f, t), c(f, f, t)], // −y
+                vec![c(f, t, f), c(f, t, t), c(t, t, t), c(t, t, f)], // +y
+                vec![c(f, f, f), c(f, f, t), c(f, t, t), c(f, t, f)], // −x
+                vec![c(t, f, f), c(t, t, f), c(t, t, t), c(t, f, t)], // +x
+            ],
+        }
+    }
+
+    /// Keeps the part where n·x ≤ d.
+    pub fn clip(&self, n: DVec3, d: f64) -> Polyhedron {
+        let side = |p: DVec3| n.dot(p) - d;
+        let mut faces = Vec::new();
+        let mut cap = Vec::new();
+        for face in &self.faces {
+            let mut out = Vec::new();
+            for i in 0..face.len() {
+                let (a, b) = (face[i], face[(i + 1) % face.len()]);
+                let (sa, sb) = (side(a), side(b));
+                if sa <= 0.0 {
+                    out.push(a);
+                }
+                if (sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0) {
+                    // Interpolate from the lexicographically smaller end, so both faces sharing
+                    // the edge get the same point to the last bit.
+                    let (p, q, sp, sq) = if (a.x, a.y, a.z) < (b.x, b.y, b.z) {
+                        (a, b, sa, sb)
+                    } else {
+                        (b, a, sb, sa)
+                    };
+                    let x = p + (q - p) * (sp / (sp - sq));
+                    out.push(x);
+                    cap.push(x);
+                }
+                if sa == 0.0 {
+                    cap.push(a);
+                }
+            }
+            if out.len() >= 3 {
+                faces.push(out);
+            }
+        }
+        dedupe(&mut cap);
+        if cap.len() >= 3 {
+            // Order the cap counter-clockwise about n (its outward normal).
+            let centre = cap.iter().sum::<DVec3>() / cap.len() as f64;
+            let u = (cap[0] - centre).normalize();
+            let v = n.normalize().cross(u);
+            cap.sort_by(|a, b| {
+                let angle = |p: &DVec3| (p - centre).dot(v).atan2((p - centre).dot(u));
+                angle(a).total_cmp(&angle(b))
+            });
+            faces.push(cap);
+        }
+        Polyhedron { faces }
+    }
+
+    /// Indexed triangle mesh (fan triangulation, shared vertices).
+    pub fn mesh(&self) -> TriMesh {
+        let mut positions: Vec<DVec3> = Vec::new();
+        let mut index = |p: DVec3| -> u32 {
+            match positions.iter().position(|&q| (q - p).length() < 1e-12) {
+                Some(i) => i as u32,
+                None => {
+                    positions.push(p);
+                    (positions.len() - 1) as u32
+                }
+            }
+        };
+        let mut triangles = Vec::new();
+        for face in &self.faces {
+            let ids: Vec<u32> = face.iter().map(|&p| index(p)).collect();
+            let mut ids2 = ids.clone();
+            ids2.dedup();
+            for k in 1..ids2.len().saturating_sub(1) {
+                triangles.push([ids2[0], ids2[k], ids2[k + 1]]);
+            }
+        }
+        let n = triangles.len();
+        TriMesh {
+            positions,
+            triangles,
+            triangle_group: vec![0; n],
+            groups: vec![String::new()],
+        }
+    }
+}
+
+fn dedupe(points: &mut Vec<DVec3>) {
+    let mut out: Vec<DVec3> = Vec::new();
+    for &p in points.iter() {
+        if !out.iter().any(|&q| (q - p).length() < 1e-12) {
+            out.push(p);
+        }
+    }
+    *points = out;
+}
+
+pub fn box_mesh(lo: DVec3, hi: DVec3) -> TriMesh {
+    Polyhedron::cuboid(lo, hi).mesh()
+}
+
+/// A small deterministic generator (so the support needs no RNG crate setup).
+pub struct Lcg(pub u64);
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn vec(&mut self, lo: DVec3, hi: DVec3) -> DVec3 {
+        lo + (hi - lo) * DVec3::new(self.next(), self.next(), self.next())
+    }
+}
+
+/// The Voronoi cells of `seeds` inside the box [lo, hi].
+pub fn voronoi_cells(lo: DVec3, hi: DVec3, seeds: &[DVec3]) -> Vec<TriMesh> {
+    seeds
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            let mut cell = Polyhedron::cuboid(lo, hi);
+            for (j, &t) in seeds.iter().enumerate() {
+                if i != j {
+                    // Closer to s than to t: (t − s)·x ≤ (|t|² − |s|²)/2.
+                    cell = cell.clip(t - s, (t.length_squared() - s.length_squared()) / 2.0);
+                }
+            }
+            cell.mesh()
+        })
+        .collect()
+}
+
+/// A cube [lo, hi] split into `n` Voronoi cells with seeds drawn from `seed`.
+pub fn fractured_cube(lo: DVec3, hi: DVec3, n: usize, seed: u64) -> Vec<TriMesh> {
+    let mut rng = Lcg(seed);
+    let seeds: Vec<DVec3> = (0..n).map(|_| rng.vec(lo, hi)).collect();
+    voronoi_cells(lo, hi, &seeds)
+}
+
+/// A scene of mesh nodes (name, mesh, world transform), each at top level.
+pub fn scene_of(parts: Vec<(String, TriMesh, DMat4)>) -> Scene {
+    let mut scene = Scene {
+        file: "test.dae".into(),
+        up_axis: "Z_UP".into(),
+        meter: 1.0,
+        geometries: vec![],
+        nodes: vec![],
+        materials: vec![],
+        lights: vec![],
+        camera: None,
+    };
+    for (name, mesh, world) in parts {
+        add_node(&mut scene, &name, Shape::Mesh(mesh), world, None);
+    }
+    scene
+}
+
+/// Adds a node instancing `shape`; returns its index.
+pub fn add_node(scene: &mut Scene, name: &str, shape: Shape, world: DMat4, parent: Option<usize>) -> usize {
+    scene.geometries.push(Geometry {
+        id: format!("{name}-mesh"),
+        name: name.into(),
+        shape,
+    });
+    let local = match parent {
+        Some(p) => scene.nodes[p].world.inverse() * world,
+        None => world,
+    };
+    scene.nodes.push(Node {
+        name: name.into(),
+        id: name.into(),
+        parent,
+        local,
+        world,
+        instance: Some(GeometryInstance {
+            geometry: scene.geometries.len() - 1,
+            materials: vec![None],
+        }),
+    });
+    scene.nodes.len() - 1
+}
+
+/// A scene of the given meshes (world = identity) named piece_000, piece_001, ...
+pub fn pieces_scene(meshes: Vec<TriMesh>) -> Scene {
+    scene_of(
+        meshes
+            .into_iter()
+            .enumerate()
+            .map(|(i, m)| (format!("piece_{i:03}"), m, DMat4::IDENTITY))
+            .collect(),
+    )
+}
