@@ -167,6 +167,10 @@ impl World {
     pub fn bodies(&self) -> &[Body] {
         &self.bodies
     }
+    /// The pieces, to set up a state by hand (e.g. a spin with no impact, for tests and reports).
+    pub fn bodies_mut(&mut self) -> &mut [Body] {
+        &mut self.bodies
+    }
     /// Problems that did not stop the simulation (e.g. an inverted mesh that was flipped).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
