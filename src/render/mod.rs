@@ -1,4 +1,4 @@
-//! The path tracer (issue 4). CONTRACT (others build on these signatures; the owner fills them in):
+//! The path tracer (issue 4). CONTRACT (others build on these signatures):
 //!
 //! ```ignore
 //! pub struct RenderSettings { pub width: u32, pub height: u32, pub spp: u32, pub max_depth: u32,
@@ -15,5 +15,55 @@
 //! pub struct Film { pub width: u32, pub height: u32, pub pixels: Vec<[f32; 3]> } // linear RGB, row-major, top row first
 //! impl Film { pub fn to_srgb8(&self) -> image::RgbImage; pub fn save(&self, path: &Path) -> Result<..> } // .png / .exr
 //! ```
+//!
+//! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
+//! (robust offsets), `accel` (obvhs BLAS per mesh, our TLAS over instances, watertight
+//! triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
+//! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `renderer` (tiles on rayon).
 
+pub mod accel;
 pub mod bsdf;
+pub mod camera;
+pub mod film;
+pub mod frame;
+pub mod integrator;
+pub mod lights;
+pub mod materials;
+pub mod ray;
+pub mod renderer;
+pub mod sampler;
+pub mod sphere;
+
+pub use film::Film;
+pub use renderer::Renderer;
+
+/// How to render one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Path vertices counted as Mitsuba's `path` integrator does: 1 = emitters seen directly,
+    /// 2 = direct lighting, ...
+    pub max_depth: u32,
+    pub seed: u64,
+    /// Worker threads; `None` uses rayon's default pool.
+    pub threads: Option<usize>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("{0}: the scene has no camera")]
+    NoCamera(String),
+    #[error("light '{0}': {1}")]
+    Light(String, String),
+    #[error("{0}")]
+    Scene(String),
+    #[error("{0}: unsupported output format (use .png or .exr)")]
+    OutputFormat(String),
+    #[error("{0}: cannot encode the image: {1}")]
+    Encode(String, String),
+    #[error("{0}: cannot write: {1}")]
+    Write(String, #[source] std::io::Error),
+}

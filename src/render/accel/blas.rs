@@ -1,0 +1,104 @@
+//! Bottom level: one obvhs CWBVH (compressed 8-wide BVH, Ylitie et al. 2017) per triangle mesh,
+//! built once in the mesh's own coordinates. Moving a piece never touches it.
+
+use std::time::Duration;
+
+use glam::Vec3A;
+use obvhs::{
+    BvhBuildParams, cwbvh::CwBvh, cwbvh::builder::build_cwbvh_from_tris, ray::Ray as BvhRay, ray::RayHit,
+    triangle::Triangle,
+};
+
+use super::triangle::{TriangleHit, WatertightRay};
+use crate::scene::TriMesh;
+
+pub struct Blas {
+    bvh: CwBvh,
+    /// Triangle vertices in the BVH's primitive order (no indirection while traversing).
+    triangles: Vec<[Vec3A; 3]>,
+    /// For each entry of `triangles`, its index in the source mesh.
+    source_index: Vec<u32>,
+    pub bounds: (Vec3A, Vec3A),
+}
+
+/// A hit in mesh coordinates: the source triangle, its vertices and where on it.
+#[derive(Debug, Clone, Copy)]
+pub struct BlasHit {
+    pub hit: TriangleHit,
+    pub triangle: u32,
+    pub vertices: [Vec3A; 3],
+}
+
+impl Blas {
+    /// `None` for a mesh without triangles.
+    pub fn new(mesh: &TriMesh) -> Option<Blas> {
+        if mesh.triangles.is_empty() {
+            return None;
+        }
+        let source: Vec<Triangle> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let v = t.map(|i| mesh.positions[i as usize].as_vec3a());
+                Triangle {
+                    v0: v[0],
+                    v1: v[1],
+                    v2: v[2],
+                }
+            })
+            .collect();
+        let bvh = build_cwbvh_from_tris(&source, BvhBuildParams::medium_build(), &mut Duration::default());
+        let triangles = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| {
+                let t = &source[i as usize];
+                [t.v0, t.v1, t.v2]
+            })
+            .collect();
+        let (lo, hi) = source.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), t| (lo.min(t.v0.min(t.v1.min(t.v2))), hi.max(t.v0.max(t.v1.max(t.v2)))),
+        );
+        Some(Blas {
+            source_index: bvh.primitive_indices.clone(),
+            bvh,
+            triangles,
+            bounds: (lo, hi),
+        })
+    }
+
+    /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)`.
+    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<BlasHit> {
+        let wray = WatertightRay::new(origin, dir);
+        let mut best: Option<(TriangleHit, usize)> = None;
+        let mut hit = RayHit::none();
+        self.bvh.ray_traverse(
+            BvhRay::new(origin, dir, 0.0, t_max),
+            &mut hit,
+            |ray, id| match wray.intersect(&self.triangles[id], ray.tmax) {
+                Some(h) => {
+                    best = Some((h, id));
+                    h.t
+                }
+                None => f32::INFINITY,
+            },
+        );
+        best.map(|(hit, id)| BlasHit {
+            hit,
+            triangle: self.source_index[id],
+            vertices: self.triangles[id],
+        })
+    }
+
+    /// True when anything lies on `origin + t·dir` for `t` in `(0, t_max)`.
+    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> bool {
+        let wray = WatertightRay::new(origin, dir);
+        !self
+            .bvh
+            .ray_traverse_miss(BvhRay::new(origin, dir, 0.0, t_max), |ray, id| {
+                wray.intersect(&self.triangles[id], ray.tmax)
+                    .map_or(f32::INFINITY, |h| h.t)
+            })
+    }
+}

@@ -1,0 +1,96 @@
+//! Rays and robust spawning of secondary rays (pbrt-v4 §6.8, after Wächter & Binder 2019).
+//!
+//! An intersection point computed in floating point is off the true surface by a small amount.
+//! Every intersector returns a conservative per-axis bound on that error; a new ray starts at the
+//! point pushed along the geometric normal just past the bound, to the side it leaves towards. It
+//! then cannot re-hit the surface it left (no acne), yet it starts far closer than any fixed epsilon,
+//! so an air gap between two coincident crack faces or a bubble touching a wall does not leak.
+
+use glam::Vec3A;
+
+/// A ray `origin + t·dir`; `dir` need not be unit length (t is then a parameter, not a distance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    pub origin: Vec3A,
+    pub dir: Vec3A,
+}
+
+/// γ(n) = nε / (1 − nε): the bound on the relative error of n chained floating-point operations.
+pub fn gamma(n: i32) -> f32 {
+    let e = f32::EPSILON * 0.5 * n as f32;
+    e / (1.0 - e)
+}
+
+/// The next representable f32 above `v` (towards +∞).
+pub fn next_float_up(v: f32) -> f32 {
+    if v.is_infinite() && v > 0.0 {
+        return v;
+    }
+    let v = if v == -0.0 { 0.0 } else { v };
+    let bits = v.to_bits();
+    f32::from_bits(if v >= 0.0 { bits + 1 } else { bits - 1 })
+}
+
+/// The next representable f32 below `v` (towards −∞).
+pub fn next_float_down(v: f32) -> f32 {
+    if v.is_infinite() && v < 0.0 {
+        return v;
+    }
+    let v = if v == 0.0 { -0.0 } else { v };
+    let bits = v.to_bits();
+    f32::from_bits(if v > 0.0 { bits - 1 } else { bits + 1 })
+}
+
+/// The origin for a ray leaving a surface point `p` (error bound `p_error`, geometric normal `n`)
+/// in direction `w`: outside the error box on `w`'s side of the surface, rounded away from it.
+pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
+    let d = n.abs().dot(p_error);
+    let mut offset = d * n;
+    if w.dot(n) < 0.0 {
+        offset = -offset;
+    }
+    let po = p + offset;
+    let round = |po: f32, off: f32| {
+        if off > 0.0 {
+            next_float_up(po)
+        } else if off < 0.0 {
+            next_float_down(po)
+        } else {
+            po
+        }
+    };
+    Vec3A::new(
+        round(po.x, offset.x),
+        round(po.y, offset.y),
+        round(po.z, offset.z),
+    )
+}
+
+/// Fraction of a shadow ray's parametric length left out at its far end, so the light's own
+/// surface (offset separately) is not counted as an occluder.
+pub const SHADOW_EPSILON: f32 = 1e-4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_float_steps_one_ulp_across_zero() {
+        assert_eq!(next_float_up(1.0), 1.0 + f32::EPSILON);
+        assert!(next_float_up(0.0) > 0.0 && next_float_up(-0.0) > 0.0);
+        assert!(next_float_down(0.0) < 0.0);
+        assert_eq!(next_float_down(next_float_up(3.5)), 3.5);
+    }
+
+    #[test]
+    fn offset_lands_on_the_side_of_the_direction() {
+        let n = Vec3A::new(0.0, 0.0, 1.0);
+        let p = Vec3A::new(1.0, 2.0, 3.0);
+        let err = Vec3A::splat(1e-6);
+        let up = offset_ray_origin(p, err, n, Vec3A::new(0.3, 0.0, 0.5));
+        let down = offset_ray_origin(p, err, n, Vec3A::new(0.3, 0.0, -0.5));
+        assert!(up.z > p.z + 1e-6 && up.z < p.z + 2e-6, "{up}");
+        assert!(down.z < p.z - 1e-6 && down.z > p.z - 2e-6, "{down}");
+        assert_eq!((up.x, up.y), (p.x, p.y));
+    }
+}

@@ -1,0 +1,358 @@
+//! The renderer: owns the acceleration structure, lights and surfaces of one scene, takes new
+//! poses per frame, and renders tiles in parallel.
+//!
+//! Tiles are independent and each pixel's samples depend only on (pixel, sample index, seed), so
+//! the film is the same bytes for any number of threads.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use glam::{Affine3A, DMat4, Vec2, Vec3A};
+use rayon::prelude::*;
+
+use super::{
+    RenderError, RenderSettings,
+    accel::{Accel, Shape, blas::Blas},
+    camera::PinholeCamera,
+    film::Film,
+    integrator::PathTracer,
+    lights::{AreaEmitter, Light, Lights},
+    materials::{self, InstanceSurfaces, Surface},
+    sampler::PixelSampler,
+    sphere::Sphere,
+};
+use crate::scene::{self, AreaShape, Camera, LightKind, Scene};
+
+const TILE: u32 = 16;
+
+/// What a scene node contributes to the accelerator.
+#[derive(Debug, Clone, Copy)]
+enum NodeShape {
+    Mesh { blas: u32 },
+    Sphere { radius: f32 },
+}
+
+pub struct Renderer {
+    camera: Camera,
+    /// One entry per node that has geometry: (node index, its shape).
+    node_shapes: Vec<(usize, NodeShape)>,
+    /// The scene's own lights (point, spot, sun, area): they do not move with the nodes.
+    fixed_lights: Vec<Light>,
+    /// Area lights as intersectable shapes (after the node shapes in the instance order).
+    area_shapes: Vec<AreaEmitter>,
+    /// Mesh-space triangles of emissive instances (instance index, triangle index, vertices).
+    emissive: Vec<(usize, u32, [Vec3A; 3])>,
+    instances: Vec<InstanceSurfaces>,
+    accel: Accel,
+    lights: Lights,
+}
+
+fn to_affine(m: &DMat4) -> Affine3A {
+    Affine3A::from_mat4(m.as_mat4())
+}
+
+fn rgb(c: [f64; 3]) -> Vec3A {
+    Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32)
+}
+
+/// A scene light as one of ours; area lights face the light's local −Z.
+fn convert_light(light: &scene::Light) -> Result<Light, RenderError> {
+    use std::f32::consts::PI;
+    let color = rgb(light.color);
+    let power = light.power_w as f32;
+    let position = light.world.transform_point3(glam::DVec3::ZERO).as_vec3a();
+    let axis = light
+        .world
+        .transform_vector3(-glam::DVec3::Z)
+        .normalize()
+        .as_vec3a();
+    Ok(match light.kind {
+        LightKind::Point => Light::Point {
+            position,
+            intensity: color * power / (4.0 * PI),
+        },
+        LightKind::Spot { angle_deg, blend } => {
+            let cos_outer = (angle_deg.to_radians() * 0.5).cos() as f32;
+            let cos_inner = cos_outer + (1.0 - cos_outer) * blend.clamp(0.0, 1.0) as f32;
+            Light::Spot {
+                position,
+                axis,
+                intensity: color * power / (4.0 * PI),
+                cos_outer,
+                cos_inner,
+            }
+        }
+        LightKind::Sun => Light::Sun {
+            to_light: -axis,
+            irradiance: color * power,
+        },
+        LightKind::Area {
+            shape,
+            size_x,
+            size_y,
+        } => {
+            let size_y = if matches!(shape, AreaShape::Square | AreaShape::Disk) {
+                size_x
+            } else {
+                size_y
+            };
+            if !(size_x > 0.0 && size_y > 0.0) {
+                return Err(RenderError::Light(
+                    light.name.clone(),
+                    format!("area light of size {size_x} x {size_y}"),
+                ));
+            }
+            let ex = light
+                .world
+                .transform_vector3(glam::DVec3::X)
+                .normalize()
+                .as_vec3a()
+                * (0.5 * size_x) as f32;
+            let ey = light
+                .world
+                .transform_vector3(glam::DVec3::Y)
+                .normalize()
+                .as_vec3a()
+                * (0.5 * size_y) as f32;
+            let mut emitter = AreaEmitter {
+                center: position,
+                ex,
+                ey,
+                normal: axis,
+                ellipse: matches!(shape, AreaShape::Disk | AreaShape::Ellipse),
+                radiance: Vec3A::ZERO,
+            };
+            emitter.radiance = color * power / (PI * emitter.area());
+            Light::Area(emitter)
+        }
+    })
+}
+
+impl Renderer {
+    /// Builds one BLAS per mesh geometry (once) and the TLAS from the nodes' world transforms.
+    pub fn new(scene: &Scene) -> Result<Renderer, RenderError> {
+        let camera = scene
+            .camera
+            .clone()
+            .ok_or_else(|| RenderError::NoCamera(scene.file.clone()))?;
+        let mut blases = Vec::new();
+        let mut blas_of_geometry = Vec::new();
+        for g in &scene.geometries {
+            blas_of_geometry.push(match &g.shape {
+                scene::Shape::Mesh(mesh) => Blas::new(mesh).map(|b| {
+                    blases.push(b);
+                    blases.len() as u32 - 1
+                }),
+                scene::Shape::Sphere { .. } => None,
+            });
+        }
+
+        let mut node_shapes = Vec::new();
+        let mut instances = Vec::new();
+        let mut emissive = Vec::new();
+        let mut light_count = 0u32;
+        let mut fixed_lights = Vec::new();
+        let mut area_shapes = Vec::new();
+        for light in &scene.lights {
+            let l = convert_light(light)?;
+            if let Light::Area(a) = l {
+                area_shapes.push(a);
+            }
+            fixed_lights.push(l);
+            light_count += 1;
+        }
+        for (index, node) in scene.nodes.iter().enumerate() {
+            let Some(inst) = &node.instance else { continue };
+            let Some(geometry) = scene.geometries.get(inst.geometry) else {
+                return Err(RenderError::Scene(format!(
+                    "node '{}' instances missing geometry {}",
+                    node.name, inst.geometry
+                )));
+            };
+            let outside = materials::outside_ior(scene, index);
+            let surface_of = |group: usize| {
+                materials::surface(scene, inst.materials.get(group).copied().flatten(), outside)
+            };
+            match &geometry.shape {
+                scene::Shape::Mesh(mesh) => {
+                    let Some(blas) = blas_of_geometry[inst.geometry] else {
+                        continue;
+                    };
+                    let groups: Vec<Surface> = (0..mesh.groups.len().max(1)).map(surface_of).collect();
+                    let instance = node_shapes.len();
+                    let mut triangle_light = Vec::new();
+                    if groups.iter().any(|s| matches!(s, Surface::Emitter(_))) {
+                        triangle_light = vec![u32::MAX; mesh.triangles.len()];
+                        for (t, tri) in mesh.triangles.iter().enumerate() {
+                            let g = mesh.triangle_group.get(t).copied().unwrap_or(0) as usize;
+                            if matches!(groups.get(g), Some(Surface::Emitter(_))) {
+                                triangle_light[t] = light_count;
+                                light_count += 1;
+                                emissive.push((
+                                    instance,
+                                    t as u32,
+                                    tri.map(|i| mesh.positions[i as usize].as_vec3a()),
+                                ));
+                            }
+                        }
+                    }
+                    let triangle_group: Arc<[u32]> = Arc::from(
+                        (0..mesh.triangles.len())
+                            .map(|t| mesh.triangle_group.get(t).copied().unwrap_or(0))
+                            .collect::<Vec<_>>(),
+                    );
+                    if triangle_group.iter().any(|&g| g as usize >= groups.len()) {
+                        return Err(RenderError::Scene(format!(
+                            "mesh '{}' has a triangle in a missing group",
+                            geometry.name
+                        )));
+                    }
+                    instances.push(InstanceSurfaces {
+                        groups,
+                        triangle_group,
+                        triangle_light,
+                    });
+                    node_shapes.push((index, NodeShape::Mesh { blas }));
+                }
+                scene::Shape::Sphere { radius, .. } => {
+                    instances.push(InstanceSurfaces::single(surface_of(0), None));
+                    node_shapes.push((
+                        index,
+                        NodeShape::Sphere {
+                            radius: *radius as f32,
+                        },
+                    ));
+                }
+            }
+        }
+        // Area lights come after the nodes in the instance order; their light index is their
+        // position among the scene's lights.
+        let mut area_index = 0;
+        for (i, l) in fixed_lights.iter().enumerate() {
+            if let Light::Area(a) = l {
+                instances.push(InstanceSurfaces::single(
+                    Surface::Emitter(a.radiance),
+                    Some(i as u32),
+                ));
+                area_index += 1;
+            }
+        }
+        debug_assert_eq!(area_index, area_shapes.len());
+
+        let mut renderer = Renderer {
+            camera,
+            node_shapes,
+            fixed_lights,
+            area_shapes,
+            emissive,
+            instances,
+            accel: Accel::new(blases, Vec::new()),
+            lights: Lights::default(),
+        };
+        let world: Vec<DMat4> = scene.nodes.iter().map(|n| n.world).collect();
+        renderer.set_node_transforms(&world);
+        Ok(renderer)
+    }
+
+    /// New world transform for every scene node (same order as `scene.nodes`); rebuilds the TLAS
+    /// and the emissive-triangle lights only.
+    pub fn set_node_transforms(&mut self, world: &[DMat4]) {
+        let mut shapes: Vec<Shape> = self
+            .node_shapes
+            .iter()
+            .map(|&(node, shape)| {
+                let m = &world[node];
+                match shape {
+                    NodeShape::Mesh { blas } => Shape::Mesh {
+                        blas,
+                        to_world: to_affine(m),
+                    },
+                    NodeShape::Sphere { radius } => Shape::Sphere(Sphere {
+                        center: m.transform_point3(glam::DVec3::ZERO).as_vec3a(),
+                        radius: radius * m.transform_vector3(glam::DVec3::X).length() as f32,
+                    }),
+                }
+            })
+            .collect();
+        shapes.extend(self.area_shapes.iter().map(|&a| Shape::Area(a)));
+        self.accel.set_shapes(shapes);
+
+        let mut lights = self.fixed_lights.clone();
+        for &(instance, triangle, v) in &self.emissive {
+            let (node, _) = self.node_shapes[instance];
+            let m = to_affine(&world[node]);
+            let Surface::Emitter(radiance) = *self.instances[instance].surface(triangle) else {
+                unreachable!("emissive triangles have emitter surfaces")
+            };
+            lights.push(Light::Triangle {
+                p: v.map(|p| m.transform_point3a(p)),
+                radiance,
+            });
+        }
+        self.lights = Lights::new(lights, self.accel.radius().max(1e-3));
+    }
+
+    /// Renders the film. `progress` is called with the number of samples finished so far.
+    pub fn render(&self, settings: &RenderSettings, progress: &(dyn Fn(u64) + Sync)) -> Film {
+        let (w, h) = (settings.width.max(1), settings.height.max(1));
+        let camera = PinholeCamera::new(&self.camera, w, h);
+        let tracer = PathTracer {
+            accel: &self.accel,
+            lights: &self.lights,
+            instances: &self.instances,
+            max_depth: settings.max_depth,
+        };
+        let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
+            .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
+            .collect();
+        let done = AtomicU64::new(0);
+        let spp = settings.spp.max(1);
+        let render_tile = |&(x0, y0): &(u32, u32)| {
+            let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+            let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let mut sum = glam::DVec3::ZERO;
+                    for s in 0..spp {
+                        let mut sampler = PixelSampler::new(x, y, s, settings.seed);
+                        let u = sampler.next_4d();
+                        let dir = camera.direction(x, y, Vec2::new(u[0], u[1]));
+                        let l = tracer.radiance(camera.origin(), dir, &mut sampler);
+                        // A non-finite sample is a bug; keep it out of the image in release.
+                        debug_assert!(l.is_finite(), "non-finite radiance at ({x}, {y}) sample {s}");
+                        if l.is_finite() {
+                            sum += l.as_dvec3();
+                        }
+                    }
+                    let p = (sum / spp as f64).as_vec3();
+                    out.push([p.x, p.y, p.z]);
+                }
+            }
+            let n = done.fetch_add(out.len() as u64 * spp as u64, Ordering::Relaxed)
+                + out.len() as u64 * spp as u64;
+            progress(n);
+            out
+        };
+        let run = || tiles.par_iter().map(render_tile).collect::<Vec<_>>();
+        let tile_pixels = match settings
+            .threads
+            .and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok())
+        {
+            Some(pool) => pool.install(run),
+            None => run(),
+        };
+        let mut pixels = vec![[0.0f32; 3]; (w * h) as usize];
+        for (&(x0, y0), tile) in tiles.iter().zip(tile_pixels) {
+            let x1 = (x0 + TILE).min(w);
+            for (k, p) in tile.into_iter().enumerate() {
+                let (dx, dy) = (k as u32 % (x1 - x0), k as u32 / (x1 - x0));
+                pixels[((y0 + dy) * w + x0 + dx) as usize] = p;
+            }
+        }
+        Film {
+            width: w,
+            height: h,
+            pixels,
+        }
+    }
+}
