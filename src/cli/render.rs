@@ -1,8 +1,136 @@
-//! `icefall render`: not implemented yet.
+//! `icefall render SCENE.dae -o OUT.png|OUT.exr --spp 64 --size 320x180 [--max-depth 16]
+//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::render::{RenderSettings, Renderer};
+use crate::scene;
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The COLLADA scene (.dae)
+    pub scene: PathBuf,
+    /// Output image: .png (sRGB, 8 bits) or .exr (linear f32)
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Samples per pixel
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: u32,
+    /// Film size WxH, or W alone (the height then follows the scene camera's aspect ratio)
+    #[arg(long, default_value = "320x180", value_parser = parse_size)]
+    pub size: Size,
+    /// Longest path in vertices, as Mitsuba counts: 1 = emitters only, 2 = direct light
+    #[arg(long, default_value_t = 16)]
+    pub max_depth: u32,
+    /// Material overrides (TOML); default: SCENE.materials.toml beside the scene, when present
+    #[arg(long, value_name = "FILE")]
+    pub materials: Option<PathBuf>,
+    /// Seed of the sample sequence
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores)
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`icefall render` is not implemented yet")
+/// `--size`: a width and optionally a height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Size {
+    pub width: u32,
+    pub height: Option<u32>,
+}
+
+fn parse_size(s: &str) -> Result<Size, String> {
+    let dim = |t: &str| match t.trim().parse::<u32>() {
+        Ok(v) if (1..=16384).contains(&v) => Ok(v),
+        _ => Err(format!("'{t}' is not a size between 1 and 16384")),
+    };
+    match s.split_once(['x', 'X']) {
+        Some((w, h)) => Ok(Size {
+            width: dim(w)?,
+            height: Some(dim(h)?),
+        }),
+        None => Ok(Size {
+            width: dim(s)?,
+            height: None,
+        }),
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let ext = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png" | "exr")) {
+        bail!(
+            "{}: unsupported output format (use .png or .exr)",
+            args.output.display()
+        );
+    }
+    let scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let renderer =
+        Renderer::new(&scene).with_context(|| format!("cannot render {}", args.scene.display()))?;
+    let aspect = scene.camera.as_ref().map_or(16.0 / 9.0, |c| c.aspect_ratio);
+    let height = args
+        .size
+        .height
+        .unwrap_or_else(|| ((args.size.width as f64 / aspect).round() as u32).max(1));
+    let settings = RenderSettings {
+        width: args.size.width,
+        height,
+        spp: args.spp,
+        max_depth: args.max_depth,
+        seed: args.seed,
+        threads: args.threads.map(|t| t as usize),
+    };
+    let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed_precise} eta {eta}")
+            .expect("valid progress template"),
+    );
+    let start = Instant::now();
+    let film = renderer.render(&settings, &|done| bar.set_position(done));
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    film.save(&args.output)?;
+    println!(
+        "rendered {}x{}, {} spp in {:.2} s ({:.2} Msamples/s)",
+        settings.width,
+        settings.height,
+        settings.spp,
+        seconds,
+        total as f64 / seconds / 1e6
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_bad_ones_say_why() {
+        assert_eq!(
+            parse_size("320x180"),
+            Ok(Size {
+                width: 320,
+                height: Some(180)
+            })
+        );
+        assert_eq!(
+            parse_size("640"),
+            Ok(Size {
+                width: 640,
+                height: None
+            })
+        );
+        assert!(parse_size("0x10").unwrap_err().contains("'0'"));
+        assert!(parse_size("axb").is_err());
+    }
 }
