@@ -10,6 +10,11 @@ use glam::Vec2;
 /// Sobol points are defined for 2^16 sample indices; beyond that a fresh scramble continues.
 const INDICES_PER_SCRAMBLE: u32 = 1 << 16;
 
+/// Dimension sets drawn from the Sobol sequence (camera + the first bounces, where
+/// stratification pays off); later sets are independent uniform numbers from a counter-based hash
+/// of the same key, which is several times cheaper.
+const SOBOL_SETS: u32 = 8;
+
 /// The sample stream of one pixel sample.
 pub struct PixelSampler {
     index: u32,
@@ -28,19 +33,18 @@ impl PixelSampler {
         }
     }
 
-    /// The next four dimensions. Past the sequence's last dimension set the sets repeat with a
-    /// re-hashed scramble, which keeps them independent.
+    /// The next four dimensions.
     pub fn next_4d(&mut self) -> [f32; 4] {
-        let sets = sobol_burley::NUM_DIMENSION_SETS_4D;
-        let set = self.dimension_set % sets;
-        let round = self.dimension_set / sets;
-        let seed = if round == 0 {
-            self.seed
-        } else {
-            hash64(self.seed as u64 ^ (round as u64) << 32) as u32
-        };
+        let set = self.dimension_set;
         self.dimension_set += 1;
-        sobol_burley::sample_4d(self.index, set, seed)
+        if set < SOBOL_SETS {
+            return sobol_burley::sample_4d(self.index, set, self.seed);
+        }
+        let key = hash64(hash64((self.seed as u64) << 32 | self.index as u64) ^ set as u64);
+        let (a, b) = (key, hash64(key));
+        // The top 24 bits of each 32-bit half, as floats in [0, 1).
+        let unit = |x: u64| (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+        [unit(a), unit(a << 32), unit(b), unit(b << 32)]
     }
 }
 
@@ -84,7 +88,7 @@ mod tests {
     #[test]
     fn dimension_sets_past_the_table_stay_in_range() {
         let mut s = PixelSampler::new(0, 0, 5, 1);
-        for _ in 0..3 * sobol_burley::NUM_DIMENSION_SETS_4D {
+        for _ in 0..3 * SOBOL_SETS {
             assert!(s.next_4d().iter().all(|&x| (0.0..1.0).contains(&x)));
         }
     }

@@ -32,19 +32,25 @@ pub struct BlasHit {
 impl Blas {
     /// `None` for a mesh without triangles.
     pub fn new(mesh: &TriMesh) -> Option<Blas> {
-        if mesh.triangles.is_empty() {
+        Blas::from_triangles(
+            mesh.triangles
+                .iter()
+                .map(|t| t.map(|i| mesh.positions[i as usize].as_vec3a()))
+                .collect(),
+        )
+    }
+
+    /// A BLAS over triangles given by their vertices; hits report indices into `triangles`.
+    pub fn from_triangles(triangles: Vec<[Vec3A; 3]>) -> Option<Blas> {
+        if triangles.is_empty() {
             return None;
         }
-        let source: Vec<Triangle> = mesh
-            .triangles
+        let source: Vec<Triangle> = triangles
             .iter()
-            .map(|t| {
-                let v = t.map(|i| mesh.positions[i as usize].as_vec3a());
-                Triangle {
-                    v0: v[0],
-                    v1: v[1],
-                    v2: v[2],
-                }
+            .map(|v| Triangle {
+                v0: v[0],
+                v1: v[1],
+                v2: v[2],
             })
             .collect();
         let bvh = build_cwbvh_from_tris(&source, BvhBuildParams::medium_build(), &mut Duration::default());
@@ -66,6 +72,15 @@ impl Blas {
             triangles,
             bounds: (lo, hi),
         })
+    }
+
+    /// The triangles in their source order.
+    pub fn source_triangles(&self) -> Vec<[Vec3A; 3]> {
+        let mut out = vec![[Vec3A::ZERO; 3]; self.triangles.len()];
+        for (t, &i) in self.triangles.iter().zip(&self.source_index) {
+            out[i as usize] = *t;
+        }
+        out
     }
 
     /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)`.

@@ -25,10 +25,20 @@ pub enum Shape {
 /// A mesh instance's transforms, precomputed once per frame.
 #[derive(Debug, Clone, Copy)]
 struct Placement {
-    to_world: Affine3A,
     to_local: Affine3A,
+    to_world: Affine3A,
     normal_to_world: Mat3A,
-    identity: bool,
+}
+
+/// The mesh instances that did not move since the previous frame, merged into one world-space
+/// BLAS: static scenery costs one BVH traversal, not one per wall. Rebuilt only when its
+/// membership changes (e.g. the first frame the pieces move, or when a piece comes to rest).
+struct StaticPart {
+    blas: Blas,
+    /// For each triangle of `blas`: (instance, source triangle).
+    owner: Vec<(u32, u32)>,
+    /// Members and the transforms they were merged with.
+    members: Vec<(u32, Affine3A)>,
 }
 
 /// The closest surface a ray met.
@@ -45,19 +55,38 @@ pub struct Hit {
     pub triangle: u32,
 }
 
+/// A TLAS leaf entry standing for the merged static meshes.
+const STATIC_ITEM: u32 = u32::MAX;
+
 pub struct Accel {
     blases: Vec<Blas>,
+    /// Each BLAS's triangles in source order, for merging static instances.
+    blas_triangles: Vec<Vec<[Vec3A; 3]>>,
     shapes: Vec<Shape>,
     placements: Vec<Option<Placement>>,
+    statics: Option<StaticPart>,
+    /// The TLAS's leaves: shape indices, or `STATIC_ITEM`.
+    items: Vec<u32>,
     tlas: Tlas,
+}
+
+/// The hit of a closest-hit query before the surface point is worked out.
+enum Candidate {
+    Mesh(u32, blas::BlasHit),
+    Static(blas::BlasHit),
+    Analytic(u32),
 }
 
 impl Accel {
     pub fn new(blases: Vec<Blas>, shapes: Vec<Shape>) -> Accel {
+        let blas_triangles = blases.iter().map(Blas::source_triangles).collect();
         let mut accel = Accel {
             blases,
+            blas_triangles,
             shapes: Vec::new(),
             placements: Vec::new(),
+            statics: None,
+            items: Vec::new(),
             tlas: Tlas::default(),
         };
         accel.set_shapes(shapes);
@@ -75,23 +104,78 @@ impl Accel {
             .map_or(0.0, |(lo, hi)| 0.5 * (hi - lo).length())
     }
 
-    /// Replaces the instances (new poses) and rebuilds only the top level.
+    /// Replaces the instances (new poses) and rebuilds the top level. Meshes whose transform did
+    /// not change since the previous call (all of them on the first) form the static part.
     pub fn set_shapes(&mut self, shapes: Vec<Shape>) {
+        let first = self.shapes.len() != shapes.len();
+        let unchanged = |i: usize, s: &Shape| match (s, self.shapes.get(i)) {
+            (Shape::Mesh { blas, to_world }, Some(Shape::Mesh { blas: b, to_world: w })) => {
+                blas == b && to_world == w
+            }
+            _ => false,
+        };
+        let members: Vec<(u32, Affine3A)> = shapes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| match s {
+                Shape::Mesh { to_world, .. } if first || unchanged(i, s) => Some((i as u32, *to_world)),
+                _ => None,
+            })
+            .collect();
+        if self.statics.as_ref().map(|s| &s.members) != Some(&members) {
+            self.statics = self.merge_static(&shapes, members);
+        }
+        let static_set: Vec<bool> = {
+            let mut v = vec![false; shapes.len()];
+            for &(i, _) in self.statics.iter().flat_map(|s| &s.members) {
+                v[i as usize] = true;
+            }
+            v
+        };
         self.placements = shapes
             .iter()
             .map(|s| match *s {
                 Shape::Mesh { to_world, .. } => Some(Placement {
-                    to_world,
                     to_local: to_world.inverse(),
+                    to_world,
                     normal_to_world: to_world.matrix3.inverse().transpose(),
-                    identity: to_world == Affine3A::IDENTITY,
                 }),
                 _ => None,
             })
             .collect();
-        let bounds: Vec<(Vec3A, Vec3A)> = shapes.iter().map(|s| self.world_bounds(s)).collect();
+        self.items = (0..shapes.len() as u32)
+            .filter(|&i| !static_set[i as usize])
+            .collect();
+        let mut bounds: Vec<(Vec3A, Vec3A)> = self
+            .items
+            .iter()
+            .map(|&i| self.world_bounds(&shapes[i as usize]))
+            .collect();
+        if let Some(s) = &self.statics {
+            self.items.push(STATIC_ITEM);
+            bounds.push(s.blas.bounds);
+        }
         self.tlas = Tlas::build(&bounds);
         self.shapes = shapes;
+    }
+
+    fn merge_static(&self, shapes: &[Shape], members: Vec<(u32, Affine3A)>) -> Option<StaticPart> {
+        let mut triangles = Vec::new();
+        let mut owner = Vec::new();
+        for &(i, to_world) in &members {
+            let Shape::Mesh { blas, .. } = shapes[i as usize] else {
+                continue;
+            };
+            for (t, v) in self.blas_triangles[blas as usize].iter().enumerate() {
+                triangles.push(v.map(|p| to_world.transform_point3a(p)));
+                owner.push((i, t as u32));
+            }
+        }
+        Some(StaticPart {
+            blas: Blas::from_triangles(triangles)?,
+            owner,
+            members,
+        })
     }
 
     fn world_bounds(&self, shape: &Shape) -> (Vec3A, Vec3A) {
@@ -111,52 +195,62 @@ impl Accel {
         }
     }
 
+    /// The ray in a mesh instance's own coordinates (same parameter t).
+    fn to_local(&self, i: u32, origin: Vec3A, dir: Vec3A) -> (Vec3A, Vec3A) {
+        let pl = self.placements[i as usize].as_ref().expect("mesh placement");
+        (
+            pl.to_local.transform_point3a(origin),
+            pl.to_local.transform_vector3a(dir),
+        )
+    }
+
     /// The closest hit with `t` in `(0, t_max)`.
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<Hit> {
-        let mut best: Option<(u32, Option<blas::BlasHit>)> = None;
-        let t = self
-            .tlas
-            .closest(origin, dir, t_max, |i, t_max| match &self.shapes[i as usize] {
+        let mut best: Option<Candidate> = None;
+        let t = self.tlas.closest(origin, dir, t_max, |item, t_max| {
+            let item = self.items[item as usize];
+            if item == STATIC_ITEM {
+                let h = self.statics.as_ref()?.blas.intersect(origin, dir, t_max)?;
+                best = Some(Candidate::Static(h));
+                return Some(h.hit.t);
+            }
+            let t = match &self.shapes[item as usize] {
                 Shape::Mesh { blas, .. } => {
-                    let pl = self.placements[i as usize].as_ref().expect("mesh placement");
-                    let (o, d) = if pl.identity {
-                        (origin, dir)
-                    } else {
-                        (
-                            pl.to_local.transform_point3a(origin),
-                            pl.to_local.transform_vector3a(dir),
-                        )
-                    };
+                    let (o, d) = self.to_local(item, origin, dir);
                     let h = self.blases[*blas as usize].intersect(o, d, t_max)?;
-                    best = Some((i, Some(h)));
-                    Some(h.hit.t)
+                    best = Some(Candidate::Mesh(item, h));
+                    return Some(h.hit.t);
                 }
-                Shape::Sphere(s) => {
-                    let t = s.intersect_t(origin, dir, t_max)?;
-                    best = Some((i, None));
-                    Some(t)
+                Shape::Sphere(s) => s.intersect_t(origin, dir, t_max)?,
+                Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
+            };
+            best = Some(Candidate::Analytic(item));
+            Some(t)
+        })?;
+        Some(match best? {
+            Candidate::Static(h) => {
+                let (instance, triangle) =
+                    self.statics.as_ref().expect("static hit").owner[h.triangle as usize];
+                let v = h.vertices;
+                let (p, p_error) = hit_point(&v, h.hit.b);
+                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                Hit {
+                    t,
+                    p,
+                    p_error,
+                    n,
+                    instance,
+                    triangle,
                 }
-                Shape::Area(a) => {
-                    let t = a.intersect_t(origin, dir, t_max)?;
-                    best = Some((i, None));
-                    Some(t)
-                }
-            })?;
-        let (instance, mesh_hit) = best?;
-        Some(match (&self.shapes[instance as usize], mesh_hit) {
-            (Shape::Mesh { .. }, Some(h)) => {
+            }
+            Candidate::Mesh(instance, h) => {
                 let pl = self.placements[instance as usize]
                     .as_ref()
                     .expect("mesh placement");
                 let v = h.vertices;
                 let (p, err) = hit_point(&v, h.hit.b);
-                let n = (v[1] - v[0]).cross(v[2] - v[0]);
-                let (p, p_error, n) = if pl.identity {
-                    (p, err, n.normalize())
-                } else {
-                    let (p, e) = transform_point_with_error(&pl.to_world, p, err);
-                    (p, e, (pl.normal_to_world * n).normalize())
-                };
+                let (p, p_error) = transform_point_with_error(&pl.to_world, p, err);
+                let n = (pl.normal_to_world * (v[1] - v[0]).cross(v[2] - v[0])).normalize();
                 Hit {
                     t,
                     p,
@@ -166,51 +260,53 @@ impl Accel {
                     triangle: h.triangle,
                 }
             }
-            (Shape::Sphere(s), _) => {
-                let h = s.hit_at(origin, dir, t);
-                Hit {
-                    t,
-                    p: h.p,
-                    p_error: h.p_error,
-                    n: h.n,
-                    instance,
-                    triangle: 0,
+            Candidate::Analytic(instance) => match &self.shapes[instance as usize] {
+                Shape::Sphere(s) => {
+                    let h = s.hit_at(origin, dir, t);
+                    Hit {
+                        t,
+                        p: h.p,
+                        p_error: h.p_error,
+                        n: h.n,
+                        instance,
+                        triangle: 0,
+                    }
                 }
-            }
-            (Shape::Area(a), _) => {
-                let (p, p_error) = a.hit_at(origin, dir, t);
-                Hit {
-                    t,
-                    p,
-                    p_error,
-                    n: a.normal,
-                    instance,
-                    triangle: 0,
+                Shape::Area(a) => {
+                    let (p, p_error) = a.hit_at(origin, dir, t);
+                    Hit {
+                        t,
+                        p,
+                        p_error,
+                        n: a.normal,
+                        instance,
+                        triangle: 0,
+                    }
                 }
-            }
-            (Shape::Mesh { .. }, None) => unreachable!("mesh hits carry their triangle"),
+                Shape::Mesh { .. } => unreachable!("mesh hits carry their triangle"),
+            },
         })
     }
 
     /// True when any surface lies on the ray for `t` in `(0, t_max)`.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> bool {
-        self.tlas
-            .any(origin, dir, t_max, |i| match &self.shapes[i as usize] {
+        self.tlas.any(origin, dir, t_max, |item| {
+            let item = self.items[item as usize];
+            if item == STATIC_ITEM {
+                return self
+                    .statics
+                    .as_ref()
+                    .is_some_and(|s| s.blas.occluded(origin, dir, t_max));
+            }
+            match &self.shapes[item as usize] {
                 Shape::Mesh { blas, .. } => {
-                    let pl = self.placements[i as usize].as_ref().expect("mesh placement");
-                    let (o, d) = if pl.identity {
-                        (origin, dir)
-                    } else {
-                        (
-                            pl.to_local.transform_point3a(origin),
-                            pl.to_local.transform_vector3a(dir),
-                        )
-                    };
+                    let (o, d) = self.to_local(item, origin, dir);
                     self.blases[*blas as usize].occluded(o, d, t_max)
                 }
                 Shape::Sphere(s) => s.intersect_t(origin, dir, t_max).is_some(),
                 Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
-            })
+            }
+        })
     }
 }
 

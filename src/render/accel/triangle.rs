@@ -1,8 +1,8 @@
 //! Watertight ray/triangle intersection (Woop, Benthin & Wald 2013; pbrt-v4 §6.5.3).
 //!
 //! The triangle is moved into a frame where the ray runs along +z from the origin; the hit test is
-//! then three 2D edge functions. Their products are exact in f64, so an edge shared by two
-//! triangles gives exactly opposite values in both: a ray through a shared edge or vertex hits at
+//! then three 2D edge functions. An edge shared by two triangles gives exactly opposite values in
+//! both (zeros are recomputed exactly in f64): a ray through a shared edge or vertex hits at
 //! least one of the triangles, never slips between them. The hit distance is kept only when it is
 //! provably positive given the rounding error.
 
@@ -50,15 +50,25 @@ impl WatertightRay {
     #[inline]
     pub fn intersect(&self, p: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
         // Translate to the ray origin, permute so the ray's dominant axis is z, shear onto +z.
-        let q = p.map(|v| {
+        let shear = |v: Vec3A| {
             let v = v - self.origin;
             let z = v[self.kz];
             Vec3A::new(v[self.kx] + self.sx * z, v[self.ky] + self.sy * z, z)
-        });
-        let edge = |a: Vec3A, b: Vec3A| (a.x as f64 * b.y as f64 - a.y as f64 * b.x as f64) as f32;
-        let e0 = edge(q[1], q[2]);
-        let e1 = edge(q[2], q[0]);
-        let e2 = edge(q[0], q[1]);
+        };
+        let q = [shear(p[0]), shear(p[1]), shear(p[2])];
+        // In f32, a shared edge gives exactly opposite values in its two triangles (the same two
+        // products, subtracted the other way round); only a zero is ambiguous, and then the exact
+        // f64 products decide.
+        let edge = |a: Vec3A, b: Vec3A| a.x * b.y - a.y * b.x;
+        let edge_exact = |a: Vec3A, b: Vec3A| (a.x as f64 * b.y as f64 - a.y as f64 * b.x as f64) as f32;
+        let (mut e0, mut e1, mut e2) = (edge(q[1], q[2]), edge(q[2], q[0]), edge(q[0], q[1]));
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            (e0, e1, e2) = (
+                edge_exact(q[1], q[2]),
+                edge_exact(q[2], q[0]),
+                edge_exact(q[0], q[1]),
+            );
+        }
         if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
             return None;
         }

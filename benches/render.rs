@@ -1,0 +1,65 @@
+//! Path tracing throughput on the Cornell box with a cracked ice cube (smooth glass, IOR 1.31):
+//! criterion times a 320x180 frame at 4 spp, then one full 320x180, 64 spp, max depth 16 frame
+//! prints its Msamples/s (the figure compared with Mitsuba 3). Run: `cargo bench --bench render`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use icefall::render::{RenderSettings, Renderer};
+use icefall::scene::{self, MaterialKind, Scene};
+
+fn cornell_ice() -> Scene {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let mut scene = scene::collada_read::read_file(&dir.join("cornell_ice.dae")).expect("fixture loads");
+    for m in scene
+        .materials
+        .iter_mut()
+        .filter(|m| m.name == "ice" || m.id == "ice")
+    {
+        m.kind = MaterialKind::Glass {
+            tint: [1.0; 3],
+            ior: 1.31,
+        };
+    }
+    scene
+}
+
+fn settings(spp: u32) -> RenderSettings {
+    RenderSettings {
+        width: 320,
+        height: 180,
+        spp,
+        max_depth: 16,
+        seed: 0,
+        threads: None,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let renderer = Renderer::new(&cornell_ice()).expect("renderer");
+    let full = settings(64);
+    let start = Instant::now();
+    black_box(renderer.render(&full, &|_| {}));
+    let s = start.elapsed().as_secs_f64();
+    let samples = (full.width * full.height * full.spp) as f64;
+    println!(
+        "cornell_ice 320x180 64 spp depth 16: {s:.2} s, {:.2} Msamples/s",
+        samples / s / 1e6
+    );
+
+    let quick = settings(4);
+    let mut group = c.benchmark_group("render");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(
+        (quick.width * quick.height * quick.spp) as u64,
+    ));
+    group.bench_function("cornell_ice_320x180_4spp", |b| {
+        b.iter(|| black_box(renderer.render(&quick, &|_| {})))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
