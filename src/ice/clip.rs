@@ -195,8 +195,24 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
             if n > 0 {
                 hole_starts.push(data.len() as u32);
             }
-            data.extend(flat[r].iter().map(|p| [p.x, p.y]));
-            index.extend(&loops[r]);
+            // Near-duplicate vertices (a cut passing within rounding of a vertex) are left out of
+            // the triangulation, whose orientation tests they would confuse, and put back below.
+            let (lo, hi) = flat[r].iter().fold((flat[r][0], flat[r][0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let merge = 1e-9 * (hi - lo).length();
+            let start = data.len();
+            let mut last: Option<DVec2> = None;
+            for (p, &i) in flat[r].iter().zip(&loops[r]) {
+                if last.is_some_and(|q| q.distance(*p) <= merge) {
+                    continue;
+                }
+                last = Some(*p);
+                data.push([p.x, p.y]);
+                index.push(i);
+            }
+            if data.len() > start + 1 && DVec2::from(data[data.len() - 1]).distance(flat[r][0]) <= merge {
+                data.pop();
+                index.pop();
+            }
         }
         earcut.earcut(data.iter().copied(), &hole_starts, &mut result);
         let mut cap: Vec<[u32; 3]> = result
@@ -352,5 +368,29 @@ mod tests {
         let m = box_mesh(DVec3::ZERO, DVec3::ONE);
         assert_eq!(clip_closed(&m, DVec3::Z, 2.0, 0).unwrap(), m);
         assert!(clip_closed(&m, DVec3::Z, -1.0, 0).unwrap().triangles.is_empty());
+    }
+
+    #[test]
+    fn repeated_random_cuts_stay_closed_and_conserve_volume() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let r = |rng: &mut rand_chacha::ChaCha8Rng, a: f64, b: f64| {
+            DVec3::new(rng.random_range(a..b), rng.random_range(a..b), rng.random_range(a..b))
+        };
+        for trial in 0..100 {
+            let mut m = box_mesh(DVec3::ZERO, DVec3::ONE);
+            for cut in 0..12 {
+                let n = r(&mut rng, -1.0, 1.0);
+                let d = n.dot(r(&mut rng, 0.3, 0.7));
+                let kept = clip_closed(&m, n, d, 0).unwrap();
+                let other = clip_closed(&m, -n, -d, 0).unwrap();
+                for part in [&kept, &other] {
+                    assert!(part.triangles.is_empty() || part.is_closed(), "trial {trial} cut {cut}");
+                }
+                let (v, a, b) = (volume(&m), volume(&kept), volume(&other));
+                assert!((a + b - v).abs() <= 1e-12, "trial {trial} cut {cut}: {a} + {b} != {v}");
+                m = kept;
+            }
+        }
     }
 }
