@@ -1,8 +1,207 @@
-//! `icefall shape`: not implemented yet.
+//! `icefall shape KIND … -o OUT.dae`: generated ice shapes and scenes.
+//!
+//! - `melting-cube`: one half-melted ice cube resting on z = 0 (optionally in a Cornell box).
+//! - `ice-on-water`: a few melting cubes resting on a thin slab of water in a Cornell box (the
+//!   seed paper's Fig. 3).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use glam::{DMat4, DVec3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::ice::shapes::{MeltingCube, box_mesh};
+use crate::ice::stage::cornell_stage;
+use crate::scene::{
+    Distribution, Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape, TriMesh, collada_write,
+};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    pub kind: Kind,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`icefall shape` is not implemented yet")
+#[derive(Debug, clap::Subcommand)]
+pub enum Kind {
+    /// A half-melted ice cube: rounded edges, a sagging top, a flat spreading base
+    MeltingCube {
+        #[command(flatten)]
+        cube: CubeArgs,
+        /// Put it in a Cornell box (walls, area light, camera)
+        #[arg(long)]
+        stage: bool,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Melting ice cubes on a thin slab of water (glass, IOR 1.33) in a Cornell box
+    IceOnWater {
+        #[command(flatten)]
+        cube: CubeArgs,
+        /// How many cubes (1 to 9)
+        #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+        cubes: i64,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct CubeArgs {
+    /// Edge length before melting, metres
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+    pub size: f64,
+    /// How far melting has gone, 0 (a crisp cube) to 1 (a slumped blob)
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub melt: f64,
+    /// Grid cells along each edge (2..=64); the mesh has 12·resolution² triangles
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
+    pub resolution: i64,
+    /// Seed of the irregularity (and of the placement of several cubes)
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl CubeArgs {
+    fn cube(&self) -> anyhow::Result<MeltingCube> {
+        let resolution = u32::try_from(self.resolution)
+            .with_context(|| format!("--resolution must be between 2 and 64, got {}", self.resolution))?;
+        let cube = MeltingCube { size: self.size, melt: self.melt, resolution, seed: self.seed };
+        cube.mesh()?; // validates
+        Ok(cube)
+    }
+}
+
+/// Ice as the seed renders it: rough glass of IOR 1.31 (a `.materials.toml` may refine it).
+pub fn ice_material() -> Material {
+    Material {
+        id: "ice".into(),
+        name: "ice".into(),
+        kind: MaterialKind::RoughGlass { tint: [1.0; 3], ior: 1.31, alpha: 0.02, distribution: Distribution::Beckmann },
+        ior: Some(1.31),
+    }
+}
+
+/// Water: smooth glass of IOR 1.33.
+pub fn water_material() -> Material {
+    Material {
+        id: "water".into(),
+        name: "water".into(),
+        kind: MaterialKind::Glass { tint: [1.0; 3], ior: 1.33 },
+        ior: Some(1.33),
+    }
+}
+
+fn empty_scene(file: &str) -> Scene {
+    Scene {
+        file: file.into(),
+        up_axis: "Z_UP".into(),
+        meter: 1.0,
+        geometries: Vec::new(),
+        nodes: Vec::new(),
+        materials: Vec::new(),
+        lights: Vec::new(),
+        camera: None,
+    }
+}
+
+/// Adds a root node instancing `mesh` (all its triangles in one group bound to `material`).
+fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize, world: DMat4) {
+    mesh.groups = vec![scene.materials[material].id.clone()];
+    mesh.triangle_group = vec![0; mesh.triangles.len()];
+    scene.geometries.push(Geometry { id: format!("{name}-mesh"), name: name.into(), shape: Shape::Mesh(mesh) });
+    scene.nodes.push(Node {
+        name: name.into(),
+        id: name.into(),
+        parent: None,
+        local: world,
+        world,
+        instance: Some(GeometryInstance { geometry: scene.geometries.len() - 1, materials: vec![Some(material)] }),
+    });
+}
+
+/// A scene with one ice object named `name`, in a Cornell box when `stage`.
+pub fn single_object_scene(name: &str, mesh: TriMesh, stage: bool) -> Scene {
+    let mut scene = empty_scene(name);
+    scene.materials.push(ice_material());
+    if stage {
+        if let Some((lo, hi)) = mesh.bounds(&DMat4::IDENTITY) {
+            cornell_stage(lo, hi, lo.z).add_to(&mut scene);
+        }
+    }
+    add_object(&mut scene, name, mesh, 0, DMat4::IDENTITY);
+    scene
+}
+
+/// Melting cubes of slightly different sizes and melts, turned at random about z, resting on a
+/// water slab (their bases on its top face) without touching each other, in a Cornell box.
+fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
+    let mut rng = ChaCha8Rng::seed_from_u64(base.seed);
+    let water_depth = 0.2 * base.size;
+    let mut cubes: Vec<(TriMesh, DVec3, f64)> = Vec::new(); // mesh, position, footprint radius
+    let spread = base.size * (count as f64).sqrt();
+    for k in 0..count {
+        let cube = MeltingCube {
+            size: base.size * rng.random_range(0.8..1.1),
+            melt: (base.melt * rng.random_range(0.7..1.0)).clamp(0.0, 1.0),
+            seed: base.seed.wrapping_add(k as u64 + 1),
+            ..base
+        };
+        let turn = DMat4::from_rotation_z(rng.random_range(0.0..std::f64::consts::TAU));
+        let mut mesh = cube.mesh()?;
+        mesh.positions.iter_mut().for_each(|p| *p = turn.transform_point3(*p));
+        let (lo, hi) = mesh.bounds(&DMat4::IDENTITY).context("empty cube mesh")?;
+        let footprint = (hi - lo).truncate().length() / 2.0;
+        let place = (0..1000).find_map(|_| {
+            let p = DVec3::new(rng.random_range(-spread..spread), rng.random_range(-spread..spread), water_depth);
+            cubes
+                .iter()
+                .all(|(_, q, r)| (p - *q).truncate().length() > 1.05 * (footprint + r))
+                .then_some(p)
+        });
+        let place = place.context("could not place the cubes apart from each other")?;
+        cubes.push((mesh, place, footprint));
+    }
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for (mesh, at, _) in &cubes {
+        let (a, b) = mesh.bounds(&DMat4::from_translation(*at)).context("empty cube mesh")?;
+        (lo, hi) = (lo.min(a), hi.max(b));
+    }
+
+    let mut scene = empty_scene("ice-on-water");
+    scene.materials.extend([ice_material(), water_material()]);
+    let stage = cornell_stage(DVec3::new(lo.x, lo.y, 0.0), hi, 0.0);
+    let (room_lo, room_hi) = match &stage.geometries[0].shape {
+        Shape::Mesh(floor) => floor.bounds(&DMat4::IDENTITY).context("empty floor")?,
+        Shape::Sphere { .. } => bail!("the stage's floor is not a mesh"),
+    };
+    stage.add_to(&mut scene);
+    // The slab stops a little short of the walls, so that no two surfaces coincide.
+    let inset = DVec3::new(1e-3, 1e-3, 0.0) * (room_hi - room_lo).max_element();
+    let water = box_mesh(room_lo + inset, DVec3::new(room_hi.x, room_hi.y, water_depth) - inset);
+    add_object(&mut scene, "Water", water, 1, DMat4::IDENTITY);
+    for (k, (mesh, at, _)) in cubes.into_iter().enumerate() {
+        add_object(&mut scene, &format!("IceCube.{:03}", k + 1), mesh, 0, DMat4::from_translation(at));
+    }
+    Ok(scene)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (scene, output) = match args.kind {
+        Kind::MeltingCube { cube, stage, output } => {
+            let mesh = cube.cube()?.mesh()?;
+            (single_object_scene("MeltingCube", mesh, stage), output)
+        }
+        Kind::IceOnWater { cube, cubes, output } => {
+            let count = usize::try_from(cubes)
+                .ok()
+                .filter(|n| (1..=9).contains(n))
+                .with_context(|| format!("--cubes must be between 1 and 9, got {cubes}"))?;
+            (ice_on_water(cube.cube()?, count)?, output)
+        }
+    };
+    collada_write::write_file(&scene, &output).with_context(|| format!("writing {}", output.display()))?;
+    println!("wrote {}", output.display());
+    Ok(())
 }
