@@ -1,1 +1,0 @@
-//! TODO(issue 6): frame loop, resume, GIF assembly.

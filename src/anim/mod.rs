@@ -1,0 +1,9 @@
+//! From simulation and renderer to an animation: the frame loop, resuming an interrupted run,
+//! GIF assembly, and the scenes shipped inside the binary.
+
+mod error;
+pub mod frames;
+pub mod gif;
+pub mod resume;
+
+pub use error::AnimError;

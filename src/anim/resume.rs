@@ -1,0 +1,264 @@
+//! Resuming an interrupted animation: every frame PNG carries a fingerprint (SHA-256) of all that
+//! decides its pixels, so a rerun keeps the frames whose fingerprint matches and renders only the
+//! missing or stale ones. Frames are written atomically, so a frame that exists is whole.
+//!
+//! The fingerprint lives in the frame itself (PNG `tEXt` chunks), not in a shared index file:
+//! machines of a job array that render slices into one shared folder never write the same file.
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+use sha2::{Digest, Sha256};
+
+use super::AnimError;
+use super::frames::{frame_path, read_png_tags};
+
+/// PNG text keyword of the fingerprint of the whole job (the same for every frame of one run).
+pub const JOB_TAG: &str = "icefall-job";
+/// PNG text keyword of the fingerprint of one frame (the job's plus the frame index).
+pub const FRAME_TAG: &str = "icefall-frame";
+
+/// Builds a [`JobFingerprint`] from named parts (scene, simulation, render settings, …).
+pub struct FingerprintBuilder(Sha256);
+
+/// The fingerprint of everything that decides an animation's frames except the frame index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JobFingerprint {
+    digest: [u8; 32],
+}
+
+impl Default for FingerprintBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FingerprintBuilder {
+    /// Starts with the icefall version: a new renderer may change pixels.
+    pub fn new() -> Self {
+        FingerprintBuilder(Sha256::new()).part("icefall", env!("CARGO_PKG_VERSION").as_bytes())
+    }
+
+    /// Adds a named part. Name and bytes are length-prefixed, so parts cannot run into each other.
+    pub fn part(mut self, name: &str, bytes: &[u8]) -> Self {
+        for field in [name.as_bytes(), bytes] {
+            self.0.update((field.len() as u64).to_le_bytes());
+            self.0.update(field);
+        }
+        self
+    }
+
+    /// Adds a part from a value's `Debug` form (streamed: a large scene is never one big string).
+    /// `Debug` of `f64` prints the shortest text that reads back to the same bits, so equal values
+    /// give equal fingerprints and any change of a number changes it.
+    pub fn part_debug(mut self, name: &str, value: &impl fmt::Debug) -> Self {
+        struct Hash<'a>(&'a mut Sha256, u64);
+        impl fmt::Write for Hash<'_> {
+            fn write_str(&mut self, s: &str) -> fmt::Result {
+                self.0.update(s.as_bytes());
+                self.1 += s.len() as u64;
+                Ok(())
+            }
+        }
+        self.0.update((name.len() as u64).to_le_bytes());
+        self.0.update(name.as_bytes());
+        let mut h = Hash(&mut self.0, 0);
+        fmt::write(&mut h, format_args!("{value:?}")).expect("hashing never fails");
+        let len = h.1;
+        // The length goes after the text here (it is known only then); still unambiguous.
+        self.0.update(len.to_le_bytes());
+        self
+    }
+
+    pub fn finish(self) -> JobFingerprint {
+        JobFingerprint {
+            digest: self.0.finalize().into(),
+        }
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl JobFingerprint {
+    pub fn job_hex(&self) -> String {
+        hex(&self.digest)
+    }
+
+    /// The fingerprint of frame `index`.
+    pub fn frame_hex(&self, index: u64) -> String {
+        let mut h = Sha256::new();
+        h.update(self.digest);
+        h.update(index.to_le_bytes());
+        hex(&h.finalize())
+    }
+
+    /// The PNG text chunks to store with frame `index`.
+    pub fn tags(&self, index: u64) -> Vec<(&'static str, String)> {
+        vec![
+            ("Software", format!("icefall {}", env!("CARGO_PKG_VERSION"))),
+            (JOB_TAG, self.job_hex()),
+            (FRAME_TAG, self.frame_hex(index)),
+        ]
+    }
+}
+
+/// What a rerun finds where a frame should be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameStatus {
+    Missing,
+    /// A frame rendered with other settings (or by another tool): it is rendered again.
+    Stale,
+    /// Rendered by this very job: kept.
+    Current,
+}
+
+pub fn frame_status(
+    dir: &Path,
+    index: u64,
+    job: &JobFingerprint,
+) -> Result<FrameStatus, AnimError> {
+    let path = frame_path(dir, index);
+    let tags = match read_png_tags(&path) {
+        Ok(Some(tags)) => tags,
+        Ok(None) => return Ok(FrameStatus::Missing),
+        // A file that is not a readable PNG is not ours to keep: render it again.
+        Err(AnimError::Png { .. }) => return Ok(FrameStatus::Stale),
+        Err(e) => return Err(e),
+    };
+    let want = job.frame_hex(index);
+    Ok(if tags.iter().any(|(k, v)| k == FRAME_TAG && *v == want) {
+        FrameStatus::Current
+    } else {
+        FrameStatus::Stale
+    })
+}
+
+/// Frames `first..=last` (1-based, both included) of an animation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameRange {
+    pub first: u64,
+    pub last: u64,
+}
+
+impl FrameRange {
+    pub fn all(frames: u64) -> FrameRange {
+        FrameRange {
+            first: 1,
+            last: frames,
+        }
+    }
+
+    pub fn len(&self) -> u64 {
+        self.last + 1 - self.first
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.last < self.first
+    }
+
+    pub fn contains(&self, index: u64) -> bool {
+        (self.first..=self.last).contains(&index)
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = u64> {
+        self.first..=self.last
+    }
+
+    /// Checks that the range lies inside an animation of `frames` frames.
+    pub fn within(self, frames: u64) -> Result<FrameRange, AnimError> {
+        if self.last > frames {
+            return Err(AnimError::Frames(format!(
+                "--frame-range {self}: the animation has only {frames} frames"
+            )));
+        }
+        Ok(self)
+    }
+}
+
+impl fmt::Display for FrameRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}..{}", self.first, self.last)
+    }
+}
+
+/// Parses `A..B` (both included, 1-based, as in Blender), `A..=B`, or a single frame `N`.
+impl FromStr for FrameRange {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let number = |t: &str| {
+            t.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("`{s}` is not a frame range like 1..30 (frames count from 1)"))
+        };
+        let (first, last) = match s.split_once("..") {
+            Some((a, b)) => (number(a)?, number(b.strip_prefix('=').unwrap_or(b))?),
+            None => (number(s)?, number(s)?),
+        };
+        if first == 0 || last < first {
+            return Err(format!(
+                "`{s}`: a frame range A..B needs 1 <= A <= B (both frames are included)"
+            ));
+        }
+        Ok(FrameRange { first, last })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::anim::frames::write_png_tagged;
+
+    fn job(spp: u32) -> JobFingerprint {
+        FingerprintBuilder::new()
+            .part("scene", b"cube")
+            .part_debug("spp", &spp)
+            .finish()
+    }
+
+    #[test]
+    fn fingerprints_change_with_every_part_and_frame() {
+        assert_eq!(job(16), job(16));
+        assert_ne!(job(16), job(17));
+        assert_ne!(job(16).frame_hex(1), job(16).frame_hex(2));
+        assert_eq!(job(16).frame_hex(1).len(), 64);
+        // Parts cannot be shifted into each other.
+        let a = FingerprintBuilder::new().part("a", b"bc").finish();
+        let b = FingerprintBuilder::new().part("ab", b"c").finish();
+        assert_ne!(a, b);
+        let x = FingerprintBuilder::new().part_debug("v", &0.1f64).finish();
+        let y = FingerprintBuilder::new().part_debug("v", &0.1f64.next_up()).finish();
+        assert_ne!(x, y);
+    }
+
+    #[test]
+    fn a_frame_is_kept_only_with_its_own_fingerprint() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = image::RgbImage::new(2, 2);
+        assert_eq!(frame_status(dir.path(), 3, &job(16)).unwrap(), FrameStatus::Missing);
+        write_png_tagged(&frame_path(dir.path(), 3), &img, &job(16).tags(3)).unwrap();
+        assert_eq!(frame_status(dir.path(), 3, &job(16)).unwrap(), FrameStatus::Current);
+        assert_eq!(frame_status(dir.path(), 3, &job(32)).unwrap(), FrameStatus::Stale);
+        // The same job's fingerprint for another frame index does not match.
+        std::fs::rename(frame_path(dir.path(), 3), frame_path(dir.path(), 4)).unwrap();
+        assert_eq!(frame_status(dir.path(), 4, &job(16)).unwrap(), FrameStatus::Stale);
+        std::fs::write(frame_path(dir.path(), 5), b"not a png").unwrap();
+        assert_eq!(frame_status(dir.path(), 5, &job(16)).unwrap(), FrameStatus::Stale);
+    }
+
+    #[test]
+    fn frame_ranges_parse_inclusive_and_refuse_nonsense() {
+        let r: FrameRange = "11..20".parse().unwrap();
+        assert_eq!((r.first, r.last, r.len()), (11, 20, 10));
+        assert_eq!("3..=4".parse::<FrameRange>().unwrap(), FrameRange { first: 3, last: 4 });
+        assert_eq!("7".parse::<FrameRange>().unwrap(), FrameRange { first: 7, last: 7 });
+        for bad in ["0..3", "5..4", "a..b", "", "1..", "-1..2"] {
+            assert!(bad.parse::<FrameRange>().is_err(), "{bad}");
+        }
+        assert!(r.within(20).is_ok());
+        assert!(r.within(19).unwrap_err().to_string().contains("only 19 frames"));
+    }
+}
