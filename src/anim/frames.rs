@@ -19,9 +19,7 @@ pub fn frame_path(dir: &Path, index: u64) -> PathBuf {
 /// Splits `frame_0012.png` into ("frame_", 12, 4 digits); `None` for a name that is not a
 /// numbered PNG.
 fn split_numbered(name: &str) -> Option<(&str, u64, usize)> {
-    let stem = name
-        .strip_suffix(".png")
-        .or_else(|| name.strip_suffix(".PNG"))?;
+    let stem = name.strip_suffix(".png").or_else(|| name.strip_suffix(".PNG"))?;
     let digits = stem.len() - stem.trim_end_matches(|c: char| c.is_ascii_digit()).len();
     if digits == 0 || stem.starts_with('.') {
         return None;
@@ -73,11 +71,7 @@ pub fn numbered_frames(dir: &Path) -> Result<Vec<PathBuf>, AnimError> {
 }
 
 /// Writes an 8-bit RGB PNG with text chunks `tags` (keyword, text), atomically.
-pub fn write_png_tagged(
-    path: &Path,
-    img: &RgbImage,
-    tags: &[(&str, String)],
-) -> Result<(), AnimError> {
+pub fn write_png_tagged(path: &Path, img: &RgbImage, tags: &[(&str, String)]) -> Result<(), AnimError> {
     let encode = |w: &mut std::io::BufWriter<std::fs::File>| -> Result<(), png::EncodingError> {
         let mut enc = png::Encoder::new(w, img.width(), img.height());
         enc.set_color(png::ColorType::Rgb);
@@ -146,7 +140,12 @@ mod tests {
             .collect();
         assert_eq!(
             names,
-            ["frame_9998.png", "frame_9999.png", "frame_10000.png", "frame_10001.png"]
+            [
+                "frame_9998.png",
+                "frame_9999.png",
+                "frame_10000.png",
+                "frame_10001.png"
+            ]
         );
 
         std::fs::remove_file(frame_path(dir.path(), 9999)).unwrap();

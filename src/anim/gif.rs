@@ -207,14 +207,15 @@ pub fn read_rgb(path: &Path) -> Result<RgbImage, AnimError> {
 }
 
 /// Assembles the image files `frames` (in order) into the GIF `out`, written atomically.
-pub fn write_gif(
-    frames: &[impl AsRef<Path>],
-    out: &Path,
-    options: &GifOptions,
-) -> Result<(), AnimError> {
+pub fn write_gif(frames: &[impl AsRef<Path>], out: &Path, options: &GifOptions) -> Result<(), AnimError> {
     // The GIF is built in memory (it is small next to the frames), then written in one go.
     let mut bytes = Vec::new();
-    encode_gif(&mut bytes, frames.len(), |i| read_rgb(frames[i].as_ref()), options)?;
+    encode_gif(
+        &mut bytes,
+        frames.len(),
+        |i| read_rgb(frames[i].as_ref()),
+        options,
+    )?;
     crate::output::write_atomic(out, &bytes).map_err(AnimError::io(out))
 }
 
@@ -295,7 +296,9 @@ mod tests {
     fn dithering_keeps_the_local_average_colour() {
         // A slow ramp in a region the palette covers coarsely: plain mapping makes bands whose
         // error does not average out over a block, error diffusion does.
-        let img = RgbImage::from_fn(128, 64, |x, y| image::Rgb([(96 + x / 2) as u8, (96 + y / 2) as u8, 96]));
+        let img = RgbImage::from_fn(128, 64, |x, y| {
+            image::Rgb([(96 + x / 2) as u8, (96 + y / 2) as u8, 96])
+        });
         let mut s = Vec::new();
         sample_pixels(&gradient(64, 64), 64 * 64, &mut s);
         let palette = Palette::learn(&s);
@@ -311,7 +314,10 @@ mod tests {
             .map(|k| RgbImage::from_fn(20, 10, |x, _| image::Rgb([(x * 10 + k * 20) as u8, 50, 0])))
             .collect();
         let mut bytes = Vec::new();
-        let opts = GifOptions { fps: 20.0, dither: false };
+        let opts = GifOptions {
+            fps: 20.0,
+            dither: false,
+        };
         encode_gif(&mut bytes, 4, |i| Ok(frames[i].clone()), &opts).unwrap();
 
         let mut dec_opts = gif::DecodeOptions::new();
@@ -333,9 +339,17 @@ mod tests {
     fn frames_of_different_sizes_are_refused() {
         let a = RgbImage::new(4, 4);
         let b = RgbImage::new(5, 4);
-        let opts = GifOptions { fps: 10.0, dither: false };
-        let err = encode_gif(Vec::new(), 2, |i| Ok(if i == 0 { a.clone() } else { b.clone() }), &opts)
-            .unwrap_err();
+        let opts = GifOptions {
+            fps: 10.0,
+            dither: false,
+        };
+        let err = encode_gif(
+            Vec::new(),
+            2,
+            |i| Ok(if i == 0 { a.clone() } else { b.clone() }),
+            &opts,
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("frame 2 is 5x4"), "{err}");
     }
 }

@@ -115,11 +115,7 @@ pub enum FrameStatus {
     Current,
 }
 
-pub fn frame_status(
-    dir: &Path,
-    index: u64,
-    job: &JobFingerprint,
-) -> Result<FrameStatus, AnimError> {
+pub fn frame_status(dir: &Path, index: u64, job: &JobFingerprint) -> Result<FrameStatus, AnimError> {
     let path = frame_path(dir, index);
     let tags = match read_png_tags(&path) {
         Ok(Some(tags)) => tags,
@@ -134,6 +130,26 @@ pub fn frame_status(
     } else {
         FrameStatus::Stale
     })
+}
+
+/// The frames (from `paths`) whose job fingerprint differs from the first frame's: frames that
+/// were rendered with other settings and would mix into one GIF. Frames without a fingerprint
+/// (rendered by another tool) are not judged.
+pub fn frames_from_other_jobs(paths: &[impl AsRef<Path>]) -> Result<Vec<usize>, AnimError> {
+    let mut first: Option<String> = None;
+    let mut odd = Vec::new();
+    for (i, p) in paths.iter().enumerate() {
+        let tags = read_png_tags(p.as_ref())?.unwrap_or_default();
+        let Some((_, job)) = tags.into_iter().find(|(k, _)| k == JOB_TAG) else {
+            continue;
+        };
+        match &first {
+            None => first = Some(job),
+            Some(f) if *f != job => odd.push(i),
+            Some(_) => {}
+        }
+    }
+    Ok(odd)
 }
 
 /// Frames `first..=last` (1-based, both included) of an animation.
@@ -230,7 +246,9 @@ mod tests {
         let b = FingerprintBuilder::new().part("ab", b"c").finish();
         assert_ne!(a, b);
         let x = FingerprintBuilder::new().part_debug("v", &0.1f64).finish();
-        let y = FingerprintBuilder::new().part_debug("v", &0.1f64.next_up()).finish();
+        let y = FingerprintBuilder::new()
+            .part_debug("v", &0.1f64.next_up())
+            .finish();
         assert_ne!(x, y);
     }
 
@@ -238,9 +256,15 @@ mod tests {
     fn a_frame_is_kept_only_with_its_own_fingerprint() {
         let dir = tempfile::tempdir().unwrap();
         let img = image::RgbImage::new(2, 2);
-        assert_eq!(frame_status(dir.path(), 3, &job(16)).unwrap(), FrameStatus::Missing);
+        assert_eq!(
+            frame_status(dir.path(), 3, &job(16)).unwrap(),
+            FrameStatus::Missing
+        );
         write_png_tagged(&frame_path(dir.path(), 3), &img, &job(16).tags(3)).unwrap();
-        assert_eq!(frame_status(dir.path(), 3, &job(16)).unwrap(), FrameStatus::Current);
+        assert_eq!(
+            frame_status(dir.path(), 3, &job(16)).unwrap(),
+            FrameStatus::Current
+        );
         assert_eq!(frame_status(dir.path(), 3, &job(32)).unwrap(), FrameStatus::Stale);
         // The same job's fingerprint for another frame index does not match.
         std::fs::rename(frame_path(dir.path(), 3), frame_path(dir.path(), 4)).unwrap();
@@ -250,11 +274,29 @@ mod tests {
     }
 
     #[test]
+    fn frames_of_another_job_are_found() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = image::RgbImage::new(2, 2);
+        let paths: Vec<_> = (1..=4).map(|i| frame_path(dir.path(), i)).collect();
+        for (i, p) in paths.iter().enumerate() {
+            let j = if i == 2 { job(32) } else { job(16) };
+            write_png_tagged(p, &img, &j.tags(i as u64 + 1)).unwrap();
+        }
+        assert_eq!(frames_from_other_jobs(&paths).unwrap(), vec![2]);
+    }
+
+    #[test]
     fn frame_ranges_parse_inclusive_and_refuse_nonsense() {
         let r: FrameRange = "11..20".parse().unwrap();
         assert_eq!((r.first, r.last, r.len()), (11, 20, 10));
-        assert_eq!("3..=4".parse::<FrameRange>().unwrap(), FrameRange { first: 3, last: 4 });
-        assert_eq!("7".parse::<FrameRange>().unwrap(), FrameRange { first: 7, last: 7 });
+        assert_eq!(
+            "3..=4".parse::<FrameRange>().unwrap(),
+            FrameRange { first: 3, last: 4 }
+        );
+        assert_eq!(
+            "7".parse::<FrameRange>().unwrap(),
+            FrameRange { first: 7, last: 7 }
+        );
         for bad in ["0..3", "5..4", "a..b", "", "1..", "-1..2"] {
             assert!(bad.parse::<FrameRange>().is_err(), "{bad}");
         }
