@@ -1,6 +1,7 @@
 //! From simulation and renderer to an animation: the frame loop, resuming an interrupted run,
 //! GIF assembly, and the scenes shipped inside the binary.
 
+pub mod defaults;
 mod error;
 pub mod frames;
 pub mod gif;
