@@ -6,5 +6,6 @@ mod error;
 pub mod frames;
 pub mod gif;
 pub mod resume;
+pub mod shipped;
 
 pub use error::AnimError;

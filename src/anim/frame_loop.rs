@@ -1,0 +1,262 @@
+//! The main job: simulate the whole fall, complete the scene for rendering (camera, lights,
+//! floor), path trace every frame that is not already on disk, then join the frames into a GIF.
+//!
+//! Frame `k` (`frames/frame_000k.png`, k = 1..=N) shows the simulation after `k` frames, the
+//! same numbering as the trajectory's `frame` column; the loaded pose (frame 0) is not rendered.
+//! The simulation always runs over all N frames (it is cheap and decides the default camera), so
+//! the machines of a job array that render different `--frame-range`s agree on every pixel.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use glam::DMat4;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+
+use super::defaults::{complete_for_render, motion_bounds};
+use super::frames::{frame_path, write_png_tagged};
+use super::gif::{GifOptions, frame_delays_cs, write_gif};
+use super::resume::{FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, frame_status};
+use crate::render::{RenderSettings, Renderer};
+use crate::scene::Scene;
+use crate::sim::SimParams;
+use crate::sim::run::{Outputs, simulate};
+use crate::sim::trajectory::Summary;
+
+/// Everything about an animation job besides the scene and the physics.
+#[derive(Debug, Clone)]
+pub struct AnimJob {
+    /// Frames go to `frames_dir/frame_0001.png` …
+    pub frames_dir: PathBuf,
+    /// The GIF, written once every frame of the animation is on disk.
+    pub gif: PathBuf,
+    /// Number of frames (N).
+    pub frames: u64,
+    /// Which frames this run renders (default: all).
+    pub range: Option<FrameRange>,
+    pub render: RenderSettings,
+    pub dither: bool,
+    /// Log lines instead of progress bars.
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct AnimReport {
+    pub summary: Summary,
+    /// Frames rendered by this run.
+    pub rendered: Vec<u64>,
+    /// Frames of the range kept from an earlier run with the same settings.
+    pub kept: u64,
+    /// The GIF, when every frame was there to write it.
+    pub gif: Option<PathBuf>,
+}
+
+/// The fingerprint of everything that decides the frames' pixels: the completed scene (its
+/// geometry, materials, lights and camera, but not the path it was read from), the physics and
+/// the render settings (not the thread count: the renderer's output does not depend on it).
+pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSettings) -> JobFingerprint {
+    let mut anonymous = scene.clone();
+    anonymous.file.clear();
+    FingerprintBuilder::new()
+        .part_debug("scene", &anonymous)
+        .part_debug("physics", params)
+        .part(
+            "render",
+            format!(
+                "{}x{} spp {} max_depth {} seed {}",
+                render.width, render.height, render.spp, render.max_depth, render.seed
+            )
+            .as_bytes(),
+        )
+        .finish()
+}
+
+/// Runs the job on `scene` (already loaded, with its material overrides).
+pub fn run(
+    mut scene: Scene,
+    params: &SimParams,
+    outputs: &Outputs,
+    job: &AnimJob,
+) -> anyhow::Result<AnimReport> {
+    // Refuse a frame rate GIF cannot play before hours of rendering, not after.
+    frame_delays_cs(1, params.fps)?;
+    let range = job.range.unwrap_or(FrameRange::all(job.frames)).within(job.frames)?;
+    if job.frames == 0 {
+        anyhow::bail!("--frames 0: there is nothing to render");
+    }
+
+    // 1. The whole simulation; keep each frame's node deltas.
+    let mut deltas: Vec<Vec<(usize, DMat4)>> = Vec::with_capacity(job.frames as usize);
+    let mut pieces = Vec::new();
+    let mut floor_z = 0.0;
+    let summary = simulate(&scene, params, job.frames, outputs, |frame, world| {
+        if frame == 0 {
+            pieces = world.piece_nodes().to_vec();
+            floor_z = world.floor_z();
+        } else {
+            deltas.push(world.deltas());
+        }
+        Ok(())
+    })
+    .with_context(|| format!("simulating {}", scene.file))?;
+    let poses: Vec<Vec<DMat4>> = deltas
+        .iter()
+        .map(|d| scene.posed_world_transforms(d))
+        .collect();
+
+    // 2. What a bare scene lacks, from the motion of all frames (not only this range's).
+    let motion = motion_bounds(&scene, poses.iter().map(Vec::as_slice))
+        .with_context(|| format!("{}: the scene has no geometry to render", scene.file))?;
+    let aspect = job.render.width as f64 / job.render.height as f64;
+    let added = complete_for_render(&mut scene, &pieces, motion, floor_z, aspect);
+    if added.camera {
+        eprintln!("{}: no camera; using one that frames the whole motion", scene.file);
+    }
+    if added.lights {
+        eprintln!("{}: no lights; using a studio key and fill light", scene.file);
+    }
+    if added.floor {
+        eprintln!("{}: nothing but pieces; adding a grey floor at z = {floor_z}", scene.file);
+    }
+    // The added nodes (the floor) come last and never move: pad every pose with their transform.
+    let poses: Vec<Vec<DMat4>> = poses
+        .into_iter()
+        .map(|mut p| {
+            p.extend(scene.nodes[p.len()..].iter().map(|n| n.world));
+            p
+        })
+        .collect();
+
+    // 3. Which frames are missing or stale.
+    let fingerprint = job_fingerprint(&scene, params, &job.render);
+    let mut todo = Vec::new();
+    for k in range.iter() {
+        match frame_status(&job.frames_dir, k, &fingerprint)? {
+            FrameStatus::Current => {}
+            FrameStatus::Missing | FrameStatus::Stale => todo.push(k),
+        }
+    }
+    let kept = range.len() - todo.len() as u64;
+    if kept > 0 {
+        eprintln!(
+            "{}: keeping {kept} frame(s) rendered earlier with the same settings; {} to render",
+            job.frames_dir.display(),
+            todo.len()
+        );
+    }
+
+    // 4. Render. Meshes are built into the acceleration structure once; each frame only moves
+    //    the instances.
+    if !todo.is_empty() {
+        let mut renderer = Renderer::new(&scene).context("preparing the renderer")?;
+        let progress = Progress::new(job, todo.len() as u64);
+        let started = Instant::now();
+        for (done, &k) in todo.iter().enumerate() {
+            renderer.set_node_transforms(&poses[(k - 1) as usize]);
+            progress.start_frame(k);
+            let film = renderer.render(&job.render, &|samples| progress.samples(samples));
+            let path = frame_path(&job.frames_dir, k);
+            write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
+            progress.finish_frame(k, done as u64 + 1, started);
+        }
+        progress.finish();
+    }
+
+    // 5. The GIF, when the whole animation is on disk (a job array's last slice completes it).
+    let mut missing = Vec::new();
+    for k in 1..=job.frames {
+        if !range.contains(k) && frame_status(&job.frames_dir, k, &fingerprint)? != FrameStatus::Current {
+            missing.push(k);
+        }
+    }
+    let gif = if missing.is_empty() {
+        let paths: Vec<_> = (1..=job.frames).map(|k| frame_path(&job.frames_dir, k)).collect();
+        let options = GifOptions {
+            fps: params.fps,
+            dither: job.dither,
+        };
+        write_gif(&paths, &job.gif, &options).with_context(|| format!("writing {}", job.gif.display()))?;
+        Some(job.gif.clone())
+    } else {
+        eprintln!(
+            "{} of {} frames are not rendered yet (first: {}); the GIF is written once all are \
+             (or join them with `icefall gif {}`)",
+            missing.len(),
+            job.frames,
+            frame_path(&job.frames_dir, missing[0]).display(),
+            job.frames_dir.display()
+        );
+        None
+    };
+    Ok(AnimReport {
+        summary,
+        rendered: todo,
+        kept,
+        gif,
+    })
+}
+
+/// Progress: bars (frames with elapsed time and ETA, samples of the current frame) on a terminal,
+/// or one log line per frame with `-q`.
+struct Progress {
+    quiet: bool,
+    total: u64,
+    frames: ProgressBar,
+    samples: ProgressBar,
+    _bars: MultiProgress,
+}
+
+impl Progress {
+    fn new(job: &AnimJob, total: u64) -> Progress {
+        let bars = MultiProgress::new();
+        let hidden = job.quiet;
+        let bar = |len: u64, template: &str| {
+            let b = if hidden {
+                ProgressBar::hidden()
+            } else {
+                bars.add(ProgressBar::new(len))
+            };
+            b.set_style(
+                ProgressStyle::with_template(template)
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            b
+        };
+        let per_frame = job.render.width as u64 * job.render.height as u64 * job.render.spp as u64;
+        Progress {
+            quiet: job.quiet,
+            total,
+            frames: bar(total, "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}"),
+            samples: bar(per_frame, "samples [{bar:30}] {human_pos}/{human_len}  {per_sec}"),
+            _bars: bars,
+        }
+    }
+
+    fn start_frame(&self, k: u64) {
+        self.frames.set_message(format!("frame {k}"));
+        self.samples.reset();
+    }
+
+    fn samples(&self, done: u64) {
+        self.samples.set_position(done);
+    }
+
+    fn finish_frame(&self, k: u64, done: u64, started: Instant) {
+        self.frames.set_position(done);
+        if self.quiet {
+            let elapsed = started.elapsed().as_secs_f64();
+            let eta = elapsed / done as f64 * (self.total - done) as f64;
+            eprintln!(
+                "frame {k} rendered ({done}/{}), {elapsed:.1} s elapsed, ETA {eta:.1} s",
+                self.total
+            );
+        }
+    }
+
+    fn finish(&self) {
+        self.samples.finish_and_clear();
+        self.frames.finish();
+    }
+}

@@ -1,0 +1,148 @@
+//! The scenes of `fractures/`, embedded in the binary: `icefall sim cube_cracked.dae` works from
+//! any folder and after `cargo install`, because a scene file that does not exist is looked up
+//! here by name (and `icefall scenes` lists them).
+//!
+//! To ship a new scene, put `fractures/NAME.dae` (and `fractures/NAME.materials.toml` when COLLADA
+//! cannot say its materials) in the repository and add one `shipped!` line to [`SHIPPED`]; a
+//! test fails while a `.dae` in `fractures/` is not in the list.
+
+use std::path::{Path, PathBuf};
+
+/// A scene embedded in the binary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShippedScene {
+    /// The file stem: `cube_cracked` for `fractures/cube_cracked.dae`.
+    pub name: &'static str,
+    /// One line for `icefall scenes`.
+    pub about: &'static str,
+    /// The COLLADA text.
+    pub dae: &'static str,
+    /// The material overrides beside it (`NAME.materials.toml`), if it has them.
+    pub materials: Option<&'static str>,
+}
+
+/// `shipped!("name", "about")` embeds `fractures/name.dae`; `shipped!("name", "about", materials)`
+/// also embeds `fractures/name.materials.toml`.
+macro_rules! shipped {
+    ($name:literal, $about:literal) => {
+        ShippedScene {
+            name: $name,
+            about: $about,
+            dae: include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/fractures/", $name, ".dae")),
+            materials: None,
+        }
+    };
+    ($name:literal, $about:literal, materials) => {
+        ShippedScene {
+            materials: Some(include_str!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/fractures/",
+                $name,
+                ".materials.toml"
+            ))),
+            ..shipped!($name, $about)
+        }
+    };
+}
+
+/// Every shipped scene, in the order `icefall scenes` lists them.
+pub const SHIPPED: &[ShippedScene] = &[];
+
+/// The shipped scene a command-line name refers to: `cube_cracked`, `cube_cracked.dae` or
+/// `fractures/cube_cracked.dae` all name `cube_cracked`.
+pub fn find(arg: &Path) -> Option<&'static ShippedScene> {
+    let stem = arg.file_stem()?.to_str()?;
+    let is_dae_or_bare = arg.extension().is_none_or(|e| e.eq_ignore_ascii_case("dae"));
+    SHIPPED
+        .iter()
+        .find(|s| is_dae_or_bare && s.name == stem)
+}
+
+/// Where a scene comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SceneSource {
+    File(PathBuf),
+    Shipped(&'static ShippedScene),
+}
+
+impl SceneSource {
+    /// The scene's name, for default output folders: the file stem.
+    pub fn name(&self) -> String {
+        match self {
+            SceneSource::File(p) => p
+                .file_stem()
+                .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()),
+            SceneSource::Shipped(s) => s.name.to_string(),
+        }
+    }
+}
+
+/// An existing file is used as it is; a name that is no file but names a shipped scene uses that
+/// scene; anything else is an error that says what is available.
+pub fn resolve(arg: &Path) -> Result<SceneSource, String> {
+    if arg.exists() {
+        return Ok(SceneSource::File(arg.to_path_buf()));
+    }
+    match find(arg) {
+        Some(s) => Ok(SceneSource::Shipped(s)),
+        None => {
+            let names: Vec<_> = SHIPPED.iter().map(|s| s.name).collect();
+            Err(format!(
+                "{}: no such file, and no shipped scene of that name (shipped: {})",
+                arg.display(),
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            ))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fractures_dir() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures")
+    }
+
+    #[test]
+    fn every_scene_in_fractures_is_shipped_with_its_materials() {
+        let dir = fractures_dir();
+        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+            .map(|rd| {
+                rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                    .filter_map(|n| n.strip_suffix(".dae").map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default();
+        on_disk.sort();
+        let mut shipped: Vec<String> = SHIPPED.iter().map(|s| s.name.to_string()).collect();
+        shipped.sort();
+        assert_eq!(shipped, on_disk, "fractures/*.dae and SHIPPED differ");
+        for s in SHIPPED {
+            assert_eq!(s.dae, std::fs::read_to_string(dir.join(format!("{}.dae", s.name))).unwrap());
+            let toml = dir.join(format!("{}.materials.toml", s.name));
+            assert_eq!(s.materials.map(str::to_string), std::fs::read_to_string(toml).ok());
+        }
+    }
+
+    #[test]
+    fn an_existing_file_wins_and_an_unknown_name_is_explained() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("mine.dae");
+        std::fs::write(&file, "x").unwrap();
+        assert_eq!(resolve(&file).unwrap(), SceneSource::File(file.clone()));
+        assert_eq!(resolve(&file).unwrap().name(), "mine");
+        let err = resolve(&dir.path().join("nothing_like_it.dae")).unwrap_err();
+        assert!(err.contains("nothing_like_it.dae: no such file"), "{err}");
+        for s in SHIPPED {
+            for arg in [s.name.to_string(), format!("{}.dae", s.name), format!("x/{}.dae", s.name)] {
+                assert_eq!(find(Path::new(&arg)), Some(s), "{arg}");
+            }
+            assert_eq!(find(Path::new(&format!("{}.png", s.name))), None);
+        }
+    }
+}
