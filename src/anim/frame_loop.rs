@@ -81,7 +81,10 @@ pub fn run(
 ) -> anyhow::Result<AnimReport> {
     // Refuse a frame rate GIF cannot play before hours of rendering, not after.
     frame_delays_cs(1, params.fps)?;
-    let range = job.range.unwrap_or(FrameRange::all(job.frames)).within(job.frames)?;
+    let range = job
+        .range
+        .unwrap_or(FrameRange::all(job.frames))
+        .within(job.frames)?;
     if job.frames == 0 {
         anyhow::bail!("--frames 0: there is nothing to render");
     }
@@ -100,10 +103,7 @@ pub fn run(
         Ok(())
     })
     .with_context(|| format!("simulating {}", scene.file))?;
-    let poses: Vec<Vec<DMat4>> = deltas
-        .iter()
-        .map(|d| scene.posed_world_transforms(d))
-        .collect();
+    let poses: Vec<Vec<DMat4>> = deltas.iter().map(|d| scene.posed_world_transforms(d)).collect();
 
     // 2. What a bare scene lacks, from the motion of all frames (not only this range's).
     let motion = motion_bounds(&scene, poses.iter().map(Vec::as_slice))
@@ -111,13 +111,19 @@ pub fn run(
     let aspect = job.render.width as f64 / job.render.height as f64;
     let added = complete_for_render(&mut scene, &pieces, motion, floor_z, aspect);
     if added.camera {
-        eprintln!("{}: no camera; using one that frames the whole motion", scene.file);
+        eprintln!(
+            "{}: no camera; using one that frames the whole motion",
+            scene.file
+        );
     }
     if added.lights {
         eprintln!("{}: no lights; using a studio key and fill light", scene.file);
     }
     if added.floor {
-        eprintln!("{}: nothing but pieces; adding a grey floor at z = {floor_z}", scene.file);
+        eprintln!(
+            "{}: nothing but pieces; adding a grey floor at z = {floor_z}",
+            scene.file
+        );
     }
     // The added nodes (the floor) come last and never move: pad every pose with their transform.
     let poses: Vec<Vec<DMat4>> = poses
@@ -228,7 +234,10 @@ impl Progress {
         Progress {
             quiet: job.quiet,
             total,
-            frames: bar(total, "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}"),
+            frames: bar(
+                total,
+                "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}",
+            ),
             samples: bar(per_frame, "samples [{bar:30}] {human_pos}/{human_len}  {per_sec}"),
             _bars: bars,
         }

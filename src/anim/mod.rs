@@ -3,6 +3,7 @@
 
 pub mod defaults;
 mod error;
+pub mod frame_loop;
 pub mod frames;
 pub mod gif;
 pub mod resume;

@@ -8,6 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::scene::{self, Scene, SceneError, collada_read, overrides};
+
 /// A scene embedded in the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShippedScene {
@@ -53,9 +55,7 @@ pub const SHIPPED: &[ShippedScene] = &[];
 pub fn find(arg: &Path) -> Option<&'static ShippedScene> {
     let stem = arg.file_stem()?.to_str()?;
     let is_dae_or_bare = arg.extension().is_none_or(|e| e.eq_ignore_ascii_case("dae"));
-    SHIPPED
-        .iter()
-        .find(|s| is_dae_or_bare && s.name == stem)
+    SHIPPED.iter().find(|s| is_dae_or_bare && s.name == stem)
 }
 
 /// Where a scene comes from.
@@ -73,6 +73,24 @@ impl SceneSource {
                 .file_stem()
                 .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()),
             SceneSource::Shipped(s) => s.name.to_string(),
+        }
+    }
+}
+
+/// Loads the scene with its material overrides: `materials` when given, else the overrides that
+/// come with it (`SCENE.materials.toml` beside a file, the embedded one of a shipped scene).
+pub fn load(source: &SceneSource, materials: Option<&Path>) -> Result<Scene, SceneError> {
+    match source {
+        SceneSource::File(path) => scene::load(path, materials),
+        SceneSource::Shipped(s) => {
+            let file = format!("{}.dae (shipped)", s.name);
+            let mut scene = collada_read::parse_str(s.dae, &file)?;
+            match (materials, s.materials) {
+                (Some(path), _) => overrides::apply_file(&mut scene, path)?,
+                (None, Some(_)) => todo!(),
+                (None, None) => {}
+            }
+            Ok(scene)
         }
     }
 }
@@ -123,9 +141,15 @@ mod tests {
         shipped.sort();
         assert_eq!(shipped, on_disk, "fractures/*.dae and SHIPPED differ");
         for s in SHIPPED {
-            assert_eq!(s.dae, std::fs::read_to_string(dir.join(format!("{}.dae", s.name))).unwrap());
+            assert_eq!(
+                s.dae,
+                std::fs::read_to_string(dir.join(format!("{}.dae", s.name))).unwrap()
+            );
             let toml = dir.join(format!("{}.materials.toml", s.name));
-            assert_eq!(s.materials.map(str::to_string), std::fs::read_to_string(toml).ok());
+            assert_eq!(
+                s.materials.map(str::to_string),
+                std::fs::read_to_string(toml).ok()
+            );
         }
     }
 
@@ -139,7 +163,11 @@ mod tests {
         let err = resolve(&dir.path().join("nothing_like_it.dae")).unwrap_err();
         assert!(err.contains("nothing_like_it.dae: no such file"), "{err}");
         for s in SHIPPED {
-            for arg in [s.name.to_string(), format!("{}.dae", s.name), format!("x/{}.dae", s.name)] {
+            for arg in [
+                s.name.to_string(),
+                format!("{}.dae", s.name),
+                format!("x/{}.dae", s.name),
+            ] {
                 assert_eq!(find(Path::new(&arg)), Some(s), "{arg}");
             }
             assert_eq!(find(Path::new(&format!("{}.png", s.name))), None);

@@ -44,7 +44,7 @@ pub struct Size {
     pub height: Option<u32>,
 }
 
-fn parse_size(s: &str) -> Result<Size, String> {
+pub fn parse_size(s: &str) -> Result<Size, String> {
     let dim = |t: &str| match t.trim().parse::<u32>() {
         Ok(v) if (1..=16384).contains(&v) => Ok(v),
         _ => Err(format!("'{t}' is not a size between 1 and 16384")),

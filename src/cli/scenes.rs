@@ -14,6 +14,9 @@ pub fn run(_args: Args) -> anyhow::Result<()> {
     for s in SHIPPED {
         println!("{:width$}  {}", format!("{}.dae", s.name), s.about);
     }
-    println!("\nUse one by name from any folder: icefall sim {}.dae --frames 60", SHIPPED[0].name);
+    println!(
+        "\nUse one by name from any folder: icefall sim {}.dae --frames 60",
+        SHIPPED[0].name
+    );
     Ok(())
 }

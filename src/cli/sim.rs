@@ -1,27 +1,38 @@
-//! `icefall sim`: simulate the pieces of a scene falling and bursting.
+//! `icefall sim SCENE.dae --frames 60`: simulate the pieces falling and bursting, path trace every
+//! frame and write the GIF (or, with `--no-render`, only the trajectory and summary).
 
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 
 use super::physics_args::PhysicsArgs;
-use crate::scene;
+use super::render::{Size, parse_size};
+use crate::anim::frame_loop::{self, AnimJob};
+use crate::anim::resume::FrameRange;
+use crate::anim::shipped::{self, SceneSource};
+use crate::render::RenderSettings;
 use crate::sim::run::{Outputs, simulate};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene (.dae)
+    /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
     pub scene: PathBuf,
-    /// Number of frames to simulate after the initial one
+    /// Number of frames to simulate after the initial one (and to render)
     #[arg(long, default_value_t = 72, allow_negative_numbers = true)]
     pub frames: i64,
     /// Only simulate: write the trajectory and summary, render nothing
     #[arg(long)]
     pub no_render: bool,
-    /// Trajectory CSV [default: anim/<scene name>/trajectory.csv]
+    /// Output folder [default: anim/<scene name>]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// The GIF [default: OUT/<scene name>.gif]
+    #[arg(long, value_name = "PATH")]
+    pub gif: Option<PathBuf>,
+    /// Trajectory CSV [default: OUT/trajectory.csv]
     #[arg(long, value_name = "FILE")]
     pub trajectory: Option<PathBuf>,
-    /// Summary JSON [default: anim/<scene name>/summary.json]
+    /// Summary JSON [default: OUT/summary.json]
     #[arg(long, value_name = "FILE")]
     pub summary: Option<PathBuf>,
     /// Write DIR/frame_NNNN.dae per frame, with every piece's node moved
@@ -30,6 +41,28 @@ pub struct Args {
     /// Material overrides (TOML) [default: SCENE.materials.toml beside the scene, if any]
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
+    /// Frame size WxH, or W alone (the height then follows the camera's aspect ratio)
+    #[arg(long, default_value = "200x150", value_parser = parse_size)]
+    pub size: Size,
+    /// Samples per pixel
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: u32,
+    /// Longest path in vertices (1 = emitters only, 2 = direct light); ice needs a few bounces
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_depth: u32,
+    /// Worker threads (default: all cores); the frames do not depend on it
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Render only frames A..B (both included, from 1), e.g. one slice of a job array; the GIF is
+    /// written by the run that completes the animation, or later by `icefall gif OUT/frames`
+    #[arg(long, value_name = "A..B")]
+    pub frame_range: Option<FrameRange>,
+    /// Floyd–Steinberg dithering in the GIF (smoother gradients, shimmering grain)
+    #[arg(long)]
+    pub dither: bool,
+    /// Log lines instead of progress bars
+    #[arg(short, long)]
+    pub quiet: bool,
     #[command(flatten)]
     pub physics: PhysicsArgs,
 }
@@ -38,12 +71,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let params = args.physics.to_params()?;
     let frames = u64::try_from(args.frames)
         .map_err(|_| anyhow::anyhow!("--frames = {}: expected a whole number ≥ 0", args.frames))?;
-    if !args.no_render {
-        bail!("rendering is not wired yet; use --no-render");
+    let source = shipped::resolve(&args.scene).map_err(anyhow::Error::msg)?;
+    if let SceneSource::Shipped(s) = source {
+        eprintln!(
+            "{}: no such file here; using the shipped scene {}.dae (`icefall scenes` lists them)",
+            args.scene.display(),
+            s.name
+        );
     }
-    let scene = scene::load(&args.scene, args.materials.as_deref())?;
-    let stem = args.scene.file_stem().unwrap_or_default();
-    let dir = PathBuf::from("anim").join(stem);
+    let scene = shipped::load(&source, args.materials.as_deref())?;
+    let dir = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("anim").join(source.name()));
     let trajectory = args.trajectory.unwrap_or_else(|| dir.join("trajectory.csv"));
     let summary_path = args.summary.unwrap_or_else(|| dir.join("summary.json"));
     let outputs = Outputs {
@@ -51,8 +90,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         summary: Some(summary_path.clone()),
         export_dae: args.export_dae,
     };
-    let summary = simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
-        .with_context(|| format!("simulating {}", args.scene.display()))?;
+
+    let summary = if args.no_render {
+        simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
+            .with_context(|| format!("simulating {}", scene.file))?
+    } else {
+        // A default camera is 4:3; the scene's own camera says its aspect.
+        let aspect = scene.camera.as_ref().map_or(4.0 / 3.0, |c| c.aspect_ratio);
+        let height = args
+            .size
+            .height
+            .unwrap_or_else(|| ((args.size.width as f64 / aspect).round() as u32).max(1));
+        let job = AnimJob {
+            frames_dir: dir.join("frames"),
+            gif: args
+                .gif
+                .unwrap_or_else(|| dir.join(format!("{}.gif", source.name()))),
+            frames,
+            range: args.frame_range,
+            render: RenderSettings {
+                width: args.size.width,
+                height,
+                spp: args.spp,
+                max_depth: args.max_depth,
+                seed: params.seed,
+                threads: args.threads.map(|t| t as usize),
+            },
+            dither: args.dither,
+            quiet: args.quiet,
+        };
+        let report = frame_loop::run(scene, &params, &outputs, &job)?;
+        let gif = report
+            .gif
+            .map_or_else(|| "no GIF yet".to_string(), |g| format!("wrote {}", g.display()));
+        println!(
+            "rendered {} frame(s), kept {}, in {}; {gif}",
+            report.rendered.len(),
+            report.kept,
+            job.frames_dir.display()
+        );
+        report.summary
+    };
     let impact = match summary.impact {
         Some(i) => format!(
             "impact at t = {:.4} s (frame {}, {:.3} m/s)",
