@@ -1,1 +1,0 @@
-//! TODO(issue 7): error against run time, stability table.
