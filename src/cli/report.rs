@@ -30,13 +30,21 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (scene, label) = match &args.scene {
         Some(path) => {
-            let scene = crate::scene::load(path, args.materials.as_deref()).with_context(|| format!("cannot load {}", path.display()))?;
+            let scene = crate::scene::load(path, args.materials.as_deref())
+                .with_context(|| format!("cannot load {}", path.display()))?;
             (scene, path.display().to_string())
         }
-        None => (synthetic::cracked_cube(1.0, DVec3::new(0.0, 0.0, 3.0)), "a synthetic cracked cube".to_string()),
+        None => (
+            synthetic::cracked_cube(1.0, DVec3::new(0.0, 0.0, 3.0)),
+            "a synthetic cracked cube".to_string(),
+        ),
     };
-    let options = Options { quick: args.quick, skip_render: args.no_render };
-    let report = report::run(&scene, &label, &options, &args.out).with_context(|| format!("report on {label}"))?;
+    let options = Options {
+        quick: args.quick,
+        skip_render: args.no_render,
+    };
+    let report =
+        report::run(&scene, &label, &options, &args.out).with_context(|| format!("report on {label}"))?;
     print!("{}", report::summary::text(&report));
     Ok(())
 }

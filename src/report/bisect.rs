@@ -38,8 +38,16 @@ impl Breakdown {
 
 /// Bisects `[lo, hi]` (0 < lo < hi) for the largest dt at which `is_stable(dt)` holds, until the
 /// bracket's ratio is at most `1 + rel_tol`. Calls `is_stable` about log₂(ln(hi/lo)/rel_tol) + 2 times.
-pub fn largest_stable_dt(lo: f64, hi: f64, rel_tol: f64, mut is_stable: impl FnMut(f64) -> bool) -> Breakdown {
-    assert!(0.0 < lo && lo < hi && rel_tol > 0.0, "bisection needs 0 < lo < hi and a positive tolerance");
+pub fn largest_stable_dt(
+    lo: f64,
+    hi: f64,
+    rel_tol: f64,
+    mut is_stable: impl FnMut(f64) -> bool,
+) -> Breakdown {
+    assert!(
+        0.0 < lo && lo < hi && rel_tol > 0.0,
+        "bisection needs 0 < lo < hi and a positive tolerance"
+    );
     if is_stable(hi) {
         return Breakdown::StableThroughout { hi };
     }
@@ -79,12 +87,21 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(calls <= 16, "{calls} calls");
-        assert_eq!(b.largest_stable(), match b { Breakdown::Between { stable, .. } => Some(stable), _ => None });
+        assert_eq!(
+            b.largest_stable(),
+            match b {
+                Breakdown::Between { stable, .. } => Some(stable),
+                _ => None,
+            }
+        );
     }
 
     #[test]
     fn ends_of_the_range() {
-        assert_eq!(largest_stable_dt(1e-5, 0.04, 0.01, |_| true), Breakdown::StableThroughout { hi: 0.04 });
+        assert_eq!(
+            largest_stable_dt(1e-5, 0.04, 0.01, |_| true),
+            Breakdown::StableThroughout { hi: 0.04 }
+        );
         let never = largest_stable_dt(1e-5, 0.04, 0.01, |_| false);
         assert_eq!(never, Breakdown::UnstableThroughout { lo: 1e-5 });
         assert_eq!(never.largest_stable(), None);

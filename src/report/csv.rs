@@ -42,7 +42,10 @@ mod tests {
     fn quotes_only_what_needs_it() {
         let text = table(
             &["kind", "note"],
-            [vec!["a".into(), "x, y".into()], vec!["b".into(), "say \"hi\"".into()]],
+            [
+                vec!["a".into(), "x, y".into()],
+                vec!["b".into(), "say \"hi\"".into()],
+            ],
         );
         assert_eq!(text, "kind,note\na,\"x, y\"\nb,\"say \"\"hi\"\"\"\n");
     }

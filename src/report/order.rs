@@ -32,7 +32,11 @@ pub fn loglog_fit(points: &[(f64, f64)]) -> Option<LogLogFit> {
         return None;
     }
     let slope = sxy / sxx;
-    Some(LogLogFit { slope, intercept: mean_y - slope * mean_x, points: n })
+    Some(LogLogFit {
+        slope,
+        intercept: mean_y - slope * mean_x,
+        points: n,
+    })
 }
 
 /// The measured order of a convergence study `(dt, error)`: the log-log slope over the points
@@ -53,10 +57,12 @@ mod tests {
     #[test]
     fn exact_power_laws_give_their_exponent() {
         for p in [1.0, 2.0, 4.0] {
-            let pts: Vec<_> = (0..6).map(|k| {
-                let dt = 0.1 / 2f64.powi(k);
-                (dt, 3.0 * dt.powf(p))
-            }).collect();
+            let pts: Vec<_> = (0..6)
+                .map(|k| {
+                    let dt = 0.1 / 2f64.powi(k);
+                    (dt, 3.0 * dt.powf(p))
+                })
+                .collect();
             let fit = loglog_fit(&pts).unwrap();
             assert!((fit.slope - p).abs() < 1e-12, "{fit:?}");
             assert!((fit.intercept - 3f64.ln()).abs() < 1e-10);
@@ -68,14 +74,19 @@ mod tests {
     fn round_off_and_blown_up_points_are_left_out() {
         // A fourth-order study whose two smallest dt hit a round-off floor of 1e-15 and whose
         // largest dt blew up: the window keeps only the asymptotic part.
-        let mut pts: Vec<(f64, f64)> = (0..5).map(|k| {
-            let dt = 0.05 / 2f64.powi(k);
-            (dt, dt.powi(4))
-        }).collect();
+        let mut pts: Vec<(f64, f64)> = (0..5)
+            .map(|k| {
+                let dt = 0.05 / 2f64.powi(k);
+                (dt, dt.powi(4))
+            })
+            .collect();
         pts.push((0.05 / 64.0, 1e-15));
         pts.push((0.05 / 128.0, 1.2e-15));
         pts.push((0.4, 1e30));
-        assert!((loglog_fit(&pts).unwrap().slope - 4.0).abs() > 0.5, "the unfiltered fit is off");
+        assert!(
+            (loglog_fit(&pts).unwrap().slope - 4.0).abs() > 0.5,
+            "the unfiltered fit is off"
+        );
         let fit = measured_order(&pts, 1e-13, 1.0).unwrap();
         assert!((fit.slope - 4.0).abs() < 1e-12, "{fit:?}");
         assert_eq!(fit.points, 5);

@@ -81,21 +81,32 @@ fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = 10f64.powf(0.25);
     let (lo, hi) = (lo / pad, hi * pad);
-    if hi / lo < 10.0 { (lo / 3.0, hi * 3.0) } else { (lo, hi) }
+    if hi / lo < 10.0 {
+        (lo / 3.0, hi * 3.0)
+    } else {
+        (lo, hi)
+    }
 }
 
 /// Tick labels at powers of ten only (a log axis puts ticks at 1..9 × 10ᵏ, too many to read).
 fn decade_label(v: &f64) -> String {
     let mantissa = v / 10f64.powf(v.log10().floor());
-    if (mantissa - 1.0).abs() < 1e-6 || (mantissa - 10.0).abs() < 1e-5 { format!("{v:.0e}") } else { String::new() }
+    if (mantissa - 1.0).abs() < 1e-6 || (mantissa - 10.0).abs() < 1e-5 {
+        format!("{v:.0e}")
+    } else {
+        String::new()
+    }
 }
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let series: Vec<(&str, Vec<(f64, f64)>)> =
-        panel.series.iter().map(|s| (s.label.as_str(), drawable(&s.points))).collect();
+    let series: Vec<(&str, Vec<(f64, f64)>)> = panel
+        .series
+        .iter()
+        .map(|s| (s.label.as_str(), drawable(&s.points)))
+        .collect();
     let all = || series.iter().flat_map(|(_, p)| p.iter().copied());
     let (x0, x1) = log_range(all().map(|p| p.0));
     let (y0, y1) = log_range(all().map(|p| p.1));
@@ -142,10 +153,13 @@ mod tests {
         let path = dir.path().join("p.png");
         let line = |label: &str, p: i32| Series {
             label: label.into(),
-            points: (0..5).map(|k| {
-                let dt = 0.1 / 2f64.powi(k);
-                (dt, dt.powi(p))
-            }).chain([(0.0, 1.0), (0.1, f64::NAN)]).collect(),
+            points: (0..5)
+                .map(|k| {
+                    let dt = 0.1 / 2f64.powi(k);
+                    (dt, dt.powi(p))
+                })
+                .chain([(0.0, 1.0), (0.1, f64::NAN)])
+                .collect(),
         };
         let panel = Panel {
             title: "error vs dt".into(),
@@ -157,7 +171,11 @@ mod tests {
         let img = image::open(&path).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (2 * PANEL_W, PANEL_H));
         // Something other than white was drawn, in more than one colour (lines, text, axes).
-        let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).filter(|c| *c != [255, 255, 255]).collect();
+        let mut colours: Vec<[u8; 3]> = img
+            .pixels()
+            .map(|p| p.0)
+            .filter(|c| *c != [255, 255, 255])
+            .collect();
         colours.sort();
         colours.dedup();
         assert!(colours.len() > 20, "{} colours", colours.len());

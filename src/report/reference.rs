@@ -91,7 +91,8 @@ mod tests {
         assert!((drop.z + 4.905).abs() < 1e-15);
         // Finite differences of the position reproduce the velocity to O(h²).
         let (t, h) = (0.7, 1e-4);
-        let fd = (free_flight_position(x0, v0, g, t + h) - free_flight_position(x0, v0, g, t - h)) / (2.0 * h);
+        let fd =
+            (free_flight_position(x0, v0, g, t + h) - free_flight_position(x0, v0, g, t - h)) / (2.0 * h);
         assert!((fd - free_flight_velocity(v0, g, t)).length() < 1e-9);
     }
 
@@ -153,12 +154,21 @@ mod tests {
         }
         let t = h * steps as f64;
         let exact = symmetric_top_orientation(r0, i1, i3, w0, t);
-        assert!(rotation_angle_between(q, exact) < 1e-9, "{}", rotation_angle_between(q, exact));
+        assert!(
+            rotation_angle_between(q, exact) < 1e-9,
+            "{}",
+            rotation_angle_between(q, exact)
+        );
         let omega_exact = symmetric_top_omega(r0, i1, i3, w0, t);
         assert!((q * w - omega_exact).length() < 1e-9);
         // Invariants of the closed form itself.
         let body = DMat3::from_diagonal(inertia);
-        let i_world = |t: f64| world_inertia(DMat3::from_quat(symmetric_top_orientation(r0, i1, i3, w0, t)), body);
+        let i_world = |t: f64| {
+            world_inertia(
+                DMat3::from_quat(symmetric_top_orientation(r0, i1, i3, w0, t)),
+                body,
+            )
+        };
         let l0 = angular_momentum(i_world(0.0), symmetric_top_omega(r0, i1, i3, w0, 0.0));
         let l1 = angular_momentum(i_world(t), omega_exact);
         assert!((l1 - l0).length() < 1e-12 * l0.length());

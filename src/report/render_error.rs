@@ -11,12 +11,6 @@
 //! spp (and against time, which is proportional to spp). The reference's own noise adds about
 //! `relMSE(spp) · spp / reference_spp`: keep `spp ≤ reference_spp / 16` for a bias under ~6 %.
 
-use std::time::Instant;
-
-use super::Run;
-use crate::render::{RenderError, RenderSettings, Renderer};
-use crate::scene::Scene;
-
 /// The ε of the relative MSE.
 pub const EPSILON: f64 = 0.01;
 
@@ -46,35 +40,6 @@ pub fn relative_mse(image: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
     sum / (3 * image.len().max(1)) as f64
 }
 
-/// Renders the scene at every spp of the sweep and at the reference spp: one `render` run per spp.
-pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
-    let renderer = Renderer::new(scene)?;
-    let settings = |spp, seed| RenderSettings {
-        width: sweep.width,
-        height: sweep.height,
-        spp,
-        max_depth: sweep.max_depth,
-        seed,
-        threads: None,
-    };
-    let reference = renderer.render(&settings(sweep.reference_spp, sweep.seed ^ 0x5eed_0f_4ef), &|_| {});
-    Ok(sweep
-        .spp
-        .iter()
-        .map(|&spp| {
-            let t0 = Instant::now();
-            let film = renderer.render(&settings(spp, sweep.seed), &|_| {});
-            Run {
-                kind: "render",
-                method: "path-tracer",
-                dt_or_spp: f64::from(spp),
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                error: relative_mse(&film.pixels, &reference.pixels),
-            }
-        })
-        .collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,10 +62,15 @@ mod tests {
         let reference = vec![[0.5f32; 3]; 4000];
         let mut noisy = |n: u32| -> Vec<[f32; 3]> {
             (0..reference.len())
-                .map(|_| [0; 3].map(|_| (0..n).map(|_| rng.random_range(0.0..1.0f32)).sum::<f32>() / n as f32))
+                .map(|_| {
+                    [0; 3].map(|_| (0..n).map(|_| rng.random_range(0.0..1.0f32)).sum::<f32>() / n as f32)
+                })
                 .collect()
         };
-        let (e4, e64) = (relative_mse(&noisy(4), &reference), relative_mse(&noisy(64), &reference));
+        let (e4, e64) = (
+            relative_mse(&noisy(4), &reference),
+            relative_mse(&noisy(64), &reference),
+        );
         // Uniform noise variance 1/12, divided by n, over (0.25 + 0.01): e4 ≈ 0.0801, e64 ≈ 0.0050.
         assert!((e4 / 0.0801 - 1.0).abs() < 0.05, "{e4}");
         assert!((e4 / e64 / 16.0 - 1.0).abs() < 0.1, "{}", e4 / e64);

@@ -38,7 +38,11 @@ pub struct Sweep {
     pub refine: u32,
 }
 
-pub const INTEGRATORS: [Integrator; 3] = [Integrator::ExplicitEuler, Integrator::SemiImplicitEuler, Integrator::Rk4];
+pub const INTEGRATORS: [Integrator; 3] = [
+    Integrator::ExplicitEuler,
+    Integrator::SemiImplicitEuler,
+    Integrator::Rk4,
+];
 
 /// Pose of every piece at one frame.
 type Poses = Vec<(DVec3, DQuat)>;
@@ -57,14 +61,27 @@ struct Measured {
 /// Runs the sweep on `scene` with the non-numerical parameters of `base`.
 pub fn sweep(scene: &Scene, base: &SimParams, sweep: &Sweep) -> Result<Vec<Run>, SimError> {
     let finest = *sweep.substeps.iter().max().unwrap_or(&1);
-    let reference = simulate(scene, base, Integrator::Rk4, finest * sweep.refine, sweep.duration, 1)?;
+    let reference = simulate(
+        scene,
+        base,
+        Integrator::Rk4,
+        finest * sweep.refine,
+        sweep.duration,
+        1,
+    )?;
     let mut runs = Vec::new();
     for integrator in INTEGRATORS {
         for &n in &sweep.substeps {
             let m = simulate(scene, base, integrator, n, sweep.duration, sweep.refine)?;
             let (pos_after, rot_after) = after_impact_error(&m, &reference);
             let dt = 1.0 / (base.fps * f64::from(n));
-            let row = |kind, error| Run { kind, method: integrator.name(), dt_or_spp: dt, wall_seconds: m.wall_seconds, error };
+            let row = |kind, error| Run {
+                kind,
+                method: integrator.name(),
+                dt_or_spp: dt,
+                wall_seconds: m.wall_seconds,
+                error,
+            };
             runs.push(row("position_before_impact", m.before_impact));
             runs.push(row("position_flight", m.flight_position));
             runs.push(row("orientation_flight", m.flight_orientation));
@@ -79,14 +96,29 @@ pub fn sweep(scene: &Scene, base: &SimParams, sweep: &Sweep) -> Result<Vec<Run>,
 /// Simulates `duration` seconds with `substeps` steps per frame. With `refine` > 1, it also
 /// tracks each piece from its post-impact state with a `refine` times smaller rk4 step until the
 /// piece first nears the floor, for the flight errors.
-fn simulate(scene: &Scene, base: &SimParams, integrator: Integrator, substeps: u32, duration: f64, refine: u32) -> Result<Measured, SimError> {
-    let params = SimParams { integrator, substeps, ..base.clone() };
+fn simulate(
+    scene: &Scene,
+    base: &SimParams,
+    integrator: Integrator,
+    substeps: u32,
+    duration: f64,
+    refine: u32,
+) -> Result<Measured, SimError> {
+    let params = SimParams {
+        integrator,
+        substeps,
+        ..base.clone()
+    };
     let mut world = World::from_scene(scene, &params)?;
     let frames = (duration * params.fps).round() as usize;
     let g = DVec3::new(0.0, 0.0, -params.gravity);
     let start: Vec<DVec3> = world.bodies().iter().map(Body::position).collect();
     let v0 = DVec3::new(0.0, 0.0, -params.v0);
-    let floor = Floor { z: world.floor_z(), restitution: params.restitution, friction: params.friction };
+    let floor = Floor {
+        z: world.floor_z(),
+        restitution: params.restitution,
+        friction: params.friction,
+    };
     let mut m = Measured {
         wall_seconds: 0.0,
         impact_frame: None,
@@ -121,7 +153,9 @@ fn simulate(scene: &Scene, base: &SimParams, integrator: Integrator, substeps: u
         let t = frame as f64 / params.fps;
         if world.impact().is_none() {
             for (body, x0) in world.bodies().iter().zip(&start) {
-                m.before_impact = m.before_impact.max((body.position() - free_flight_position(*x0, v0, g, t)).length());
+                m.before_impact = m
+                    .before_impact
+                    .max((body.position() - free_flight_position(*x0, v0, g, t)).length());
             }
         } else if m.impact_frame.is_none() {
             m.impact_frame = Some(frame);
@@ -129,8 +163,12 @@ fn simulate(scene: &Scene, base: &SimParams, integrator: Integrator, substeps: u
         if let Some((copies, airborne)) = &flight {
             for ((body, copy), up) in world.bodies().iter().zip(copies).zip(airborne) {
                 if *up && body.lowest_z() > floor.z + 0.1 * body.radius() {
-                    m.flight_position = m.flight_position.max((body.position() - copy.position()).length());
-                    m.flight_orientation = m.flight_orientation.max(rotation_angle_between(body.orientation(), copy.orientation()));
+                    m.flight_position = m
+                        .flight_position
+                        .max((body.position() - copy.position()).length());
+                    m.flight_orientation = m
+                        .flight_orientation
+                        .max(rotation_angle_between(body.orientation(), copy.orientation()));
                 }
             }
         }
@@ -140,7 +178,11 @@ fn simulate(scene: &Scene, base: &SimParams, integrator: Integrator, substeps: u
 }
 
 fn poses(world: &World) -> Poses {
-    world.bodies().iter().map(|b| (b.position(), b.orientation())).collect()
+    world
+        .bodies()
+        .iter()
+        .map(|b| (b.position(), b.orientation()))
+        .collect()
 }
 
 /// Max position and orientation difference over the pieces and the frames after impact in both.
@@ -173,8 +215,18 @@ fn oscillator(integrator: Integrator, count: usize) -> Vec<Run> {
                 states.push(x.x);
             }
             let wall_seconds = t0.elapsed().as_secs_f64();
-            let error = states.iter().enumerate().map(|(i, x)| (x - ((i + 1) as f64 * h).cos()).abs()).fold(0.0, f64::max);
-            Run { kind: "oscillator", method: integrator.name(), dt_or_spp: h, wall_seconds, error }
+            let error = states
+                .iter()
+                .enumerate()
+                .map(|(i, x)| (x - ((i + 1) as f64 * h).cos()).abs())
+                .fold(0.0, f64::max);
+            Run {
+                kind: "oscillator",
+                method: integrator.name(),
+                dt_or_spp: h,
+                wall_seconds,
+                error,
+            }
         })
         .collect()
 }

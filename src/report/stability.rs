@@ -41,7 +41,13 @@ pub enum Setup {
     World { scene: Scene, params: SimParams },
     /// One piece (the only node of `scene`) with a given initial motion, through the floor
     /// contact step of the simulation (`sim::contact::advance`).
-    Body { scene: Scene, velocity: DVec3, omega: DVec3, gravity: f64, floor_z: f64 },
+    Body {
+        scene: Scene,
+        velocity: DVec3,
+        omega: DVec3,
+        gravity: f64,
+        floor_z: f64,
+    },
 }
 
 /// One stiff or extreme case.
@@ -113,7 +119,10 @@ pub struct Row {
 /// The methods a case is run with: icefall's integrators, plus the contrast scheme on the
 /// torque-free spinning cases.
 pub fn methods(case: &Case) -> Vec<Method> {
-    let mut m: Vec<Method> = super::sim_error::INTEGRATORS.iter().map(|&i| Method::Icefall(i)).collect();
+    let mut m: Vec<Method> = super::sim_error::INTEGRATORS
+        .iter()
+        .map(|&i| Method::Icefall(i))
+        .collect();
     if let Setup::Body { gravity, omega, .. } = &case.setup {
         if *gravity == 0.0 && *omega != DVec3::ZERO {
             m.push(Method::NaiveEulerRotation);
@@ -126,22 +135,34 @@ pub fn methods(case: &Case) -> Vec<Method> {
 /// (to a ratio of `1 + rel_tol`). Cases run in parallel; each run is deterministic.
 pub fn table(cases: &[Case], rel_tol: f64) -> Result<Vec<Row>, SimError> {
     use rayon::prelude::*;
-    let jobs: Vec<(&Case, Method)> = cases.iter().flat_map(|c| methods(c).into_iter().map(move |m| (c, m))).collect();
+    let jobs: Vec<(&Case, Method)> = cases
+        .iter()
+        .flat_map(|c| methods(c).into_iter().map(move |m| (c, m)))
+        .collect();
     jobs.par_iter()
         .map(|&(case, method)| {
             let drift = run(case, method, case.dt)?;
             let mut failure = None;
-            let breakdown = largest_stable_dt(DT_RANGE.0, DT_RANGE.1, rel_tol, |dt| match run(case, method, dt) {
-                Ok(d) => d.bounded(),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    false
+            let breakdown = largest_stable_dt(DT_RANGE.0, DT_RANGE.1, rel_tol, |dt| {
+                match run(case, method, dt) {
+                    Ok(d) => d.bounded(),
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        false
+                    }
                 }
             });
             if let Some(e) = failure {
                 return Err(e);
             }
-            Ok(Row { case: case.name.clone(), parameters: case.parameters.clone(), method: method.name(), dt: case.dt, drift, breakdown })
+            Ok(Row {
+                case: case.name.clone(),
+                parameters: case.parameters.clone(),
+                method: method.name(),
+                dt: case.dt,
+                drift,
+                breakdown,
+            })
         })
         .collect()
 }
@@ -150,11 +171,29 @@ pub fn table(cases: &[Case], rel_tol: f64) -> Result<Vec<Row>, SimError> {
 pub fn run(case: &Case, method: Method, dt: f64) -> Result<Drift, SimError> {
     let steps = (case.duration / dt).ceil() as u64;
     match (&case.setup, method) {
-        (Setup::World { scene, params }, Method::Icefall(integrator)) => run_world(scene, params, integrator, dt, steps),
-        (Setup::Body { scene, velocity, omega, gravity, floor_z }, Method::Icefall(integrator)) => {
+        (Setup::World { scene, params }, Method::Icefall(integrator)) => {
+            run_world(scene, params, integrator, dt, steps)
+        }
+        (
+            Setup::Body {
+                scene,
+                velocity,
+                omega,
+                gravity,
+                floor_z,
+            },
+            Method::Icefall(integrator),
+        ) => {
             let mut body = one_body(scene, SimParams::default().density)?;
             body.set_velocity(*velocity, *omega);
-            Ok(run_body(body, integrator, DVec3::new(0.0, 0.0, -gravity), *floor_z, dt, steps))
+            Ok(run_body(
+                body,
+                integrator,
+                DVec3::new(0.0, 0.0, -gravity),
+                *floor_z,
+                dt,
+                steps,
+            ))
         }
         (Setup::Body { scene, omega, .. }, Method::NaiveEulerRotation) => {
             let body = one_body(scene, SimParams::default().density)?;
@@ -179,7 +218,14 @@ struct Tracker {
 
 impl Tracker {
     fn new(energy: f64, size: f64) -> Tracker {
-        Tracker { drift: Drift { finite: true, size, ..Drift::default() }, phase_energy: energy }
+        Tracker {
+            drift: Drift {
+                finite: true,
+                size,
+                ..Drift::default()
+            },
+            phase_energy: energy,
+        }
     }
 
     fn energy(&mut self, e: f64) {
@@ -188,19 +234,21 @@ impl Tracker {
         self.drift.energy_gain = self.drift.energy_gain.max((e - self.phase_energy) / scale);
     }
 
-    /// A piece's step from `before` to `after`. Its angular momentum may only change by a floor
-    /// impulse, so it is checked on steps clear of the floor at both ends whose vertical velocity
-    /// did not rise (gravity alone never raises it; an impulse does).
-    fn body_step(&mut self, before: &Snapshot, after: &Body, floor_z: f64) {
+    /// A piece's step from `before` to `after` under a gravity velocity change `dv_gravity`
+    /// (g·dt). Its angular momentum may only change by a floor impulse, so it is checked on the
+    /// steps where the velocity changed by gravity alone: free flight, no impulse.
+    fn body_step(&mut self, before: &Snapshot, after: &Body, floor_z: f64, dv_gravity: DVec3) {
         let d = &mut self.drift;
         let now = Snapshot::of(after);
         d.finite &= after.position().is_finite() && now.l.is_finite();
-        d.orthonormality = d.orthonormality.max(orthonormality_error(DMat3::from_quat(after.orientation())));
+        d.orthonormality = d
+            .orthonormality
+            .max(orthonormality_error(DMat3::from_quat(after.orientation())));
         d.penetration = d.penetration.max(floor_z - now.lowest_z);
-        let clear = before.lowest_z > floor_z && now.lowest_z > floor_z;
-        let no_impulse = now.v.z <= before.v.z + 1e-12 * before.v.length();
+        let tolerance = 1e-9 * (before.v.length() + dv_gravity.length());
+        let free_flight = (now.v - before.v - dv_gravity).length() <= tolerance;
         let l = before.l.length();
-        if clear && no_impulse && l > 0.0 {
+        if free_flight && l > 0.0 {
             d.momentum_drift = d.momentum_drift.max((now.l - before.l).length() / l);
         }
     }
@@ -215,15 +263,35 @@ struct Snapshot {
 
 impl Snapshot {
     fn of(b: &Body) -> Snapshot {
-        Snapshot { lowest_z: b.lowest_z(), v: b.velocity(), l: b.angular_momentum() }
+        Snapshot {
+            lowest_z: b.lowest_z(),
+            v: b.velocity(),
+            l: b.angular_momentum(),
+        }
     }
 }
 
-fn run_world(scene: &Scene, params: &SimParams, integrator: Integrator, dt: f64, steps: u64) -> Result<Drift, SimError> {
-    let params = SimParams { integrator, substeps: 1, fps: 1.0 / dt, ..params.clone() };
+fn run_world(
+    scene: &Scene,
+    params: &SimParams,
+    integrator: Integrator,
+    dt: f64,
+    steps: u64,
+) -> Result<Drift, SimError> {
+    let params = SimParams {
+        integrator,
+        substeps: 1,
+        fps: 1.0 / dt,
+        ..params.clone()
+    };
     let mut world = World::from_scene(scene, &params)?;
-    let size = world.bodies().iter().map(Body::radius).fold(f64::INFINITY, f64::min);
+    let size = world
+        .bodies()
+        .iter()
+        .map(Body::radius)
+        .fold(f64::INFINITY, f64::min);
     let mut track = Tracker::new(world.energy(), size);
+    let dv = DVec3::new(0.0, 0.0, -params.gravity * dt);
     for _ in 0..steps {
         let before: Vec<Snapshot> = world.bodies().iter().map(Snapshot::of).collect();
         let had_impact = world.impact().is_some();
@@ -233,7 +301,7 @@ fn run_world(scene: &Scene, params: &SimParams, integrator: Integrator, dt: f64,
         }
         track.energy(world.energy());
         for (b, a) in before.iter().zip(world.bodies()) {
-            track.body_step(b, a, world.floor_z());
+            track.body_step(b, a, world.floor_z(), dv);
         }
         if !track.drift.finite {
             break;
@@ -242,15 +310,26 @@ fn run_world(scene: &Scene, params: &SimParams, integrator: Integrator, dt: f64,
     Ok(track.drift)
 }
 
-fn run_body(mut body: Body, integrator: Integrator, gravity: DVec3, floor_z: f64, dt: f64, steps: u64) -> Drift {
-    let floor = Floor { z: floor_z, restitution: SimParams::default().restitution, friction: SimParams::default().friction };
+fn run_body(
+    mut body: Body,
+    integrator: Integrator,
+    gravity: DVec3,
+    floor_z: f64,
+    dt: f64,
+    steps: u64,
+) -> Drift {
+    let floor = Floor {
+        z: floor_z,
+        restitution: SimParams::default().restitution,
+        friction: SimParams::default().friction,
+    };
     let energy = |b: &Body| b.kinetic_energy() - b.mass * gravity.z * (b.position().z - floor_z);
     let mut track = Tracker::new(energy(&body), body.radius());
     for _ in 0..steps {
         let before = Snapshot::of(&body);
         contact::advance(&mut body, integrator, gravity, dt, &floor);
         track.energy(energy(&body));
-        track.body_step(&before, &body, floor_z);
+        track.body_step(&before, &body, floor_z, gravity * dt);
         if !track.drift.finite {
             break;
         }
@@ -269,7 +348,11 @@ fn naive_rotation(body: &Body, omega_world: DVec3, dt: f64, steps: u64) -> Drift
     let inertia = DMat3::from_diagonal(moments);
     let l_world = |q: DQuat, w: DVec3| DMat3::from_quat(q) * (inertia * w);
     let (e0, l0) = (rotational_energy(inertia, w), l_world(q, w));
-    let mut d = Drift { finite: true, size: body.radius(), ..Drift::default() };
+    let mut d = Drift {
+        finite: true,
+        size: body.radius(),
+        ..Drift::default()
+    };
     for _ in 0..steps {
         let dw = (inertia * w).cross(w) / moments;
         q = q + q * DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * (0.5 * dt);
@@ -292,13 +375,14 @@ fn naive_rotation(body: &Body, omega_world: DVec3, dt: f64, steps: u64) -> Drift
 pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
     let long = if quick { 0.6 } else { 2.0 };
     let base = SimParams::default();
-    let world = |name: &str, parameters: String, dt: f64, duration: f64, scene: Scene, params: SimParams| Case {
-        name: name.into(),
-        parameters,
-        dt,
-        duration,
-        setup: Setup::World { scene, params },
-    };
+    let world =
+        |name: &str, parameters: String, dt: f64, duration: f64, scene: Scene, params: SimParams| Case {
+            name: name.into(),
+            parameters,
+            dt,
+            duration,
+            setup: Setup::World { scene, params },
+        };
     let default_dt = base.dt();
     // A sliver 1 m × 1 cm × 1 mm: principal moments in ratio ≈ 1 : 1e4 : 1e4, intermediate axis y.
     let sliver = synthetic::single_box(DVec3::new(0.0, 0.0, 100.0), DVec3::new(1.0, 0.01, 0.001));
@@ -308,20 +392,66 @@ pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
         parameters: parameters.into(),
         dt: default_dt,
         duration: long,
-        setup: Setup::Body { scene, velocity: DVec3::ZERO, omega, gravity: 0.0, floor_z: 0.0 },
+        setup: Setup::Body {
+            scene,
+            velocity: DVec3::ZERO,
+            omega,
+            gravity: 0.0,
+            floor_z: 0.0,
+        },
     };
     vec![
-        world("dt_1e-5", "scene defaults, dt = 1e-5 s".into(), 1e-5, if quick { 0.3 } else { 1.5 }, scene.clone(), base.clone()),
-        world("dt_1/24", "scene defaults, dt = 1/24 s (one step per frame)".into(), 1.0 / 24.0, long, scene.clone(), base.clone()),
+        world(
+            "dt_1e-5",
+            "scene defaults, dt = 1e-5 s".into(),
+            1e-5,
+            if quick { 0.3 } else { 1.5 },
+            scene.clone(),
+            base.clone(),
+        ),
+        world(
+            "dt_1/24",
+            "scene defaults, dt = 1/24 s (one step per frame)".into(),
+            1.0 / 24.0,
+            long,
+            scene.clone(),
+            base.clone(),
+        ),
         spinning(
             "sliver_intermediate_axis",
             "1 m x 1 cm x 1 mm box (inertia ratio 1e4), 100 rad/s about the intermediate axis (+1e-4 off), no gravity",
             sliver,
             DVec3::new(1e-2, 100.0, 1e-2),
         ),
-        spinning("spin_1000", "0.3 x 0.2 x 0.1 m box, 1000 rad/s about (1,2,3), no gravity", brick, DVec3::new(1.0, 2.0, 3.0).normalize() * 1000.0),
-        world("gravity_0", "scene, gravity 0, v0 = 3 m/s down".into(), default_dt, long, scene.clone(), SimParams { gravity: 0.0, v0: 3.0, ..base.clone() }),
-        world("gravity_1000", "scene, gravity 1000 m/s^2".into(), default_dt, if quick { 0.3 } else { 0.5 }, scene.clone(), SimParams { gravity: 1000.0, ..base.clone() }),
+        spinning(
+            "spin_1000",
+            "0.3 x 0.2 x 0.1 m box, 1000 rad/s about (1,2,3), no gravity",
+            brick,
+            DVec3::new(1.0, 2.0, 3.0).normalize() * 1000.0,
+        ),
+        world(
+            "gravity_0",
+            "scene, gravity 0, v0 = 3 m/s down".into(),
+            default_dt,
+            long,
+            scene.clone(),
+            SimParams {
+                gravity: 0.0,
+                v0: 3.0,
+                ..base.clone()
+            },
+        ),
+        world(
+            "gravity_1000",
+            "scene, gravity 1000 m/s^2".into(),
+            default_dt,
+            if quick { 0.3 } else { 0.5 },
+            scene.clone(),
+            SimParams {
+                gravity: 1000.0,
+                ..base.clone()
+            },
+        ),
         world(
             "pieces_1mm",
             "synthetic cracked cube of side 1 mm, centre 1.5 m up".into(),

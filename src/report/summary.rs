@@ -16,9 +16,23 @@ pub struct Kind {
     /// The fit window: errors below are round-off, above are pre-asymptotic.
     pub min_error: f64,
     pub max_error: f64,
+    /// Fit only runs with dt at most this (s); see [`rotation_fit_max_dt`].
+    pub max_dt: fn() -> f64,
     /// Expected order per method, in the order of `METHODS`; `None`: exact (round-off only).
     pub theory: [Option<f64>; 3],
     pub why: &'static str,
+}
+
+fn no_limit() -> f64 {
+    f64::INFINITY
+}
+
+/// The simulation splits a rotation step into sub-steps of at most `sim::rotation::MAX_ANGLE`
+/// radians, so above dt = MAX_ANGLE / ω (ω the default spin plus its jitter) the effective step no
+/// longer follows dt and the error stops falling with it: those runs are not in the fit.
+pub fn rotation_fit_max_dt() -> f64 {
+    let spin = crate::sim::SimParams::default().spin * (1.0 + crate::sim::impact::JITTER);
+    crate::sim::rotation::MAX_ANGLE / spin
 }
 
 pub const METHODS: [&str; 3] = ["explicit-euler", "semi-implicit-euler", "rk4"];
@@ -30,6 +44,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        max_dt: no_limit,
         theory: [Some(1.0), Some(1.0), None],
         why: "free fall is a parabola: Euler errs by g*t*dt/2, rk4 is exact",
     },
@@ -39,6 +54,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        max_dt: no_limit,
         theory: [Some(1.0), Some(1.0), None],
         why: "same parabola, from each run's own post-impact state",
     },
@@ -48,6 +64,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "rad",
         min_error: 1e-10,
         max_error: 0.2,
+        max_dt: rotation_fit_max_dt,
         theory: [Some(2.0), Some(2.0), Some(2.0)],
         why: "every integrator rotates by the implicit midpoint rule (2nd order, keeps energy and L)",
     },
@@ -57,6 +74,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        max_dt: no_limit,
         theory: [Some(1.0), Some(1.0), Some(1.0)],
         why: "impact is declared at a step, its time known to O(dt); contacts are non-smooth",
     },
@@ -66,6 +84,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "rad",
         min_error: 1e-10,
         max_error: 0.2,
+        max_dt: rotation_fit_max_dt,
         theory: [Some(1.0), Some(1.0), Some(1.0)],
         why: "as above",
     },
@@ -75,6 +94,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "m",
         min_error: 1e-12,
         max_error: 0.2,
+        max_dt: no_limit,
         theory: [Some(1.0), Some(1.0), Some(4.0)],
         why: "a non-constant force: the textbook orders",
     },
@@ -84,6 +104,7 @@ pub const KINDS: [Kind; 7] = [
         unit: "relMSE",
         min_error: 0.0,
         max_error: f64::INFINITY,
+        max_dt: no_limit,
         theory: [None, None, None],
         why: "Monte Carlo: relMSE falls as 1/spp",
     },
@@ -100,7 +121,12 @@ fn points(runs: &[Run], kind: &str, method: &str, x_is_time: bool) -> Vec<(f64, 
 /// The measured order of one kind and method against dt (spp for renders), on its fit window.
 pub fn order_of(runs: &[Run], kind: &str, method: &str) -> Option<LogLogFit> {
     let k = KINDS.iter().find(|k| k.kind == kind)?;
-    measured_order(&points(runs, kind, method, false), k.min_error, k.max_error)
+    let max_dt = (k.max_dt)();
+    let study: Vec<(f64, f64)> = points(runs, kind, method, false)
+        .into_iter()
+        .filter(|p| p.0 <= max_dt)
+        .collect();
+    measured_order(&study, k.min_error, k.max_error)
 }
 
 /// The methods that have runs of `kind`, in a fixed order.
@@ -137,7 +163,10 @@ pub fn panels(runs: &[Run], x_is_time: bool) -> Vec<Panel> {
                             Some(fit) if !x_is_time => format!("{m} (slope {:.2})", fit.slope),
                             _ => m.to_string(),
                         };
-                        Series { label, points: points(runs, k.kind, m, x_is_time) }
+                        Series {
+                            label,
+                            points: points(runs, k.kind, m, x_is_time),
+                        }
                     })
                     .collect(),
             }
@@ -183,7 +212,10 @@ pub fn text(report: &Report) -> String {
     let mut s = String::new();
     let sweep = &report.sim;
     let fps = crate::sim::SimParams::default().fps;
-    let (lo, hi) = (sweep.substeps.iter().min().copied().unwrap_or(1), sweep.substeps.iter().max().copied().unwrap_or(1));
+    let (lo, hi) = (
+        sweep.substeps.iter().min().copied().unwrap_or(1),
+        sweep.substeps.iter().max().copied().unwrap_or(1),
+    );
     let _ = writeln!(
         s,
         "icefall report on {} ({} pieces): {} s simulated per run, dt = 1/{} .. 1/{} s, reference rk4 at dt = 1/{} s",
@@ -194,14 +226,28 @@ pub fn text(report: &Report) -> String {
         fps * f64::from(hi),
         fps * f64::from(hi * sweep.refine),
     );
-    let _ = writeln!(s, "\nconvergence order (least-squares slope of log error vs log dt, where the error is above round-off):");
-    let _ = writeln!(s, "  {:<26} {:>15} {:>20} {:>8}   theory", "kind", METHODS[0], METHODS[1], METHODS[2]);
-    for k in KINDS.iter().filter(|k| k.kind != "render" && report.runs.iter().any(|r| r.kind == k.kind)) {
+    let _ = writeln!(
+        s,
+        "\nconvergence order (least-squares slope of log error vs log dt, where the error is above round-off):"
+    );
+    let _ = writeln!(
+        s,
+        "  {:<26} {:>15} {:>20} {:>8}   theory",
+        "kind", METHODS[0], METHODS[1], METHODS[2]
+    );
+    for k in KINDS
+        .iter()
+        .filter(|k| k.kind != "render" && report.runs.iter().any(|r| r.kind == k.kind))
+    {
         let cell = |m: &str| match order_of(&report.runs, k.kind, m) {
             Some(fit) => format!("{:.2}", fit.slope),
             None => "exact".to_string(),
         };
-        let theory: Vec<String> = k.theory.iter().map(|t| t.map_or("exact".into(), |p| format!("{p}"))).collect();
+        let theory: Vec<String> = k
+            .theory
+            .iter()
+            .map(|t| t.map_or("exact".into(), |p| format!("{p}")))
+            .collect();
         let _ = writeln!(
             s,
             "  {:<26} {:>15} {:>20} {:>8}   {} ({})",

@@ -14,11 +14,27 @@ pub fn box_mesh(size: DVec3) -> TriMesh {
     let h = 0.5 * size;
     // Corner i has x = bit 0, y = bit 1, z = bit 2 of i.
     let positions = (0..8)
-        .map(|i| DVec3::new(if i & 1 == 0 { -h.x } else { h.x }, if i & 2 == 0 { -h.y } else { h.y }, if i & 4 == 0 { -h.z } else { h.z }))
+        .map(|i| {
+            DVec3::new(
+                if i & 1 == 0 { -h.x } else { h.x },
+                if i & 2 == 0 { -h.y } else { h.y },
+                if i & 4 == 0 { -h.z } else { h.z },
+            )
+        })
         .collect();
     // Each face as a quad, counter-clockwise seen from outside.
-    let quads: [[u32; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
-    let triangles: Vec<[u32; 3]> = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let quads: [[u32; 4]; 6] = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ];
+    let triangles: Vec<[u32; 3]> = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
     TriMesh {
         triangle_group: vec![0; triangles.len()],
         positions,
@@ -47,9 +63,16 @@ pub fn boxes(file: &str, pieces: &[(String, DVec3, DVec3)]) -> Scene {
             parent: None,
             local: world,
             world,
-            instance: Some(GeometryInstance { geometry: scene.geometries.len(), materials: vec![None] }),
+            instance: Some(GeometryInstance {
+                geometry: scene.geometries.len(),
+                materials: vec![None],
+            }),
         });
-        scene.geometries.push(Geometry { id: format!("{name}-mesh"), name: name.clone(), shape: Shape::Mesh(box_mesh(*size)) });
+        scene.geometries.push(Geometry {
+            id: format!("{name}-mesh"),
+            name: name.clone(),
+            shape: Shape::Mesh(box_mesh(*size)),
+        });
     }
     scene
 }
@@ -108,10 +131,14 @@ mod tests {
         let (lo, hi) = m.bounds(&DMat4::IDENTITY).unwrap();
         assert_eq!(hi - lo, DVec3::new(1.0, 0.01, 0.001));
         // Outward orientation: the signed volume Σ a·(b×c)/6 is positive.
-        let vol: f64 = m.triangles.iter().map(|t| {
-            let [a, b, c] = t.map(|i| m.positions[i as usize]);
-            a.dot(b.cross(c)) / 6.0
-        }).sum();
+        let vol: f64 = m
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum();
         assert!((vol - 1e-5).abs() < 1e-18, "{vol}");
     }
 
@@ -122,7 +149,9 @@ mod tests {
         let mut volume = 0.0;
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for node in &scene.nodes {
-            let Shape::Mesh(m) = &scene.geometries[node.instance.as_ref().unwrap().geometry].shape else { unreachable!() };
+            let Shape::Mesh(m) = &scene.geometries[node.instance.as_ref().unwrap().geometry].shape else {
+                unreachable!()
+            };
             assert!(m.is_closed());
             let (a, b) = m.bounds(&node.world).unwrap();
             volume += (b - a).x * (b - a).y * (b - a).z;
