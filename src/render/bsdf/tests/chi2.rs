@@ -1,21 +1,23 @@
 //! Chi-square goodness-of-fit tests of the samplers against their pdfs (the method of pbrt-v4's
-//! and Mitsuba 3's BSDF tests): the sphere of directions is cut into bins, equal in cos θ and
-//! in φ (so equal in solid angle), `sample` fills a histogram, `pdf` integrated over each bin
-//! (adaptive Simpson) gives the expected counts, bins expecting fewer than 5 samples are pooled,
+//! and Mitsuba 3's BSDF tests): the sphere of directions is cut into bins, equal in θ and in φ,
+//! `sample` fills a histogram, `pdf` integrated over each bin (adaptive Simpson, dω = sin θ dθ dφ)
+//! gives the expected counts, bins expecting fewer than 5 samples are pooled,
 //! and Pearson's statistic is compared to the χ² distribution. Samples that `sample` rejects
 //! form one more bin, expecting N·(1 − ∫pdf). The significance level 1% is shared by all cases
 //! (Šidák: each case must have p > 1 − 0.99^(1/cases)). Each case also checks ∫pdf ≤ 1.
+//! Bins equal in θ rather than cos θ resolve the nearly-delta lobes at the poles (rough glass at
+//! normal incidence refracts into a cone 0.24α wide), which the rejected-sample bin needs.
 
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 
 use glam::{Vec2, Vec3A};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::stats::{chi2_tail, simpson_2d};
-use super::{Bsdf, Distribution, ICE, dir_cos, dir_deg, gold, rough_glass};
+use super::{Bsdf, Distribution, ICE, dir_deg, gold, rough_glass, sph};
 
-const COS_BINS: usize = 32;
+const THETA_BINS: usize = 32;
 const PHI_BINS: usize = 64;
 const SAMPLES: usize = 400_000;
 const MIN_EXPECTED: f64 = 5.0;
@@ -77,6 +79,11 @@ fn cases() -> Vec<Case> {
             let name = format!("{dist:?} α={alpha} η=1.31 θo=150° (inside)");
             push(group, name, rough_glass(ICE, alpha, dist), dir_deg(150.0, 200.0));
         }
+        // Almost tangent views, where the visible-normal samplers are most stretched.
+        for alpha in [0.2, 0.6] {
+            let name = format!("{dist:?} α={alpha} η=1.31 θo=89°");
+            push(group, name, rough_glass(ICE, alpha, dist), dir_deg(89.0, 300.0));
+        }
         for alpha in [0.1, 0.5] {
             for theta in [0.0, 70.0, 160.0] {
                 let name = format!("gold {dist:?} α={alpha} θo={theta}°");
@@ -99,7 +106,8 @@ fn cases() -> Vec<Case> {
 }
 
 fn bin_of(w: Vec3A) -> usize {
-    let c = (((w.z as f64 + 1.0) * 0.5 * COS_BINS as f64) as usize).min(COS_BINS - 1);
+    let theta = (w.z as f64).clamp(-1.0, 1.0).acos();
+    let c = ((theta / PI * THETA_BINS as f64) as usize).min(THETA_BINS - 1);
     let phi = (w.y as f64).atan2(w.x as f64).rem_euclid(TAU);
     let p = ((phi / TAU * PHI_BINS as f64) as usize).min(PHI_BINS - 1);
     c * PHI_BINS + p
@@ -107,7 +115,7 @@ fn bin_of(w: Vec3A) -> usize {
 
 /// Sampled and expected counts per bin; the last entry is the rejected samples.
 fn histograms(case: &Case, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
-    let nbins = COS_BINS * PHI_BINS;
+    let nbins = THETA_BINS * PHI_BINS;
     let mut observed = vec![0.0; nbins + 1];
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for _ in 0..SAMPLES {
@@ -120,15 +128,15 @@ fn histograms(case: &Case, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
     }
     let mut expected = vec![0.0; nbins + 1];
     let mut total = 0.0;
-    for c in 0..COS_BINS {
-        let c0 = -1.0 + 2.0 * c as f64 / COS_BINS as f64;
-        let c1 = -1.0 + 2.0 * (c + 1) as f64 / COS_BINS as f64;
+    for c in 0..THETA_BINS {
+        let t0 = PI * c as f64 / THETA_BINS as f64;
+        let t1 = PI * (c + 1) as f64 / THETA_BINS as f64;
         for p in 0..PHI_BINS {
             let p0 = TAU * p as f64 / PHI_BINS as f64;
             let p1 = TAU * (p + 1) as f64 / PHI_BINS as f64;
-            // pdf is per solid angle and dω = d(cos θ) dφ.
-            let mut pdf = |ct: f64, phi: f64| case.bsdf.pdf(case.wo, dir_cos(ct, phi)) as f64;
-            let integral = simpson_2d(&mut pdf, (c0, c1), (p0, p1), INTEGRATION_EPS);
+            // pdf is per solid angle and dω = sin θ dθ dφ.
+            let mut pdf = |t: f64, phi: f64| case.bsdf.pdf(case.wo, sph(t, phi)) as f64 * t.sin();
+            let integral = simpson_2d(&mut pdf, (t0, t1), (p0, p1), INTEGRATION_EPS);
             expected[c * PHI_BINS + p] = integral * SAMPLES as f64;
             total += integral;
         }

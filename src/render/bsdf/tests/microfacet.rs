@@ -7,17 +7,9 @@ use glam::Vec3A;
 
 use super::super::microfacet::Microfacet;
 use super::stats::simpson;
-use super::{Distribution, dir_deg};
+use super::{Distribution, dir_deg, sph};
 
 const DISTRIBUTIONS: [Distribution; 2] = [Distribution::Beckmann, Distribution::Ggx];
-
-fn sph(theta: f64, phi: f64) -> Vec3A {
-    Vec3A::new(
-        (theta.sin() * phi.cos()) as f32,
-        (theta.sin() * phi.sin()) as f32,
-        theta.cos() as f32,
-    )
-}
 
 /// ∫ g(θ, φ) sin θ dθ dφ over the upper hemisphere, cut into many θ pieces so that lobes as
 /// narrow as α = 0.05 are resolved.

@@ -18,13 +18,12 @@ pub fn dir_deg(theta_deg: f32, phi_deg: f32) -> Vec3A {
     Vec3A::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
 }
 
-/// The unit vector with cos θ = `cos_theta` and azimuth `phi` (radians).
-pub fn dir_cos(cos_theta: f64, phi: f64) -> Vec3A {
-    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+/// The unit vector at polar angle θ and azimuth φ, in radians (f64, for quadrature).
+pub fn sph(theta: f64, phi: f64) -> Vec3A {
     Vec3A::new(
-        (sin_theta * phi.cos()) as f32,
-        (sin_theta * phi.sin()) as f32,
-        cos_theta as f32,
+        (theta.sin() * phi.cos()) as f32,
+        (theta.sin() * phi.sin()) as f32,
+        theta.cos() as f32,
     )
 }
 
