@@ -38,13 +38,18 @@ pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
         element: "file".into(),
         message: e.to_string(),
     })?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| SceneError {
-        file: file.clone(),
-        pos: Some(line_col(&bytes, e.valid_up_to())),
+    parse_bytes(&bytes, &file)
+}
+
+/// Parses the bytes of a `.dae` file, which must be UTF-8; `file` names it in error messages.
+pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| SceneError {
+        file: file.to_string(),
+        pos: Some(line_col(bytes, e.valid_up_to())),
         element: "file".into(),
         message: format!("not UTF-8 text (a binary file?) at byte {}", e.valid_up_to()),
     })?;
-    parse_str(text, &file)
+    parse_str(text, file)
 }
 
 /// Parses COLLADA text; `file` names it in error messages.
@@ -131,7 +136,19 @@ fn xml_error(text: &str, file: &str, e: &roxmltree::Error) -> SceneError {
         }
         _ => (e.pos().row, e.pos().col),
     };
-    let message = e.to_string().replace(&format!(" at {}", e.pos()), "");
+    // roxmltree quotes the offending character, which may be a line break: keep it to one line.
+    let message: String = e
+        .to_string()
+        .replace(&format!(" at {}", e.pos()), "")
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
     SceneError {
         file: file.to_string(),
         pos: Some(pos),
