@@ -8,7 +8,7 @@
 
 use std::sync::OnceLock;
 
-use icefall::scene::{Scene, Shape, collada_read};
+use icefall::scene::{LightKind, Scene, Shape, collada_read};
 use proptest::prelude::*;
 
 const FIXTURES: [&str; 7] = [
@@ -197,7 +197,10 @@ fn check_consistent(scene: &Scene) {
         }
     }
     for l in &scene.lights {
-        assert!(l.world.is_finite() && l.power_w.is_finite());
+        assert!(l.world.is_finite() && l.power_w.is_finite() && l.color.iter().all(|c| c.is_finite()));
+        if let LightKind::Area { size_x, size_y, .. } = l.kind {
+            assert!(size_x > 0.0 && size_y > 0.0 && (size_x * size_y).is_finite());
+        }
     }
     if let Some(c) = &scene.camera {
         assert!(c.world.is_finite() && c.xfov_deg > 0.0 && c.xfov_deg < 180.0 && c.aspect_ratio > 0.0);

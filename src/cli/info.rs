@@ -110,8 +110,8 @@ impl Info {
                     triangles,
                     closed,
                     material,
-                    bbox_min: bounds.map(|b| b.0.to_array()),
-                    bbox_max: bounds.map(|b| b.1.to_array()),
+                    bbox_min: bounds.map(|b| tidy(b.0)),
+                    bbox_max: bounds.map(|b| tidy(b.1)),
                 })
             })
             .collect();
@@ -126,15 +126,15 @@ impl Info {
                     LightKind::Spot { .. } => "spot",
                     LightKind::Area { .. } => "area",
                 },
-                position: l.world.transform_point3(DVec3::ZERO).to_array(),
+                position: tidy(l.world.transform_point3(DVec3::ZERO)),
                 power_w: l.power_w,
             })
             .collect();
         let camera = scene.camera.as_ref().map(|c| CameraInfo {
             name: c.name.clone(),
-            position: c.position().to_array(),
-            forward: c.forward().to_array(),
-            up: c.up().to_array(),
+            position: tidy(c.position()),
+            forward: tidy(c.forward()),
+            up: tidy(c.up()),
             xfov_deg: c.xfov_deg,
         });
         Info {
@@ -206,6 +206,11 @@ impl Info {
         }
         s
     }
+}
+
+/// A vector for printing: -0.0 (from rotating zeros) shown as 0.0.
+fn tidy(v: DVec3) -> [f64; 3] {
+    (v + DVec3::ZERO).to_array()
 }
 
 /// Exact world bounds of a sphere of `radius` under `world` (an ellipsoid in general): along

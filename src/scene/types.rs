@@ -66,7 +66,8 @@ pub struct GeometryInstance {
     /// Index into `Scene::geometries`.
     pub geometry: usize,
     /// Per primitive group of the geometry, the bound material (index into `Scene::materials`),
-    /// or `None` when unbound (the renderer uses a neutral grey diffuse).
+    /// or `None` when unbound (the renderer uses a neutral grey diffuse). An analytic sphere has
+    /// exactly one entry (the first `<instance_material>`), whatever its proxy's groups.
     pub materials: Vec<Option<usize>>,
 }
 

@@ -53,6 +53,15 @@ pub(super) fn read_camera(doc: &Doc, camera: Node, at: Node, name: &str, frame: 
         }
         (None, None, _) => return Err(doc.error(lens, "has neither <xfov> nor <yfov>")),
     };
+    // Extreme but finite inputs can still derive a 180° view or an infinite aspect.
+    if !(xfov_deg > 0.0 && xfov_deg < 180.0 && aspect_ratio > 0.0 && aspect_ratio.is_finite()) {
+        return Err(doc.error(
+            lens,
+            format!(
+                "the lens works out to an impossible view: xfov {xfov_deg}°, aspect ratio {aspect_ratio}"
+            ),
+        ));
+    }
     let world = rigid_frame(frame).ok_or_else(|| doc.error(at, "the camera's node transform is singular"))?;
     Ok(Camera {
         name: name.to_string(),

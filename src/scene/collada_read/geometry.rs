@@ -31,8 +31,11 @@ pub(super) fn read_geometry(doc: &Doc, geometry: Node, basis: &Basis) -> Result<
         (Some(sphere), proxy) => {
             let radius_node = doc.require(sphere, "radius")?;
             let radius = doc.float(radius_node)?;
-            if radius <= 0.0 {
-                return Err(doc.error(radius_node, format!("sphere radius {radius} is not positive")));
+            if radius <= 0.0 || !(radius * basis.meter).is_finite() {
+                return Err(doc.error(
+                    radius_node,
+                    format!("sphere radius {radius} is not a positive size"),
+                ));
             }
             Shape::Sphere {
                 radius: radius * basis.meter,
@@ -74,6 +77,9 @@ fn read_mesh(doc: &Doc, mesh: Node, basis: &Basis) -> Result<TriMesh> {
         .chunks_exact(stride)
         .map(|c| basis.point(glam::DVec3::new(c[0], c[1], c[2])))
         .collect::<Vec<_>>();
+    if !positions.iter().all(|p| p.is_finite()) {
+        return Err(doc.error(position_source, "positions overflow when converted to metres"));
+    }
 
     let mut out = TriMesh {
         positions,

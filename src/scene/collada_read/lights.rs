@@ -20,7 +20,7 @@ use glam::{DMat4, DVec3};
 use roxmltree::Node;
 
 use super::basis::rigid_frame;
-use super::xml::{Doc, Result, blender_technique, child, course_technique, first_element};
+use super::xml::{Doc, Result, blender_technique, child, course_technique, first_element, quote};
 use crate::scene::{AreaShape, Light, LightKind};
 
 /// `None` for an ambient light (which has no place in a path tracer).
@@ -31,6 +31,33 @@ pub(super) fn read_light(
     name: &str,
     frame: DMat4,
 ) -> Result<Option<Light>> {
+    let Some(l) = read_light_unchecked(doc, light, at, name, frame)? else {
+        return Ok(None);
+    };
+    let sizes_ok = match l.kind {
+        LightKind::Area { size_x, size_y, .. } => {
+            size_x > 0.0 && size_y > 0.0 && (size_x * size_y).is_finite()
+        }
+        LightKind::Spot { angle_deg, .. } => angle_deg > 0.0 && angle_deg <= 180.0,
+        LightKind::Point | LightKind::Sun => true,
+    };
+    if !sizes_ok {
+        return Err(doc.error(
+            at,
+            format!(
+                "light {} has an impossible size or angle: {:?}",
+                quote(name),
+                l.kind
+            ),
+        ));
+    }
+    if !l.power_w.is_finite() {
+        return Err(doc.error(at, format!("light {} has no finite power", quote(name))));
+    }
+    Ok(Some(l))
+}
+
+fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<Option<Light>> {
     let world = rigid_frame(frame).ok_or_else(|| doc.error(at, "the light's node transform is singular"))?;
     let scale_x = frame.transform_vector3(DVec3::X).length();
     let scale_y = frame.transform_vector3(DVec3::Y).length();
