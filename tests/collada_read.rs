@@ -248,6 +248,17 @@ fn polygons_with_ngons_lines_and_plain_lights() {
         (2, None)
     );
     assert_eq!(scene.nodes[2].parent, Some(0));
+    // A strip of 4 (2 triangles, the second flipped back) and a fan of 5 (3 triangles).
+    let strips = scene.nodes.iter().find(|n| n.name == "strips").unwrap();
+    let Shape::Mesh(mesh) = &scene.geometries[strips.instance.as_ref().unwrap().geometry].shape else {
+        panic!()
+    };
+    assert_eq!(
+        mesh.triangles,
+        [[0, 1, 2], [2, 1, 3], [1, 4, 3], [1, 3, 2], [1, 2, 0]]
+    );
+    assert_eq!(mesh.triangle_group, [0, 0, 1, 1, 1]);
+    assert_bbox(&info, 2, "strips", [10.0, 0.0, 0.0], [12.0, 1.0, 0.0]);
     // A plain point light: power is the largest colour component. The ambient one is dropped.
     assert_eq!(scene.lights.len(), 1);
     assert_eq!(

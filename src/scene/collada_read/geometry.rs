@@ -236,35 +236,36 @@ fn runs_of<'a, 'input>(
 ) -> Result<Vec<Run<'a, 'input>>> {
     let count = doc.uint_attr(block, "count")?;
     match block.tag_name().name() {
+        // One <p> by the schema; several are read as one list.
         "triangles" => {
-            let Some(p) = child(block, "p") else {
-                return match count {
-                    Some(0) | None => Ok(Vec::new()),
-                    Some(c) => Err(doc.error(block, format!("count=\"{c}\" but there is no <p>"))),
-                };
-            };
-            let indices = doc.uints(p)?;
-            if indices.len() % (3 * stride) != 0 {
-                return Err(doc.error(
+            let mut runs = Vec::new();
+            let mut triangles = 0;
+            for p in children(block, "p") {
+                let indices = doc.uints(p)?;
+                if indices.len() % (3 * stride) != 0 {
+                    return Err(doc.error(
+                        p,
+                        format!(
+                            "{} indices are not whole triangles of 3 × {stride} indices",
+                            indices.len()
+                        ),
+                    ));
+                }
+                let n = indices.len() / (3 * stride);
+                triangles += n;
+                runs.push(Run {
                     p,
-                    format!(
-                        "{} indices are not whole triangles of 3 × {stride} indices",
-                        indices.len()
-                    ),
-                ));
+                    indices,
+                    sizes: vec![3; n],
+                });
             }
-            let triangles = indices.len() / (3 * stride);
             if let Some(count) = count.filter(|&c| c != triangles as u64) {
                 return Err(doc.error(
                     block,
                     format!("count=\"{count}\" but <p> holds {triangles} triangles"),
                 ));
             }
-            Ok(vec![Run {
-                p,
-                indices,
-                sizes: vec![3; triangles],
-            }])
+            Ok(runs)
         }
         "polylist" => {
             let vcount_node = doc.require(block, "vcount")?;
