@@ -26,8 +26,9 @@ use basis::Basis;
 use nodes::NodeWalk;
 use xml::{Doc, child, quote};
 
-/// XML nodes a document may have (a 100 MB mesh has about 10 million).
-const MAX_XML_NODES: u32 = 50_000_000;
+/// XML nodes a document may have. Exporters put a whole array in one text node, so real scenes
+/// have thousands; this bounds the memory a file of tiny elements can make the parser use.
+const MAX_XML_NODES: u32 = 10_000_000;
 
 /// Reads and parses a `.dae` file.
 pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
@@ -105,15 +106,10 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
 fn read_asset(doc: &Doc) -> Result<Basis, SceneError> {
     let asset = child(doc.xml.root_element(), "asset");
     let unit = asset.and_then(|a| child(a, "unit"));
-    let meter = match unit.and_then(|u| u.attribute("meter")) {
-        Some(m) => match m.trim().parse::<f64>() {
+    let meter = match unit.and_then(|u| Some((u, u.attribute("meter")?))) {
+        Some((unit, m)) => match m.trim().parse::<f64>() {
             Ok(x) if x.is_finite() && x > 0.0 => x,
-            _ => {
-                return Err(doc.error(
-                    unit.unwrap(),
-                    format!("meter={} is not a positive number", quote(m)),
-                ));
-            }
+            _ => return Err(doc.error(unit, format!("meter={} is not a positive number", quote(m)))),
         },
         None => 1.0,
     };
