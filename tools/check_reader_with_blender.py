@@ -11,7 +11,7 @@ exits 1 if anything differs. Objects are matched by name (Blender may suffix dup
 Analytic CGL spheres have no Blender counterpart and are skipped. Known, expected differences:
 Blender ignores the CGL extras (its area light reads as a point light), gives plain-COLLADA lights
 (no Blender extra) 1 W whatever their colour (icefall: the largest colour component), misplaces
-`<instance_node>` copies and does not read `<lookat>`.
+`<instance_node>` copies, and reads neither `<lookat>` nor `<tristrips>`/`<trifans>`.
 """
 
 import json
