@@ -31,8 +31,11 @@ pub(super) fn read_geometry(doc: &Doc, geometry: Node, basis: &Basis) -> Result<
         (Some(sphere), proxy) => {
             let radius_node = doc.require(sphere, "radius")?;
             let radius = doc.float(radius_node)?;
-            if radius <= 0.0 {
-                return Err(doc.error(radius_node, format!("sphere radius {radius} is not positive")));
+            if radius <= 0.0 || !(radius * basis.meter).is_finite() {
+                return Err(doc.error(
+                    radius_node,
+                    format!("sphere radius {radius} is not a positive size"),
+                ));
             }
             Shape::Sphere {
                 radius: radius * basis.meter,
@@ -74,6 +77,9 @@ fn read_mesh(doc: &Doc, mesh: Node, basis: &Basis) -> Result<TriMesh> {
         .chunks_exact(stride)
         .map(|c| basis.point(glam::DVec3::new(c[0], c[1], c[2])))
         .collect::<Vec<_>>();
+    if !positions.iter().all(|p| p.is_finite()) {
+        return Err(doc.error(position_source, "positions overflow when converted to metres"));
+    }
 
     let mut out = TriMesh {
         positions,
@@ -230,35 +236,36 @@ fn runs_of<'a, 'input>(
 ) -> Result<Vec<Run<'a, 'input>>> {
     let count = doc.uint_attr(block, "count")?;
     match block.tag_name().name() {
+        // One <p> by the schema; several are read as one list.
         "triangles" => {
-            let Some(p) = child(block, "p") else {
-                return match count {
-                    Some(0) | None => Ok(Vec::new()),
-                    Some(c) => Err(doc.error(block, format!("count=\"{c}\" but there is no <p>"))),
-                };
-            };
-            let indices = doc.uints(p)?;
-            if indices.len() % (3 * stride) != 0 {
-                return Err(doc.error(
+            let mut runs = Vec::new();
+            let mut triangles = 0;
+            for p in children(block, "p") {
+                let indices = doc.uints(p)?;
+                if indices.len() % (3 * stride) != 0 {
+                    return Err(doc.error(
+                        p,
+                        format!(
+                            "{} indices are not whole triangles of 3 × {stride} indices",
+                            indices.len()
+                        ),
+                    ));
+                }
+                let n = indices.len() / (3 * stride);
+                triangles += n;
+                runs.push(Run {
                     p,
-                    format!(
-                        "{} indices are not whole triangles of 3 × {stride} indices",
-                        indices.len()
-                    ),
-                ));
+                    indices,
+                    sizes: vec![3; n],
+                });
             }
-            let triangles = indices.len() / (3 * stride);
             if let Some(count) = count.filter(|&c| c != triangles as u64) {
                 return Err(doc.error(
                     block,
                     format!("count=\"{count}\" but <p> holds {triangles} triangles"),
                 ));
             }
-            Ok(vec![Run {
-                p,
-                indices,
-                sizes: vec![3; triangles],
-            }])
+            Ok(runs)
         }
         "polylist" => {
             let vcount_node = doc.require(block, "vcount")?;

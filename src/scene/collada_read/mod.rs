@@ -26,8 +26,9 @@ use basis::Basis;
 use nodes::NodeWalk;
 use xml::{Doc, child, quote};
 
-/// XML nodes a document may have (a 100 MB mesh has about 10 million).
-const MAX_XML_NODES: u32 = 50_000_000;
+/// XML nodes a document may have. Exporters put a whole array in one text node, so real scenes
+/// have thousands; this bounds the memory a file of tiny elements can make the parser use.
+const MAX_XML_NODES: u32 = 10_000_000;
 
 /// Reads and parses a `.dae` file.
 pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
@@ -38,13 +39,18 @@ pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
         element: "file".into(),
         message: e.to_string(),
     })?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| SceneError {
-        file: file.clone(),
-        pos: Some(line_col(&bytes, e.valid_up_to())),
+    parse_bytes(&bytes, &file)
+}
+
+/// Parses the bytes of a `.dae` file, which must be UTF-8; `file` names it in error messages.
+pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| SceneError {
+        file: file.to_string(),
+        pos: Some(line_col(bytes, e.valid_up_to())),
         element: "file".into(),
         message: format!("not UTF-8 text (a binary file?) at byte {}", e.valid_up_to()),
     })?;
-    parse_str(text, &file)
+    parse_str(text, file)
 }
 
 /// Parses COLLADA text; `file` names it in error messages.
@@ -100,15 +106,10 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
 fn read_asset(doc: &Doc) -> Result<Basis, SceneError> {
     let asset = child(doc.xml.root_element(), "asset");
     let unit = asset.and_then(|a| child(a, "unit"));
-    let meter = match unit.and_then(|u| u.attribute("meter")) {
-        Some(m) => match m.trim().parse::<f64>() {
+    let meter = match unit.and_then(|u| Some((u, u.attribute("meter")?))) {
+        Some((unit, m)) => match m.trim().parse::<f64>() {
             Ok(x) if x.is_finite() && x > 0.0 => x,
-            _ => {
-                return Err(doc.error(
-                    unit.unwrap(),
-                    format!("meter={} is not a positive number", quote(m)),
-                ));
-            }
+            _ => return Err(doc.error(unit, format!("meter={} is not a positive number", quote(m)))),
         },
         None => 1.0,
     };
@@ -131,7 +132,19 @@ fn xml_error(text: &str, file: &str, e: &roxmltree::Error) -> SceneError {
         }
         _ => (e.pos().row, e.pos().col),
     };
-    let message = e.to_string().replace(&format!(" at {}", e.pos()), "");
+    // roxmltree quotes the offending character, which may be a line break: keep it to one line.
+    let message: String = e
+        .to_string()
+        .replace(&format!(" at {}", e.pos()), "")
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
     SceneError {
         file: file.to_string(),
         pos: Some(pos),
