@@ -29,7 +29,7 @@ fn cube(groups: &[&str]) -> TriMesh {
     let n = groups.len().max(1) as u32;
     TriMesh {
         positions,
-        triangle_group: (0..12).map(|t| (t * n / 12) as u32).collect(),
+        triangle_group: (0..12).map(|t| t * n / 12).collect(),
         triangles,
         groups: groups.iter().map(|s| s.to_string()).collect(),
     }
