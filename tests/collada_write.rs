@@ -546,6 +546,35 @@ fn odd_ids_and_names_become_valid_unique_ids() {
 }
 
 #[test]
+fn inconsistent_scenes_are_written_without_panicking() {
+    // Indices a well-formed scene never has: the writer still writes well-formed XML.
+    let mut scene = sample_scene();
+    scene.nodes[0].parent = Some(3); // a parent after its child
+    scene.nodes[3].instance.as_mut().unwrap().geometry = 99;
+    scene.nodes[1].instance.as_mut().unwrap().materials = vec![Some(42), None, Some(0)];
+    let Shape::Mesh(mesh) = &mut scene.geometries[0].shape else {
+        unreachable!()
+    };
+    mesh.triangle_group[0] = 7;
+    mesh.triangles[1] = [0, 1, 1000];
+    mesh.triangle_group.pop();
+    let text = write_string(&scene);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    ids(&doc);
+    // Every node is still there, and every triangle.
+    for n in &scene.nodes {
+        named_node(&doc, &n.name);
+    }
+    let piece = ids(&doc)["piece-mesh"];
+    let count: usize = piece
+        .descendants()
+        .filter(|c| c.has_tag_name("triangles"))
+        .map(|c| c.attribute("count").unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(count, 12);
+}
+
+#[test]
 fn write_file_is_atomic_and_equals_write_string() {
     let scene = sample_scene();
     let dir = tempfile::tempdir().unwrap();
