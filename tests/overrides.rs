@@ -326,3 +326,36 @@ fn the_shipped_override_is_valid() {
     assert_eq!((ior, distribution), (1.31, Distribution::Beckmann));
     assert!((0.05..=0.2).contains(&alpha));
 }
+
+#[test]
+fn load_reads_the_file_beside_the_scene_unless_told_otherwise() {
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures/cube_cracked.dae");
+    let ice = |s: &Scene| s.materials.iter().find(|m| m.name == "ice").unwrap().kind;
+    // Beside: rough glass. Without any override the export says lambert.
+    assert!(matches!(
+        ice(&load(&shipped, None).unwrap()),
+        MaterialKind::RoughGlass { .. }
+    ));
+    assert!(matches!(
+        ice(&collada_read::read_file(&shipped).unwrap()),
+        MaterialKind::Lambert { .. }
+    ));
+    // --materials wins over the file beside the scene.
+    let dir = tempfile::tempdir().unwrap();
+    let other = dir.path().join("mirror.toml");
+    std::fs::write(&other, "[ice]\nkind = \"mirror\"\n").unwrap();
+    assert!(matches!(
+        ice(&load(&shipped, Some(&other)).unwrap()),
+        MaterialKind::Mirror { .. }
+    ));
+    // A wrong override is an error of the load, located in the TOML file.
+    std::fs::write(&other, "[ice]\nkind = \"mirror\"\n[snow]\nkind = \"glass\"\n").unwrap();
+    let e = load(&shipped, Some(&other)).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!(
+            "{}:3:2: [snow]: no material named `snow` in the scene (available: green, ice, red, white)",
+            other.display()
+        )
+    );
+}
