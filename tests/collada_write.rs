@@ -716,6 +716,57 @@ fn blender_fixtures_round_trip_exactly() {
     }
 }
 
+/// Hand-written files in other dialects (Blender 2.7x polylist, n-gon polygons, Maya Y_UP in
+/// centimetres, the course renderer's CGL scene): after one trip they are Blender-dialect files
+/// that mean the same scene. What changes is only the declared axis and unit (the data is already
+/// Z-up metres), that an analytic sphere gains its proxy mesh, and, for a file that was not Z_UP,
+/// that lights and the camera get nodes of their own (their frames were turned to Z up apart from
+/// their nodes', so the empties they were read from no longer carry them).
+#[test]
+fn other_dialects_round_trip_to_the_same_scene() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/handwritten");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "dae") {
+            continue;
+        }
+        let mut scene = read_file(&path).unwrap();
+        let mut back = round_trip(&scene);
+        if scene.up_axis != "Z_UP" {
+            let added: Vec<&str> = back.nodes[scene.nodes.len()..]
+                .iter()
+                .map(|n| n.name.as_str())
+                .collect();
+            let mut expected: Vec<&str> = scene.lights.iter().map(|l| l.name.as_str()).collect();
+            expected.extend(scene.camera.iter().map(|c| c.name.as_str()));
+            assert_eq!(added, expected, "{}", path.display());
+            back.nodes.truncate(scene.nodes.len());
+        }
+        (scene.up_axis, scene.meter) = ("Z_UP".into(), 1.0);
+        // Ids must be XML names, unique in the file: the reader's split-node ids like `props[0]`
+        // become `props_0_`, a repeated id (real course files have them) gets a suffix.
+        let mut seen_ids: HashMap<String, usize> = HashMap::new();
+        for n in &mut scene.nodes {
+            let id = n.id.replace(['[', ']'], "_");
+            let k = seen_ids.entry(id.clone()).or_insert(0);
+            *k += 1;
+            n.id = if *k == 1 { id } else { format!("{id}-{k}") };
+        }
+        for (g, b) in scene.geometries.iter_mut().zip(&back.geometries) {
+            if let (Shape::Sphere { proxy, .. }, Shape::Sphere { proxy: read, .. }) = (&mut g.shape, &b.shape)
+            {
+                if proxy.is_none() {
+                    *proxy = read.clone();
+                }
+            }
+        }
+        same_scene(&scene, &back).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        seen += 1;
+    }
+    assert!(seen >= 5, "only {seen} hand-written fixtures");
+}
+
 #[test]
 fn the_shipped_scene_round_trips() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures/cube_cracked.dae");
