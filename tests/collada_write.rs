@@ -29,7 +29,7 @@ fn cube(groups: &[&str]) -> TriMesh {
     let n = groups.len().max(1) as u32;
     TriMesh {
         positions,
-        triangle_group: (0..12).map(|t| (t * n / 12) as u32).collect(),
+        triangle_group: (0..12).map(|t| t * n / 12).collect(),
         triangles,
         groups: groups.iter().map(|s| s.to_string()).collect(),
     }
@@ -546,6 +546,35 @@ fn odd_ids_and_names_become_valid_unique_ids() {
 }
 
 #[test]
+fn inconsistent_scenes_are_written_without_panicking() {
+    // Indices a well-formed scene never has: the writer still writes well-formed XML.
+    let mut scene = sample_scene();
+    scene.nodes[0].parent = Some(3); // a parent after its child
+    scene.nodes[3].instance.as_mut().unwrap().geometry = 99;
+    scene.nodes[1].instance.as_mut().unwrap().materials = vec![Some(42), None, Some(0)];
+    let Shape::Mesh(mesh) = &mut scene.geometries[0].shape else {
+        unreachable!()
+    };
+    mesh.triangle_group[0] = 7;
+    mesh.triangles[1] = [0, 1, 1000];
+    mesh.triangle_group.pop();
+    let text = write_string(&scene);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    ids(&doc);
+    // Every node is still there, and every triangle.
+    for n in &scene.nodes {
+        named_node(&doc, &n.name);
+    }
+    let piece = ids(&doc)["piece-mesh"];
+    let count: usize = piece
+        .descendants()
+        .filter(|c| c.has_tag_name("triangles"))
+        .map(|c| c.attribute("count").unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(count, 12);
+}
+
+#[test]
 fn write_file_is_atomic_and_equals_write_string() {
     let scene = sample_scene();
     let dir = tempfile::tempdir().unwrap();
@@ -685,6 +714,57 @@ fn blender_fixtures_round_trip_exactly() {
             path.display()
         );
     }
+}
+
+/// Hand-written files in other dialects (Blender 2.7x polylist, n-gon polygons, Maya Y_UP in
+/// centimetres, the course renderer's CGL scene): after one trip they are Blender-dialect files
+/// that mean the same scene. What changes is only the declared axis and unit (the data is already
+/// Z-up metres), that an analytic sphere gains its proxy mesh, and, for a file that was not Z_UP,
+/// that lights and the camera get nodes of their own (their frames were turned to Z up apart from
+/// their nodes', so the empties they were read from no longer carry them).
+#[test]
+fn other_dialects_round_trip_to_the_same_scene() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/handwritten");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "dae") {
+            continue;
+        }
+        let mut scene = read_file(&path).unwrap();
+        let mut back = round_trip(&scene);
+        if scene.up_axis != "Z_UP" {
+            let added: Vec<&str> = back.nodes[scene.nodes.len()..]
+                .iter()
+                .map(|n| n.name.as_str())
+                .collect();
+            let mut expected: Vec<&str> = scene.lights.iter().map(|l| l.name.as_str()).collect();
+            expected.extend(scene.camera.iter().map(|c| c.name.as_str()));
+            assert_eq!(added, expected, "{}", path.display());
+            back.nodes.truncate(scene.nodes.len());
+        }
+        (scene.up_axis, scene.meter) = ("Z_UP".into(), 1.0);
+        // Ids must be XML names, unique in the file: the reader's split-node ids like `props[0]`
+        // become `props_0_`, a repeated id (real course files have them) gets a suffix.
+        let mut seen_ids: HashMap<String, usize> = HashMap::new();
+        for n in &mut scene.nodes {
+            let id = n.id.replace(['[', ']'], "_");
+            let k = seen_ids.entry(id.clone()).or_insert(0);
+            *k += 1;
+            n.id = if *k == 1 { id } else { format!("{id}-{k}") };
+        }
+        for (g, b) in scene.geometries.iter_mut().zip(&back.geometries) {
+            if let (Shape::Sphere { proxy, .. }, Shape::Sphere { proxy: read, .. }) = (&mut g.shape, &b.shape)
+            {
+                if proxy.is_none() {
+                    *proxy = read.clone();
+                }
+            }
+        }
+        same_scene(&scene, &back).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        seen += 1;
+    }
+    assert!(seen >= 5, "only {seen} hand-written fixtures");
 }
 
 #[test]
