@@ -47,8 +47,9 @@ pub struct Body {
     pub(crate) l: DVec3,
     /// At rest on the floor: no longer integrated.
     pub(crate) asleep: bool,
-    /// How long the body has been slow and touching the floor (s).
+    /// How long the body has stayed near the floor and near `calm_anchor` (s).
     pub(crate) calm: f64,
+    pub(crate) calm_anchor: (DVec3, DQuat),
 }
 
 impl Body {
@@ -77,6 +78,7 @@ impl Body {
             l: DVec3::ZERO,
             asleep: false,
             calm: 0.0,
+            calm_anchor: (com, q_principal),
         }
     }
 

@@ -21,9 +21,9 @@
 //! ends with more kinetic energy than it started with, it is redone perfectly inelastic.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
-//! A piece that has been slow (speed and rim speed |ω|·r below 1 % of √(g·r)) and touching for
-//! [`SLEEP_TIME`] goes to sleep: its velocity is zeroed and it is not moved again, so resting
-//! pieces do not jitter.
+//! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
+//! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
+//! not moved again, so resting pieces do not jitter.
 
 use glam::{DVec2, DVec3};
 
@@ -32,8 +32,8 @@ use super::body::Body;
 
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
-/// Gauss–Seidel sweeps over the contacts.
-const ITERATIONS: usize = 12;
+/// Most Gauss–Seidel sweeps over the contacts (they stop earlier once converged).
+const ITERATIONS: usize = 50;
 /// Time-of-impact refinements per step before a plain contact step takes over.
 const MAX_EVENTS: usize = 4;
 
@@ -58,49 +58,71 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     if body.asleep {
         return;
     }
-    // Heights closer than this to the floor count as touching.
-    let slop = 1e-9 * body.radius().max(1e-3);
+    // Gaps below a millionth of the piece's size count as touching.
+    let slop = 1e-6 * body.radius();
+    // Approach speeds below what gravity builds in two steps are resting contact, not impacts.
+    let resting_speed = 2.0 * gravity.length() * h;
     let mut remaining = h;
-    for event in 0..=MAX_EVENTS {
-        let start = body.state();
-        body.fly(integrator, gravity, remaining);
+    // Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
+    // while the piece is high up.
+    let gap_of = |body: &Body| {
         if body.x.z - body.radius() > floor.z + slop {
-            body.calm = 0.0;
-            return;
+            f64::INFINITY
+        } else {
+            body.lowest_z() - floor.z
         }
-        let end_gap = body.lowest_z() - floor.z;
-        if end_gap >= 0.0 {
-            update_calm(body, gravity, remaining, end_gap <= slop);
-            return;
-        }
-        body.set_state(start);
-        let gap = body.lowest_z() - floor.z;
-        if gap <= slop || event == MAX_EVENTS {
+    };
+    for event in 0..=MAX_EVENTS {
+        let gap = gap_of(body);
+        let touching_floor = gap <= slop;
+        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, resting_speed)) {
             break;
         }
-        // Fly to the estimated time of impact and bounce there.
+        let start = body.state();
+        body.fly(integrator, gravity, remaining);
+        let end_gap = gap_of(body);
+        if end_gap >= 0.0 {
+            update_calm(body, remaining, end_gap, floor.z);
+            return;
+        }
+        // Redo the step: fly to the estimated time of impact (the next pass bounces there).
+        body.set_state(start);
+        let gap = body.lowest_z() - floor.z;
         let s = gap / (gap - end_gap);
         body.fly(integrator, gravity, s * remaining);
         remaining -= s * remaining;
         lift(body, floor.z);
-        let tolerance = slop.max(1e-3 * body.radius());
-        let contacts = touching(body, floor.z, tolerance, |_, u| {
-            Some(bounce_target(u, 0.0, floor))
-        });
-        solve(body, &contacts, floor);
-        body.calm = 0.0;
     }
     contact_step(body, gravity, remaining, floor, slop);
 }
 
-/// The velocity-level step of a piece touching the floor (semi-implicit: gravity, impulses, move).
+/// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
+/// any of them approaches faster than `resting_speed`; returns whether it bounced.
+fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
+    let tolerance = 1e-3 * body.radius();
+    let contacts = touching(body, floor.z, tolerance, |_, u| {
+        Some(if u < 0.0 { -floor.restitution * u } else { 0.0 })
+    });
+    let omega = body.angular_velocity();
+    let impact = contacts
+        .iter()
+        .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
+    if impact {
+        solve(body, &contacts, floor);
+    }
+    impact
+}
+
+/// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,
+/// perfectly inelastic impulses, move).
 fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f64) {
+    let energy = |b: &Body| b.kinetic_energy() - b.mass * gravity.dot(b.x);
+    let before = energy(body);
     body.v += gravity * h;
-    // Approach speeds below what gravity builds in two steps are resting contact, not impacts.
-    let resting_speed = 2.0 * gravity.length() * h;
     let contacts = touching(body, floor.z, f64::INFINITY, |gap, u| {
-        // A vertex whose gap stays open over the step is not in contact.
-        (gap + h * u < slop).then(|| bounce_target(u, resting_speed, floor).max(-gap.max(0.0) / h))
+        // A vertex whose gap stays open over the step is not in contact; one that would close
+        // it may arrive at the floor, not pass it.
+        (gap + h * u < slop).then(|| -gap.max(0.0) / h)
     });
     solve(body, &contacts, floor);
     body.x += body.v * h;
@@ -108,16 +130,17 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         body.q = super::rotation::free_rotation(body.q, body.l, body.inv_principal(), h);
     }
     lift(body, floor.z);
-    update_calm(body, gravity, h, true);
-}
-
-/// The normal speed a vertex approaching at `u` (< 0 approaching) should leave with.
-fn bounce_target(u: f64, resting_speed: f64, floor: &Floor) -> f64 {
-    if u < -resting_speed {
-        -floor.restitution * u
-    } else {
-        0.0
+    // The first-order position update and the lift may raise the piece by a hair more than its
+    // velocity paid for; take any such excess out of the kinetic energy, so contact never adds
+    // energy.
+    let excess = energy(body) - before;
+    let kinetic = body.kinetic_energy();
+    if excess > 0.0 && kinetic > 0.0 {
+        let scale = ((kinetic - excess).max(0.0) / kinetic).sqrt();
+        body.v *= scale;
+        body.l *= scale;
     }
+    update_calm(body, h, body.lowest_z() - floor.z, floor.z);
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
@@ -181,6 +204,7 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
         body.l += r.cross(j);
     };
     for _ in 0..ITERATIONS {
+        let mut change: f64 = 0.0;
         for (i, c) in contacts.iter().enumerate() {
             let speed = |body: &Body| body.v + (inv_i * body.l).cross(c.r);
             let u = speed(body);
@@ -199,6 +223,11 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
             let dt = clamped - tangent[i];
             tangent[i] = clamped;
             apply(body, c.r, DVec3::new(dt.x, dt.y, 0.0));
+            change = change.max(dn.abs()).max(dt.length());
+        }
+        // Converged: the last sweep changed no impulse by more than 1e-12 of the total.
+        if change <= 1e-12 * normal.iter().sum::<f64>() {
+            break;
         }
     }
 }
@@ -211,17 +240,28 @@ fn lift(body: &mut Body, floor_z: f64) {
     }
 }
 
-fn update_calm(body: &mut Body, gravity: DVec3, h: f64, touching: bool) {
-    let limit = 0.01 * (gravity.length() * body.radius()).sqrt();
-    let slow = body.v.length() < limit && body.angular_velocity().length() * body.radius() < limit;
-    if touching && slow {
-        body.calm += h;
-        if body.calm >= SLEEP_TIME {
-            body.asleep = true;
-            body.v = DVec3::ZERO;
-            body.l = DVec3::ZERO;
-        }
-    } else {
+/// Counts how long the piece has stayed within 1e-3 r of the floor without moving more than
+/// 1e-3 r or turning more than 1e-3 rad (r its radius); after [`SLEEP_TIME`] it is put to rest on
+/// the floor (lowered by that gap at most). Judging rest by displacement, not by velocity, makes it
+/// immune to the g·dt a single step of gravity puts into the velocity.
+fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
+    let tolerance = 1e-3 * body.radius();
+    if gap > tolerance {
         body.calm = 0.0;
+        return;
+    }
+    let (x0, q0) = body.calm_anchor;
+    let still = body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q.angle_between(q0) <= 1e-3;
+    if !still {
+        body.calm_anchor = (body.x, body.q);
+        body.calm = h;
+        return;
+    }
+    body.calm += h;
+    if body.calm >= SLEEP_TIME {
+        body.asleep = true;
+        body.v = DVec3::ZERO;
+        body.l = DVec3::ZERO;
+        body.x.z -= body.lowest_z() - floor_z;
     }
 }
