@@ -1,11 +1,11 @@
 //! One rigid piece: constant mass properties and its state (centre of mass, orientation, linear
 //! velocity, angular momentum), with the free-flight step.
 //!
-//! The state is kept about the centre of mass: position x (world), velocity v, orientation q
-//! (principal frame → world) and world angular momentum L (constant in flight, so torque-free
-//! flight conserves it exactly). The loaded pose is x = c₀, q = q_p (the principal axes of the
-//! loaded piece); the rigid motion from the loaded pose is then p ↦ x + R(q q_p⁻¹)(p − c₀), which
-//! is the seed's "translate by the displacement, rotate about the piece's own centre".
+//! The state is kept about the centre of mass: position x (world), velocity v, orientation q (the
+//! rotation from the loaded pose, world frame) and world angular momentum L (constant in flight, so
+//! torque-free flight conserves it exactly). The loaded pose is x = c₀, q = 1, and the rigid
+//! motion from it is p ↦ x + R(q)(p − c₀): the seed's "translate by the displacement, rotate about
+//! the piece's own centre". Euler's equations are solved in the principal frame, q·q_p.
 
 use glam::{DMat3, DMat4, DQuat, DVec3};
 
@@ -32,12 +32,14 @@ pub struct Body {
     pub volume: f64,
     pub com0: DVec3,
     pub inertia0: DMat3,
+    /// Inverse of `inertia0`.
+    inv_inertia0: DMat3,
     /// Principal moments of inertia and their inverses.
     principal: DVec3,
     inv_principal: DVec3,
     /// Principal frame → loaded world axes.
     q_principal: DQuat,
-    /// Vertices relative to the centre of mass, in the principal frame.
+    /// Vertices relative to the loaded centre of mass (loaded world axes).
     vertices: Vec<DVec3>,
     /// Largest distance of a vertex from the centre of mass.
     radius: f64,
@@ -57,8 +59,9 @@ impl Body {
         let MassProperties { volume, com, inertia } = solid.props;
         let inertia0 = inertia * density;
         let (principal, q_principal) = rotation::principal_axes(inertia0);
-        let to_body = q_principal.inverse();
-        let vertices: Vec<DVec3> = solid.vertices.iter().map(|&p| to_body * (p - com)).collect();
+        let vertices: Vec<DVec3> = solid.vertices.iter().map(|&p| p - com).collect();
+        let rp = DMat3::from_quat(q_principal);
+        let inv_inertia0 = rp * DMat3::from_diagonal(principal.recip()) * rp.transpose();
         let radius = vertices.iter().map(|b| b.length()).fold(0.0, f64::max);
         Body {
             node: solid.node,
@@ -67,6 +70,7 @@ impl Body {
             volume,
             com0: com,
             inertia0,
+            inv_inertia0,
             principal,
             inv_principal: principal.recip(),
             q_principal,
@@ -74,11 +78,11 @@ impl Body {
             radius,
             x: com,
             v: DVec3::ZERO,
-            q: q_principal,
+            q: DQuat::IDENTITY,
             l: DVec3::ZERO,
             asleep: false,
             calm: 0.0,
-            calm_anchor: (com, q_principal),
+            calm_anchor: (com, DQuat::IDENTITY),
         }
     }
 
@@ -88,7 +92,7 @@ impl Body {
     }
     /// Rotation from the loaded pose (world frame).
     pub fn orientation(&self) -> DQuat {
-        (self.q * self.q_principal.inverse()).normalize()
+        self.q
     }
     /// Linear velocity of the centre of mass (world).
     pub fn velocity(&self) -> DVec3 {
@@ -98,9 +102,9 @@ impl Body {
     pub fn angular_momentum(&self) -> DVec3 {
         self.l
     }
-    /// Angular velocity (world): ω = R J Rᵀ L.
+    /// Angular velocity (world): ω = R I₀⁻¹ Rᵀ L.
     pub fn angular_velocity(&self) -> DVec3 {
-        self.q * (self.inv_principal * (self.q.inverse() * self.l))
+        self.q * (self.inv_inertia0 * (self.q.inverse() * self.l))
     }
     /// Kinetic energy, translational plus rotational (J).
     pub fn kinetic_energy(&self) -> f64 {
@@ -109,7 +113,7 @@ impl Body {
     /// Inertia tensor about the centre of mass in the current pose (world axes).
     pub fn inertia(&self) -> DMat3 {
         let r = DMat3::from_quat(self.q);
-        r * DMat3::from_diagonal(self.principal) * r.transpose()
+        r * self.inertia0 * r.transpose()
     }
     /// Principal moments of inertia (kg·m²).
     pub fn principal_moments(&self) -> DVec3 {
@@ -159,8 +163,15 @@ impl Body {
     /// Free flight over `h`: gravity on the centre of mass by `integrator`, torque-free rotation.
     pub(crate) fn fly(&mut self, integrator: Integrator, gravity: DVec3, h: f64) {
         (self.x, self.v) = integrator::step(integrator, self.x, self.v, h, |_, _| gravity);
+        self.rotate(h);
+    }
+
+    /// Torque-free rotation over `h` (Euler's equations in the principal frame).
+    pub(crate) fn rotate(&mut self, h: f64) {
         if self.l != DVec3::ZERO {
-            self.q = rotation::free_rotation(self.q, self.l, self.inv_principal, h);
+            let body = self.q * self.q_principal;
+            let body = rotation::free_rotation(body, self.l, self.inv_principal, h);
+            self.q = (body * self.q_principal.inverse()).normalize();
         }
     }
 
@@ -177,13 +188,9 @@ impl Body {
         (self.x, self.v, self.q, self.l) = (s.x, s.v, s.q, s.l);
     }
 
-    pub(crate) fn inv_principal(&self) -> DVec3 {
-        self.inv_principal
-    }
-
     /// Inverse inertia tensor in the current pose (world axes).
     pub(crate) fn inv_inertia(&self) -> DMat3 {
         let r = DMat3::from_quat(self.q);
-        r * DMat3::from_diagonal(self.inv_principal) * r.transpose()
+        r * self.inv_inertia0 * r.transpose()
     }
 }

@@ -126,9 +126,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     });
     solve(body, &contacts, floor);
     body.x += body.v * h;
-    if body.l != DVec3::ZERO {
-        body.q = super::rotation::free_rotation(body.q, body.l, body.inv_principal(), h);
-    }
+    body.rotate(h);
     lift(body, floor.z);
     // The first-order position update and the lift may raise the piece by a hair more than its
     // velocity paid for; take any such excess out of the kinetic energy, so contact never adds

@@ -56,7 +56,8 @@ impl World {
                 (lo, hi) = (lo.min(p), hi.max(p));
             }
             let mut body = Body::new(&solid, params.density);
-            body.set_velocity(DVec3::new(0.0, 0.0, -params.v0), DVec3::ZERO);
+            // 0 − v0 rather than −v0: no "-0" in the output when v0 = 0.
+            body.set_velocity(DVec3::new(0.0, 0.0, 0.0 - params.v0), DVec3::ZERO);
             bodies.push(body);
         }
         let floor_z = params.floor.unwrap_or_else(|| floor::find(scene, &nodes, lo, hi));
