@@ -52,6 +52,8 @@ pub struct Body {
     /// How long the body has stayed near the floor and near `calm_anchor` (s).
     pub(crate) calm: f64,
     pub(crate) calm_anchor: (DVec3, DQuat),
+    /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
+    pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
 }
 
 impl Body {
@@ -83,6 +85,7 @@ impl Body {
             asleep: false,
             calm: 0.0,
             calm_anchor: (com, DQuat::IDENTITY),
+            warm: Vec::new(),
         }
     }
 

@@ -49,6 +49,7 @@ pub struct Floor {
 /// solve aims for.
 #[derive(Clone, Copy)]
 struct Contact {
+    vertex: u32,
     r: DVec3,
     target: f64,
 }
@@ -82,6 +83,9 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         body.fly(integrator, gravity, remaining);
         let end_gap = gap_of(body);
         if end_gap >= 0.0 {
+            if end_gap > slop {
+                body.warm.clear();
+            }
             update_calm(body, remaining, end_gap, floor.z);
             return;
         }
@@ -108,7 +112,7 @@ fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
         .iter()
         .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
     if impact {
-        solve(body, &contacts, floor);
+        solve(body, &contacts, floor, false);
     }
     impact
 }
@@ -124,7 +128,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         // it may arrive at the floor, not pass it.
         (gap + h * u < slop).then(|| -gap.max(0.0) / h)
     });
-    solve(body, &contacts, floor);
+    solve(body, &contacts, floor, true);
     body.x += body.v * h;
     body.rotate(h);
     lift(body, floor.z);
@@ -151,39 +155,43 @@ fn touching(
 ) -> Vec<Contact> {
     let omega = body.angular_velocity();
     body.offsets()
-        .filter_map(|r| {
+        .zip(0u32..)
+        .filter_map(|(r, vertex)| {
             let gap = body.x.z + r.z - floor_z;
             if gap > tolerance {
                 return None;
             }
             let u = body.v.z + omega.cross(r).z;
-            target(gap, u).map(|target| Contact { r, target })
+            target(gap, u).map(|target| Contact { vertex, r, target })
         })
         .collect()
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
-/// restitution solve would add kinetic energy.
-fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor) {
+/// restitution solve would add kinetic energy. `warm` starts from the impulses the same vertices
+/// took in the previous step (resting contact then converges in a sweep or two) and keeps the new
+/// ones for the next step.
+fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool) {
     if contacts.is_empty() {
+        body.warm.clear();
         return;
     }
     let before = (body.v, body.l, body.kinetic_energy());
-    sweep(body, contacts, floor.friction);
+    sweep(body, contacts, floor.friction, warm);
     if body.kinetic_energy() > before.2 * (1.0 + 1e-12) {
         (body.v, body.l) = (before.0, before.1);
         let inelastic: Vec<Contact> = contacts
             .iter()
             .map(|c| Contact {
-                r: c.r,
                 target: c.target.min(0.0),
+                ..*c
             })
             .collect();
-        sweep(body, &inelastic, floor.friction);
+        sweep(body, &inelastic, floor.friction, false);
     }
 }
 
-fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
+fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
     // Effective inverse mass of a contact along direction d: 1/m + (r×d)·I⁻¹(r×d).
@@ -201,6 +209,14 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
         body.v += j * inv_m;
         body.l += r.cross(j);
     };
+    if warm {
+        for (i, c) in contacts.iter().enumerate() {
+            if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
+                (normal[i], tangent[i]) = (n, t);
+                apply(body, c.r, DVec3::new(t.x, t.y, n));
+            }
+        }
+    }
     for _ in 0..ITERATIONS {
         let mut change: f64 = 0.0;
         for (i, c) in contacts.iter().enumerate() {
@@ -223,10 +239,16 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
             apply(body, c.r, DVec3::new(dt.x, dt.y, 0.0));
             change = change.max(dn.abs()).max(dt.length());
         }
-        // Converged: the last sweep changed no impulse by more than 1e-12 of the total.
-        if change <= 1e-12 * normal.iter().sum::<f64>() {
+        // Converged: the last sweep changed no impulse by more than 1e-7 of the total.
+        if change <= 1e-7 * normal.iter().sum::<f64>() {
             break;
         }
+    }
+    body.warm.clear();
+    if warm {
+        let kept = contacts.iter().enumerate().filter(|&(i, _)| normal[i] > 0.0);
+        body.warm
+            .extend(kept.map(|(i, c)| (c.vertex, normal[i], tangent[i])));
     }
 }
 

@@ -159,6 +159,21 @@ pub fn voronoi_cells(lo: DVec3, hi: DVec3, seeds: &[DVec3]) -> Vec<TriMesh> {
         .collect()
 }
 
+/// Like [`voronoi_cells`], clipping each cell only by the seeds within `reach` of its own (enough
+/// when seeds are spread evenly, and much faster for many seeds).
+pub fn voronoi_cells_near(lo: DVec3, hi: DVec3, seeds: &[DVec3], reach: f64) -> Vec<TriMesh> {
+    seeds
+        .iter()
+        .map(|&s| {
+            let mut cell = Polyhedron::cuboid(lo, hi);
+            for &t in seeds.iter().filter(|&&t| t != s && (t - s).length() < reach) {
+                cell = cell.clip(t - s, (t.length_squared() - s.length_squared()) / 2.0);
+            }
+            cell.mesh()
+        })
+        .collect()
+}
+
 /// A cube [lo, hi] split into `n` Voronoi cells with seeds drawn from `seed`.
 pub fn fractured_cube(lo: DVec3, hi: DVec3, n: usize, seed: u64) -> Vec<TriMesh> {
     let mut rng = Lcg(seed);
