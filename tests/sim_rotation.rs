@@ -146,7 +146,11 @@ fn explicit_euler_on_eulers_equations_would_gain_energy() {
         w += (1.0 / 240.0) * ((i * w).cross(w) / i);
         gain = gain.max(0.5 * w.dot(i * w) / e0);
     }
-    assert!(!(gain < 1.5), "explicit Euler gained only {gain} in 1 s");
+    // It either overflows (NaN) or gains more than 50 %.
+    assert!(
+        gain.is_nan() || gain >= 1.5,
+        "explicit Euler gained only {gain} in 1 s"
+    );
 }
 
 #[test]

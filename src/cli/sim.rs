@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
     #[command(flatten)]
-    pub physics: PhysicsArgs,
+    pub physics: Box<PhysicsArgs>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -96,7 +96,8 @@ pub fn solid(scene: &Scene, node: usize, warnings: &mut Vec<String>) -> Result<P
     let (lo, hi) = mesh.bounds(&n.world).unwrap_or((DVec3::ZERO, DVec3::ZERO));
     let size = (hi - lo).length();
     // A volume below 1e-9 of its bounding box's diagonal cubed is a flat (zero-volume) mesh.
-    if !(props.volume.abs() > 1e-9 * size.powi(3)) {
+    // (written so that a NaN volume fails too)
+    if props.volume.is_nan() || props.volume.abs() <= 1e-9 * size.powi(3) {
         return Err(fail("its mesh encloses no volume"));
     }
     if props.volume < 0.0 {
@@ -109,7 +110,7 @@ pub fn solid(scene: &Scene, node: usize, warnings: &mut Vec<String>) -> Result<P
     for bubble in bubbles(scene, node) {
         props = props.minus(&bubble);
     }
-    if !(props.volume > 0.0) {
+    if props.volume.is_nan() || props.volume <= 0.0 {
         return Err(fail("its air bubbles fill all of its volume"));
     }
     let mut used = vec![false; world.len()];

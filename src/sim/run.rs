@@ -31,7 +31,7 @@ pub fn simulate(
     outputs: &Outputs,
     mut on_frame: impl FnMut(u64, &World) -> anyhow::Result<()>,
 ) -> anyhow::Result<Summary> {
-    let mut world = World::from_scene(scene, params).with_context(|| format!("{}", scene.file))?;
+    let mut world = World::from_scene(scene, params).with_context(|| scene.file.clone())?;
     for w in world.warnings() {
         eprintln!("warning: {w}");
     }
