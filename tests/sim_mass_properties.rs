@@ -275,3 +275,32 @@ fn static_glob_and_floor_from_scenery() {
     };
     assert_eq!(World::from_scene(&scene, &over).unwrap().floor_z(), -1.0);
 }
+
+#[test]
+fn pieces_parented_under_a_rotated_scaled_empty() {
+    // An empty (no geometry) scaled by 2 and rotated, holding the 12 cells of a unit cube: the
+    // world cube has side 2, so the masses add up to 917 · 8.
+    let mut scene = pieces_scene(vec![]);
+    let empty = DMat4::from_scale_rotation_translation(
+        DVec3::splat(2.0),
+        DQuat::from_euler(glam::EulerRot::ZYX, 0.5, 0.2, -0.3),
+        DVec3::new(3.0, 1.0, 5.0),
+    );
+    scene.nodes.push(icefall::scene::Node {
+        name: "empty".into(),
+        id: "empty".into(),
+        parent: None,
+        local: empty,
+        world: empty,
+        instance: None,
+    });
+    for (i, cell) in fractured_cube(DVec3::splat(-0.5), DVec3::splat(0.5), 12, 9).into_iter().enumerate() {
+        add_node(&mut scene, &format!("cell{i}"), Shape::Mesh(cell), empty, Some(0));
+    }
+    let world = World::from_scene(&scene, &SimParams::default()).unwrap();
+    assert_eq!(world.bodies().len(), 12);
+    let mass: f64 = world.bodies().iter().map(|b| b.mass).sum();
+    assert!((mass / (917.0 * 8.0) - 1.0).abs() < 1e-12, "{mass}");
+    let centre = world.bodies().iter().map(|b| b.com0 * b.mass).sum::<DVec3>() / mass;
+    assert!((centre - DVec3::new(3.0, 1.0, 5.0)).length() < 1e-12);
+}
