@@ -290,3 +290,33 @@ fn an_object_1e5_m_from_the_origin() {
         assert!((r - s).length().min((r + s).length()) < 1e-9, "{r} vs {s}");
     }
 }
+
+/// Long sweep (not in the normal suite): the 12-piece drop over seeds × integrators × substeps,
+/// 20 s each, never below the floor and always at rest at the end.
+/// Run: `cargo test --release --test sim_contact -- --ignored`
+#[test]
+#[ignore]
+fn long_sweep_seeds_integrators_substeps() {
+    for seed in 0..10 {
+        for integrator in [
+            Integrator::ExplicitEuler,
+            Integrator::SemiImplicitEuler,
+            Integrator::Rk4,
+        ] {
+            for substeps in [1, 3, 10, 40] {
+                let params = SimParams {
+                    seed,
+                    integrator,
+                    substeps,
+                    spin: 2.0 * seed as f64,
+                    ..SimParams::default()
+                };
+                let world = fractured_drop(params, 0.3, DVec3::ZERO, 20.0);
+                assert!(
+                    all_asleep(&world),
+                    "seed {seed} {integrator:?} substeps {substeps}"
+                );
+            }
+        }
+    }
+}

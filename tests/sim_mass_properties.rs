@@ -294,7 +294,10 @@ fn pieces_parented_under_a_rotated_scaled_empty() {
         world: empty,
         instance: None,
     });
-    for (i, cell) in fractured_cube(DVec3::splat(-0.5), DVec3::splat(0.5), 12, 9).into_iter().enumerate() {
+    for (i, cell) in fractured_cube(DVec3::splat(-0.5), DVec3::splat(0.5), 12, 9)
+        .into_iter()
+        .enumerate()
+    {
         add_node(&mut scene, &format!("cell{i}"), Shape::Mesh(cell), empty, Some(0));
     }
     let world = World::from_scene(&scene, &SimParams::default()).unwrap();

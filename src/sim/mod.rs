@@ -22,7 +22,14 @@
 //! each its volume, centre and inertia, [`floor`] finds the floor, [`body`] holds a rigid body's
 //! state, [`integrator`] and [`rotation`] advance it in free flight, [`impact`] applies the
 //! burst, [`contact`] resolves the floor, [`world`] steps them all, [`trajectory`] and [`run`]
-//! write the results.
+//! write the results. Pieces meet the floor only: they do not collide with each other.
+//!
+//! For measurements (error against run time, stability): build
+//! `World::from_scene(&scene, &SimParams { integrator, fps, substeps, .. })`, set a state by hand
+//! with `world.bodies_mut()[i].set_velocity(v, ω)` if wanted, advance with [`World::step`] (one
+//! dt) or [`World::step_frame`], and read each [`Body`]'s `position`, `orientation`, `velocity`,
+//! `angular_velocity`, `angular_momentum`, `kinetic_energy`, and [`World::energy`].
+//! [`integrator::step`] is the bare translational stepper for any force x'' = a(x, v).
 
 pub mod body;
 pub mod contact;
