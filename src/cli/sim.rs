@@ -64,7 +64,7 @@ pub struct Args {
     #[arg(short, long)]
     pub quiet: bool,
     #[command(flatten)]
-    pub physics: PhysicsArgs,
+    pub physics: Box<PhysicsArgs>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
