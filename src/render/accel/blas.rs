@@ -5,12 +5,31 @@ use std::time::Duration;
 
 use glam::Vec3A;
 use obvhs::{
-    BvhBuildParams, cwbvh::CwBvh, cwbvh::builder::build_cwbvh_from_tris, ray::Ray as BvhRay, ray::RayHit,
-    triangle::Triangle,
+    Boundable, BvhBuildParams, aabb::Aabb, cwbvh::CwBvh, cwbvh::builder::build_cwbvh, ray::Ray as BvhRay,
+    ray::RayHit,
 };
 
 use super::triangle::{TriangleHit, WatertightRay};
 use crate::scene::TriMesh;
+
+/// A triangle's bounding box, widened by a few ulps of its coordinates: obvhs's box test is
+/// not conservative under rounding, and a ray grazing a box that holds an edge must not cull it
+/// (the triangle test decides, watertightly).
+struct PaddedTriangle(Aabb);
+
+impl PaddedTriangle {
+    fn new(v: &[Vec3A; 3]) -> PaddedTriangle {
+        let (lo, hi) = (v[0].min(v[1].min(v[2])), v[0].max(v[1].max(v[2])));
+        let pad = 1e-6 * (lo.abs().max(hi.abs()) + (hi - lo)) + f32::MIN_POSITIVE;
+        PaddedTriangle(Aabb::new(lo - pad, hi + pad))
+    }
+}
+
+impl Boundable for PaddedTriangle {
+    fn aabb(&self) -> Aabb {
+        self.0
+    }
+}
 
 pub struct Blas {
     bvh: CwBvh,
@@ -45,27 +64,17 @@ impl Blas {
         if triangles.is_empty() {
             return None;
         }
-        let source: Vec<Triangle> = triangles
-            .iter()
-            .map(|v| Triangle {
-                v0: v[0],
-                v1: v[1],
-                v2: v[2],
-            })
-            .collect();
-        let bvh = build_cwbvh_from_tris(&source, BvhBuildParams::medium_build(), &mut Duration::default());
+        let padded: Vec<PaddedTriangle> = triangles.iter().map(PaddedTriangle::new).collect();
+        let bvh = build_cwbvh(&padded, BvhBuildParams::medium_build(), &mut Duration::default());
+        let (lo, hi) = padded.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), t| (lo.min(t.0.min), hi.max(t.0.max)),
+        );
         let triangles = bvh
             .primitive_indices
             .iter()
-            .map(|&i| {
-                let t = &source[i as usize];
-                [t.v0, t.v1, t.v2]
-            })
+            .map(|&i| triangles[i as usize])
             .collect();
-        let (lo, hi) = source.iter().fold(
-            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-            |(lo, hi), t| (lo.min(t.v0.min(t.v1.min(t.v2))), hi.max(t.v0.max(t.v1.max(t.v2)))),
-        );
         Some(Blas {
             source_index: bvh.primitive_indices.clone(),
             bvh,

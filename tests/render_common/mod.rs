@@ -1,0 +1,197 @@
+//! Scenes built in code for the renderer's tests.
+#![allow(dead_code)]
+
+use glam::{DMat4, DVec3};
+use icefall::scene::{
+    Camera, Geometry, GeometryInstance, Light, Material, MaterialKind, Node, Scene, Shape, TriMesh,
+};
+
+/// An icosphere of radius 1 (closed, outward winding), `subdiv` times subdivided.
+pub fn icosphere(subdiv: u32) -> TriMesh {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut p: Vec<DVec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|v| DVec3::from_array(*v).normalize())
+    .collect();
+    let mut tris: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdiv {
+        let mut mid = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, p: &mut Vec<DVec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                p.push(((p[a as usize] + p[b as usize]) * 0.5).normalize());
+                p.len() as u32 - 1
+            })
+        };
+        tris = tris
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let (ab, bc, ca) = (
+                    midpoint(a, b, &mut p),
+                    midpoint(b, c, &mut p),
+                    midpoint(c, a, &mut p),
+                );
+                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    let n = tris.len();
+    TriMesh {
+        positions: p,
+        triangles: tris,
+        triangle_group: vec![0; n],
+        groups: vec![String::new()],
+    }
+}
+
+/// An axis-aligned box from `lo` to `hi`, normals pointing out (or in, when `inward`).
+pub fn cuboid(lo: DVec3, hi: DVec3, inward: bool) -> TriMesh {
+    let corner = |i: u32| {
+        DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut triangles = Vec::new();
+    for q in quads {
+        let (a, b) = ([q[0], q[1], q[2]], [q[0], q[2], q[3]]);
+        for mut t in [a, b] {
+            if inward {
+                t.swap(1, 2);
+            }
+            triangles.push(t);
+        }
+    }
+    TriMesh {
+        positions: (0..8).map(corner).collect(),
+        triangle_group: vec![0; 12],
+        triangles,
+        groups: vec![String::new()],
+    }
+}
+
+/// A camera at `eye` looking at `target`, Blender-style (camera-to-world, looking down −Z).
+pub fn camera(eye: DVec3, target: DVec3, xfov_deg: f64) -> Camera {
+    let up = if (target - eye).normalize().z.abs() > 0.99 {
+        DVec3::Y
+    } else {
+        DVec3::Z
+    };
+    Camera {
+        name: "camera".into(),
+        world: {
+            let f = (target - eye).normalize();
+            let r = f.cross(up).normalize();
+            let u = r.cross(f);
+            DMat4::from_cols(r.extend(0.0), u.extend(0.0), (-f).extend(0.0), eye.extend(1.0))
+        },
+        xfov_deg,
+        aspect_ratio: 1.0,
+    }
+}
+
+/// A scene being assembled: geometries, one node per geometry, materials.
+#[derive(Default)]
+pub struct SceneBuilder {
+    pub geometries: Vec<Geometry>,
+    pub nodes: Vec<Node>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+}
+
+impl SceneBuilder {
+    pub fn material(&mut self, kind: MaterialKind) -> usize {
+        self.materials.push(Material {
+            id: format!("m{}", self.materials.len()),
+            name: String::new(),
+            kind,
+            ior: None,
+        });
+        self.materials.len() - 1
+    }
+
+    /// Adds a node instancing `shape` with one material, under `parent`; returns the node index.
+    pub fn node(&mut self, shape: Shape, world: DMat4, material: usize, parent: Option<usize>) -> usize {
+        self.geometries.push(Geometry {
+            id: format!("g{}", self.geometries.len()),
+            name: String::new(),
+            shape,
+        });
+        let local = parent.map_or(world, |p| self.nodes[p].world.inverse() * world);
+        self.nodes.push(Node {
+            name: format!("n{}", self.nodes.len()),
+            id: format!("n{}", self.nodes.len()),
+            parent,
+            local,
+            world,
+            instance: Some(GeometryInstance {
+                geometry: self.geometries.len() - 1,
+                materials: vec![Some(material)],
+            }),
+        });
+        self.nodes.len() - 1
+    }
+
+    pub fn build(self, camera: Camera) -> Scene {
+        Scene {
+            file: "test".into(),
+            up_axis: "Z_UP".into(),
+            meter: 1.0,
+            geometries: self.geometries,
+            nodes: self.nodes,
+            materials: self.materials,
+            lights: self.lights,
+            camera: Some(camera),
+        }
+    }
+}
+
+/// Mean and standard error of the mean of per-pixel values (pixels are independent estimates).
+pub fn mean_and_error(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
