@@ -1,0 +1,271 @@
+//! Light transport against closed forms: furnaces (an emitting enclosure around diffuse and glass
+//! objects) and the irradiance under known lights; plus determinism and sanity on a Cornell box.
+//! Each statistical assertion uses the spread of the pixels themselves: every pixel is an
+//! independent estimate of the same value, so the standard error of their mean is measured.
+
+mod render_common;
+
+use glam::{DMat4, DVec3};
+use icefall::render::{Film, RenderSettings, Renderer};
+use icefall::scene::{AreaShape, Light, LightKind, MaterialKind, Scene, Shape};
+use render_common::{SceneBuilder, camera, cuboid, icosphere, mean_and_error};
+
+const LE: [f64; 3] = [0.5, 1.0, 2.0];
+
+fn settings(size: u32, spp: u32, max_depth: u32) -> RenderSettings {
+    RenderSettings {
+        width: size,
+        height: size,
+        spp,
+        max_depth,
+        seed: 7,
+        threads: None,
+    }
+}
+
+fn render(scene: &Scene, s: &RenderSettings) -> Film {
+    Renderer::new(scene).expect("renderer").render(s, &|_| {})
+}
+
+/// Asserts that every channel's pixel mean is within 5 standard errors (plus `bias`, relative, for
+/// a known deterministic deviation) of `expected`, and that the standard error is below 1%.
+fn assert_converges(film: &Film, expected: [f64; 3], bias: f64, what: &str) {
+    for c in 0..3 {
+        let values: Vec<f64> = film.pixels.iter().map(|p| p[c] as f64).collect();
+        let (mean, err) = mean_and_error(&values);
+        assert!(
+            err < 0.01 * expected[c].max(1e-3),
+            "{what}: channel {c} too noisy (stderr {err})"
+        );
+        let tol = 5.0 * err + bias * expected[c] + 1e-7;
+        assert!(
+            (mean - expected[c]).abs() <= tol,
+            "{what}: channel {c} mean {mean} vs {} (±{tol})",
+            expected[c]
+        );
+    }
+    assert!(
+        film.pixels.iter().flatten().all(|v| v.is_finite() && *v >= 0.0),
+        "{what}: NaN or negative pixel"
+    );
+}
+
+/// An enclosure 4 m wide emitting LE inwards, with the camera inside looking at the origin.
+fn enclosure() -> SceneBuilder {
+    let mut b = SceneBuilder::default();
+    let wall = b.material(MaterialKind::Emitter { radiance: LE });
+    b.node(
+        Shape::Mesh(cuboid(DVec3::splat(-2.0), DVec3::splat(2.0), true)),
+        DMat4::IDENTITY,
+        wall,
+        None,
+    );
+    b
+}
+
+fn looking_at_origin() -> icefall::scene::Camera {
+    // The unit sphere at the origin subtends 33.7° (half angle) from here: it fills a 30° view.
+    camera(DVec3::new(0.3, -1.8, 0.2), DVec3::ZERO, 30.0)
+}
+
+/// A convex diffuse object inside a uniformly emitting enclosure sees only the enclosure, so it
+/// reflects exactly L = ρ·Le (light sampling of the emissive triangles, BSDF sampling and MIS
+/// all have to agree for the sum to come out right).
+#[test]
+fn diffuse_furnace_converges_to_albedo_times_radiance() {
+    let rho = [0.8, 0.5, 0.25];
+    let expected = [rho[0] * LE[0], rho[1] * LE[1], rho[2] * LE[2]];
+    for analytic in [true, false] {
+        let mut b = enclosure();
+        let grey = b.material(MaterialKind::Lambert { reflectance: rho });
+        let shape = if analytic {
+            Shape::Sphere {
+                radius: 1.0,
+                proxy: None,
+            }
+        } else {
+            Shape::Mesh(icosphere(3))
+        };
+        b.node(shape, DMat4::from_rotation_z(0.4), grey, None);
+        let scene = b.build(looking_at_origin());
+        let film = render(&scene, &settings(16, 64, 16));
+        assert_converges(
+            &film,
+            expected,
+            0.0,
+            if analytic {
+                "diffuse sphere"
+            } else {
+                "diffuse icosphere"
+            },
+        );
+        // With one vertex only, the object is black (it does not emit).
+        let direct_only = render(&scene, &settings(8, 4, 1));
+        assert!(direct_only.pixels.iter().flatten().all(|&v| v == 0.0));
+    }
+}
+
+/// Smooth glass neither creates nor destroys energy: a glass ball (with an air bubble inside, the
+/// bubble a child of the ball so its outside IOR is the glass's) in the furnace looks exactly
+/// like the enclosure, Le, once the paths are long enough.
+#[test]
+fn glass_furnace_with_bubble_returns_the_enclosure_radiance() {
+    let mut b = enclosure();
+    let ice = b.material(MaterialKind::Glass {
+        tint: [1.0; 3],
+        ior: 1.31,
+    });
+    let air = b.material(MaterialKind::Glass {
+        tint: [1.0; 3],
+        ior: 1.0,
+    });
+    let ball = b.node(
+        Shape::Sphere {
+            radius: 1.0,
+            proxy: None,
+        },
+        DMat4::IDENTITY,
+        ice,
+        None,
+    );
+    let offset = DMat4::from_translation(DVec3::new(0.1, 0.0, 0.2));
+    b.node(
+        Shape::Sphere {
+            radius: 0.4,
+            proxy: None,
+        },
+        offset,
+        air,
+        Some(ball),
+    );
+    let scene = b.build(looking_at_origin());
+    let film = render(&scene, &settings(16, 32, 32));
+    assert_converges(&film, LE, 0.0, "glass ball with bubble");
+}
+
+/// A diffuse floor lit by one light, seen straight below it, against the closed form
+/// L = ρ/π · E: a disk of radiance Le and radius R at height h gives E = π Le R²/(R² + h²); a point
+/// light of power P gives E = P/(4π h²); a spot pointing down the same inside its cone; a sun of
+/// irradiance E gives E.
+#[test]
+fn diffuse_patch_under_known_lights_matches_closed_form_irradiance() {
+    use std::f64::consts::PI;
+    let (rho, h, radius, power) = (0.5, 1.0, 0.5, 30.0);
+    let down = DMat4::from_translation(DVec3::new(0.0, 0.0, h)); // lights face their local −Z
+    let disk_le = power / (PI * PI * radius * radius);
+    let cases = [
+        (
+            LightKind::Area {
+                shape: AreaShape::Disk,
+                size_x: 2.0 * radius,
+                size_y: 2.0 * radius,
+            },
+            disk_le * radius * radius / (radius * radius + h * h) * PI,
+        ),
+        (LightKind::Point, power / (4.0 * PI * h * h)),
+        (
+            LightKind::Spot {
+                angle_deg: 60.0,
+                blend: 0.2,
+            },
+            power / (4.0 * PI * h * h),
+        ),
+        (LightKind::Sun, power),
+    ];
+    for (kind, irradiance) in cases {
+        let mut b = SceneBuilder::default();
+        let floor = b.material(MaterialKind::Lambert {
+            reflectance: [rho; 3],
+        });
+        let mut quad = cuboid(DVec3::new(-1.0, -1.0, -0.1), DVec3::new(1.0, 1.0, 0.0), false);
+        quad.triangles
+            .retain(|t| t.iter().all(|&i| quad.positions[i as usize].z == 0.0));
+        quad.triangle_group.truncate(quad.triangles.len());
+        b.node(Shape::Mesh(quad), DMat4::IDENTITY, floor, None);
+        b.lights.push(Light {
+            name: "light".into(),
+            kind,
+            color: [1.0; 3],
+            power_w: power,
+            world: down,
+        });
+        // A narrow view of the point under the light, from the side (not blocked by the light).
+        let scene = b.build(camera(DVec3::new(0.0, -1.2, 0.5), DVec3::ZERO, 0.4));
+        let film = render(&scene, &settings(8, 256, 2));
+        let expected = rho / PI * irradiance;
+        // The 0.4° view still spans about ±6 mm along the floor, over which E falls off by up to
+        // 3·r²/(2h²) ≈ 2e-4 relative: the footprint bias allowed on top of the noise.
+        assert_converges(&film, [expected; 3], 3e-4, &format!("{kind:?}"));
+    }
+}
+
+fn cornell_ice(rough: bool) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cornell_ice.dae");
+    let mut scene = icefall::scene::collada_read::read_file(&path).expect("fixture loads");
+    for m in scene.materials.iter_mut().filter(|m| m.name == "ice") {
+        m.kind = if rough {
+            MaterialKind::RoughGlass {
+                tint: [1.0; 3],
+                ior: 1.31,
+                alpha: 0.2,
+                distribution: icefall::scene::Distribution::Beckmann,
+            }
+        } else {
+            MaterialKind::Glass {
+                tint: [1.0; 3],
+                ior: 1.31,
+            }
+        };
+    }
+    scene
+}
+
+/// The film depends on the seed only, not on the thread count; it has no NaN or negative pixel;
+/// a different seed gives a different (noisy) film.
+#[test]
+fn cornell_ice_is_deterministic_across_threads_and_finite() {
+    for rough in [false, true] {
+        let renderer = Renderer::new(&cornell_ice(rough)).unwrap();
+        let s = RenderSettings {
+            width: 48,
+            height: 27,
+            spp: 8,
+            max_depth: 16,
+            seed: 3,
+            threads: Some(1),
+        };
+        let one = renderer.render(&s, &|_| {});
+        let two = renderer.render(
+            &RenderSettings {
+                threads: Some(2),
+                ..s
+            },
+            &|_| {},
+        );
+        assert_eq!(one, two, "thread count changed the image");
+        assert!(one.pixels.iter().flatten().all(|v| v.is_finite() && *v >= 0.0));
+        let mean: f32 = one.pixels.iter().flatten().sum::<f32>() / (3 * one.pixels.len()) as f32;
+        assert!(mean > 0.05 && mean < 5.0, "implausible mean {mean}");
+        let other = renderer.render(&RenderSettings { seed: 4, ..s }, &|_| {});
+        assert_ne!(one, other);
+    }
+}
+
+/// Progress reports reach the total number of samples.
+#[test]
+fn progress_counts_every_sample() {
+    let renderer = Renderer::new(&cornell_ice(false)).unwrap();
+    let s = RenderSettings {
+        width: 40,
+        height: 20,
+        spp: 2,
+        max_depth: 4,
+        seed: 0,
+        threads: Some(2),
+    };
+    let last = std::sync::atomic::AtomicU64::new(0);
+    renderer.render(&s, &|n| {
+        last.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
+    });
+    assert_eq!(last.into_inner(), 40 * 20 * 2);
+}
