@@ -6,7 +6,7 @@
 //! least one of the triangles, never slips between them. The hit distance is kept only when it is
 //! provably positive given the rounding error.
 
-use glam::Vec3A;
+use glam::{Mat3A, Vec3A};
 
 use crate::render::ray::gamma;
 
@@ -14,11 +14,10 @@ use crate::render::ray::gamma;
 #[derive(Debug, Clone, Copy)]
 pub struct WatertightRay {
     origin: Vec3A,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
+    /// Permutes the ray's dominant axis to z and shears the ray onto +z: row x is
+    /// e_kx + sx·e_kz, row y is e_ky + sy·e_kz, row z is e_kz (each entry is 0, 1 or s, so the
+    /// product rounds exactly like the scalar formula).
+    shear: Mat3A,
     sz: f32,
 }
 
@@ -35,13 +34,12 @@ impl WatertightRay {
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let (dx, dy, dz) = (dir[kx], dir[ky], dir[kz]);
+        let (sx, sy) = (-dx / dz, -dy / dz);
+        let unit = |k: usize| Vec3A::AXES[k];
+        let rows = Mat3A::from_cols(unit(kx) + sx * unit(kz), unit(ky) + sy * unit(kz), unit(kz));
         WatertightRay {
             origin,
-            kx,
-            ky,
-            kz,
-            sx: -dx / dz,
-            sy: -dy / dz,
+            shear: rows.transpose(),
             sz: 1.0 / dz,
         }
     }
@@ -50,11 +48,7 @@ impl WatertightRay {
     #[inline]
     pub fn intersect(&self, p: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
         // Translate to the ray origin, permute so the ray's dominant axis is z, shear onto +z.
-        let shear = |v: Vec3A| {
-            let v = v - self.origin;
-            let z = v[self.kz];
-            Vec3A::new(v[self.kx] + self.sx * z, v[self.ky] + self.sy * z, z)
-        };
+        let shear = |v: Vec3A| self.shear * (v - self.origin);
         let q = [shear(p[0]), shear(p[1]), shear(p[2])];
         // In f32, a shared edge gives exactly opposite values in its two triangles (the same two
         // products, subtracted the other way round); only a zero is ambiguous, and then the exact
