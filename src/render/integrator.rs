@@ -50,10 +50,10 @@ impl PathTracer<'_> {
         let mut prev_pdf = 0.0f32;
         let mut prev_p = origin;
         let mut depth = 0;
-        while self.max_depth > 0 {
-            let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY) else {
-                break;
-            };
+        if self.max_depth == 0 {
+            return radiance;
+        }
+        while let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY) {
             let wo = -dir;
             let instance = &self.instances[hit.instance as usize];
             let bsdf = match *instance.surface(hit.triangle) {
