@@ -78,10 +78,12 @@ impl PathTracer<'_> {
             }
             let frame = Frame::from_normal(n);
             let wo_local = frame.to_local(wo);
-            let u_light = sampler.next_4d();
+            // Four dimensions for the BSDF sample and roulette; four more for light sampling only
+            // where it happens (the count still depends on the path alone, not on the thread).
             let u_bsdf = sampler.next_4d();
 
             if !bsdf.is_specular() {
+                let u_light = sampler.next_4d();
                 if let Some((ls, delta)) =
                     self.lights
                         .sample(hit.p, u_light[0], Vec2::new(u_light[1], u_light[2]))
@@ -119,7 +121,7 @@ impl PathTracer<'_> {
             depth += 1;
             if depth >= RR_DEPTH {
                 let survive = beta.max_element().min(RR_MAX_SURVIVAL);
-                if u_light[3] >= survive {
+                if u_bsdf[3] >= survive {
                     break;
                 }
                 beta /= survive;

@@ -10,10 +10,10 @@ use glam::Vec2;
 /// Sobol points are defined for 2^16 sample indices; beyond that a fresh scramble continues.
 const INDICES_PER_SCRAMBLE: u32 = 1 << 16;
 
-/// Dimension sets drawn from the Sobol sequence (camera + the first bounces, where
+/// Dimension sets drawn from the Sobol sequence (camera, then BSDF and light at the first vertex, where
 /// stratification pays off); later sets are independent uniform numbers from a counter-based hash
 /// of the same key, which is several times cheaper.
-const SOBOL_SETS: u32 = 8;
+const SOBOL_SETS: u32 = 3;
 
 /// The sample stream of one pixel sample.
 pub struct PixelSampler {

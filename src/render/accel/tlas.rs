@@ -100,6 +100,17 @@ impl Tlas {
         mut t_max: f32,
         mut visit: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
+        // A single leaf (e.g. only the static meshes): its instances cull rays themselves.
+        if let [leaf] = self.nodes.as_slice() {
+            let mut found = None;
+            for &i in &self.order[leaf.start as usize..(leaf.start + leaf.count) as usize] {
+                if let Some(t) = visit(i, t_max) {
+                    t_max = t;
+                    found = Some(t);
+                }
+            }
+            return found;
+        }
         let inv = dir.recip();
         let mut found = None;
         let mut stack = [0u32; 64];
@@ -151,6 +162,11 @@ impl Tlas {
 
     /// True as soon as `hit(instance)` reports an occluder on the ray before `t_max`.
     pub fn any(&self, origin: Vec3A, dir: Vec3A, t_max: f32, mut hit: impl FnMut(u32) -> bool) -> bool {
+        if let [leaf] = self.nodes.as_slice() {
+            return self.order[leaf.start as usize..(leaf.start + leaf.count) as usize]
+                .iter()
+                .any(|&i| hit(i));
+        }
         let inv = dir.recip();
         let mut stack = [0u32; 64];
         let mut top = 0;
