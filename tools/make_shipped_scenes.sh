@@ -65,5 +65,8 @@ ior = 1.0
 color = [1.0, 1.0, 1.0]
 TOML
 
-echo "cube_cracked.dae (Blender's) gets its white core with:"
-echo "  $ICEFALL bubbles fractures/cube_cracked_plain.dae -o fractures/cube_cracked.dae --cloud 600,center,0.12 --cloud 200,center,0.45 --radius 0.004..0.018 --no-overlap --seed 1"
+# cube_cracked.dae is exported by real Blender (tools/blender_scenes.py, a 0.8 m cube in 30 pieces);
+# after each fresh export its white core of bubbles is added with (an input is never overwritten,
+# hence the temporary file):
+echo "for a freshly exported fractures/cube_cracked.dae, add its bubbles with:"
+echo "  $ICEFALL bubbles fractures/cube_cracked.dae -o /tmp/cube_cracked.dae --cloud 600,center,0.08 --cloud 200,center,0.28 --radius 0.003..0.012 --no-overlap --seed 1 && mv /tmp/cube_cracked.dae fractures/cube_cracked.dae"
