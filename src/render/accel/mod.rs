@@ -1,0 +1,320 @@
+//! Ray queries against the whole scene: a TLAS over instances, each a triangle mesh (a BLAS under
+//! an affine transform), an analytic sphere or an area light's emitting shape.
+
+pub mod blas;
+pub mod tlas;
+pub mod triangle;
+
+use glam::{Affine3A, Mat3A, Vec3A};
+
+use self::{blas::Blas, tlas::Tlas, triangle::hit_point};
+use crate::render::{lights::AreaEmitter, ray::gamma, sphere::Sphere};
+
+/// What one instance is.
+#[derive(Debug, Clone, Copy)]
+pub enum Shape {
+    /// `blas` indexes `Accel::blases`; `to_world` maps mesh to world coordinates.
+    Mesh {
+        blas: u32,
+        to_world: Affine3A,
+    },
+    Sphere(Sphere),
+    Area(AreaEmitter),
+}
+
+/// A mesh instance's transforms, precomputed once per frame.
+#[derive(Debug, Clone, Copy)]
+struct Placement {
+    to_local: Affine3A,
+    to_world: Affine3A,
+    normal_to_world: Mat3A,
+}
+
+/// The mesh instances that did not move since the previous frame, merged into one world-space
+/// BLAS: static scenery costs one BVH traversal, not one per wall. Rebuilt only when its
+/// membership changes (e.g. the first frame the pieces move, or when a piece comes to rest).
+struct StaticPart {
+    blas: Blas,
+    /// For each triangle of `blas`: (instance, source triangle).
+    owner: Vec<(u32, u32)>,
+    /// Members and the transforms they were merged with.
+    members: Vec<(u32, Affine3A)>,
+}
+
+/// The closest surface a ray met.
+#[derive(Debug, Clone, Copy)]
+pub struct Hit {
+    pub t: f32,
+    pub p: Vec3A,
+    /// Conservative per-axis bound on the error of `p` (for ray offsetting).
+    pub p_error: Vec3A,
+    /// Unit geometric normal on the surface's front side (triangle winding, sphere outside, light face).
+    pub n: Vec3A,
+    pub instance: u32,
+    /// The source triangle of a mesh (0 for other shapes).
+    pub triangle: u32,
+}
+
+/// A TLAS leaf entry standing for the merged static meshes.
+const STATIC_ITEM: u32 = u32::MAX;
+
+pub struct Accel {
+    blases: Vec<Blas>,
+    /// Each BLAS's triangles in source order, for merging static instances.
+    blas_triangles: Vec<Vec<[Vec3A; 3]>>,
+    shapes: Vec<Shape>,
+    placements: Vec<Option<Placement>>,
+    statics: Option<StaticPart>,
+    /// The TLAS's leaves: shape indices, or `STATIC_ITEM`.
+    items: Vec<u32>,
+    tlas: Tlas,
+}
+
+/// The hit of a closest-hit query before the surface point is worked out.
+enum Candidate {
+    Mesh(u32, blas::BlasHit),
+    Static(blas::BlasHit),
+    Analytic(u32),
+}
+
+impl Accel {
+    pub fn new(blases: Vec<Blas>, shapes: Vec<Shape>) -> Accel {
+        let blas_triangles = blases.iter().map(Blas::source_triangles).collect();
+        let mut accel = Accel {
+            blases,
+            blas_triangles,
+            shapes: Vec::new(),
+            placements: Vec::new(),
+            statics: None,
+            items: Vec::new(),
+            tlas: Tlas::default(),
+        };
+        accel.set_shapes(shapes);
+        accel
+    }
+
+    pub fn shapes(&self) -> &[Shape] {
+        &self.shapes
+    }
+
+    /// Half the diagonal of the world bounds of everything (0 for an empty scene).
+    pub fn radius(&self) -> f32 {
+        self.tlas
+            .bounds()
+            .map_or(0.0, |(lo, hi)| 0.5 * (hi - lo).length())
+    }
+
+    /// Replaces the instances (new poses) and rebuilds the top level. Meshes whose transform did
+    /// not change since the previous call (all of them on the first) form the static part.
+    pub fn set_shapes(&mut self, shapes: Vec<Shape>) {
+        let first = self.shapes.len() != shapes.len();
+        let unchanged = |i: usize, s: &Shape| match (s, self.shapes.get(i)) {
+            (Shape::Mesh { blas, to_world }, Some(Shape::Mesh { blas: b, to_world: w })) => {
+                blas == b && to_world == w
+            }
+            _ => false,
+        };
+        let members: Vec<(u32, Affine3A)> = shapes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| match s {
+                Shape::Mesh { to_world, .. } if first || unchanged(i, s) => Some((i as u32, *to_world)),
+                _ => None,
+            })
+            .collect();
+        if self.statics.as_ref().map(|s| &s.members) != Some(&members) {
+            self.statics = self.merge_static(&shapes, members);
+        }
+        let static_set: Vec<bool> = {
+            let mut v = vec![false; shapes.len()];
+            for &(i, _) in self.statics.iter().flat_map(|s| &s.members) {
+                v[i as usize] = true;
+            }
+            v
+        };
+        self.placements = shapes
+            .iter()
+            .map(|s| match *s {
+                Shape::Mesh { to_world, .. } => Some(Placement {
+                    to_local: to_world.inverse(),
+                    to_world,
+                    normal_to_world: to_world.matrix3.inverse().transpose(),
+                }),
+                _ => None,
+            })
+            .collect();
+        self.items = (0..shapes.len() as u32)
+            .filter(|&i| !static_set[i as usize])
+            .collect();
+        let mut bounds: Vec<(Vec3A, Vec3A)> = self
+            .items
+            .iter()
+            .map(|&i| self.world_bounds(&shapes[i as usize]))
+            .collect();
+        if let Some(s) = &self.statics {
+            self.items.push(STATIC_ITEM);
+            bounds.push(s.blas.bounds);
+        }
+        self.tlas = Tlas::build(&bounds);
+        self.shapes = shapes;
+    }
+
+    fn merge_static(&self, shapes: &[Shape], members: Vec<(u32, Affine3A)>) -> Option<StaticPart> {
+        let mut triangles = Vec::new();
+        let mut owner = Vec::new();
+        for &(i, to_world) in &members {
+            let Shape::Mesh { blas, .. } = shapes[i as usize] else {
+                continue;
+            };
+            for (t, v) in self.blas_triangles[blas as usize].iter().enumerate() {
+                triangles.push(v.map(|p| to_world.transform_point3a(p)));
+                owner.push((i, t as u32));
+            }
+        }
+        Some(StaticPart {
+            blas: Blas::from_triangles(triangles)?,
+            owner,
+            members,
+        })
+    }
+
+    fn world_bounds(&self, shape: &Shape) -> (Vec3A, Vec3A) {
+        match shape {
+            Shape::Mesh { blas, to_world } => {
+                let (lo, hi) = self.blases[*blas as usize].bounds;
+                let centre = to_world.transform_point3a(0.5 * (lo + hi));
+                let half = 0.5 * (hi - lo);
+                let m = to_world.matrix3;
+                let extent = m.x_axis.abs() * half.x + m.y_axis.abs() * half.y + m.z_axis.abs() * half.z;
+                // Widen by the rounding of the transform itself.
+                let slack = gamma(3) * (centre.abs() + extent);
+                (centre - extent - slack, centre + extent + slack)
+            }
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Area(a) => a.bounds(),
+        }
+    }
+
+    /// The ray in a mesh instance's own coordinates (same parameter t).
+    fn to_local(&self, i: u32, origin: Vec3A, dir: Vec3A) -> (Vec3A, Vec3A) {
+        let pl = self.placements[i as usize].as_ref().expect("mesh placement");
+        (
+            pl.to_local.transform_point3a(origin),
+            pl.to_local.transform_vector3a(dir),
+        )
+    }
+
+    /// The closest hit with `t` in `(0, t_max)`.
+    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<Hit> {
+        let mut best: Option<Candidate> = None;
+        let t = self.tlas.closest(origin, dir, t_max, |item, t_max| {
+            let item = self.items[item as usize];
+            if item == STATIC_ITEM {
+                let h = self.statics.as_ref()?.blas.intersect(origin, dir, t_max)?;
+                best = Some(Candidate::Static(h));
+                return Some(h.hit.t);
+            }
+            let t = match &self.shapes[item as usize] {
+                Shape::Mesh { blas, .. } => {
+                    let (o, d) = self.to_local(item, origin, dir);
+                    let h = self.blases[*blas as usize].intersect(o, d, t_max)?;
+                    best = Some(Candidate::Mesh(item, h));
+                    return Some(h.hit.t);
+                }
+                Shape::Sphere(s) => s.intersect_t(origin, dir, t_max)?,
+                Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
+            };
+            best = Some(Candidate::Analytic(item));
+            Some(t)
+        })?;
+        Some(match best? {
+            Candidate::Static(h) => {
+                let (instance, triangle) =
+                    self.statics.as_ref().expect("static hit").owner[h.triangle as usize];
+                let v = h.vertices;
+                let (p, p_error) = hit_point(&v, h.hit.b);
+                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                Hit {
+                    t,
+                    p,
+                    p_error,
+                    n,
+                    instance,
+                    triangle,
+                }
+            }
+            Candidate::Mesh(instance, h) => {
+                let pl = self.placements[instance as usize]
+                    .as_ref()
+                    .expect("mesh placement");
+                let v = h.vertices;
+                let (p, err) = hit_point(&v, h.hit.b);
+                let (p, p_error) = transform_point_with_error(&pl.to_world, p, err);
+                let n = (pl.normal_to_world * (v[1] - v[0]).cross(v[2] - v[0])).normalize();
+                Hit {
+                    t,
+                    p,
+                    p_error,
+                    n,
+                    instance,
+                    triangle: h.triangle,
+                }
+            }
+            Candidate::Analytic(instance) => match &self.shapes[instance as usize] {
+                Shape::Sphere(s) => {
+                    let h = s.hit_at(origin, dir, t);
+                    Hit {
+                        t,
+                        p: h.p,
+                        p_error: h.p_error,
+                        n: h.n,
+                        instance,
+                        triangle: 0,
+                    }
+                }
+                Shape::Area(a) => {
+                    let (p, p_error) = a.hit_at(origin, dir, t);
+                    Hit {
+                        t,
+                        p,
+                        p_error,
+                        n: a.normal,
+                        instance,
+                        triangle: 0,
+                    }
+                }
+                Shape::Mesh { .. } => unreachable!("mesh hits carry their triangle"),
+            },
+        })
+    }
+
+    /// True when any surface lies on the ray for `t` in `(0, t_max)`.
+    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> bool {
+        self.tlas.any(origin, dir, t_max, |item| {
+            let item = self.items[item as usize];
+            if item == STATIC_ITEM {
+                return self
+                    .statics
+                    .as_ref()
+                    .is_some_and(|s| s.blas.occluded(origin, dir, t_max));
+            }
+            match &self.shapes[item as usize] {
+                Shape::Mesh { blas, .. } => {
+                    let (o, d) = self.to_local(item, origin, dir);
+                    self.blases[*blas as usize].occluded(o, d, t_max)
+                }
+                Shape::Sphere(s) => s.intersect_t(origin, dir, t_max).is_some(),
+                Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
+            }
+        })
+    }
+}
+
+/// `m·p` and the bound on its error, given `p`'s own bound (pbrt-v4 §6.8.6).
+pub fn transform_point_with_error(m: &Affine3A, p: Vec3A, err: Vec3A) -> (Vec3A, Vec3A) {
+    let a = m.matrix3;
+    let (ax, ay, az) = (a.x_axis.abs(), a.y_axis.abs(), a.z_axis.abs());
+    let rounding = gamma(3) * (ax * p.x.abs() + ay * p.y.abs() + az * p.z.abs() + m.translation.abs());
+    let carried = (gamma(3) + 1.0) * (ax * err.x + ay * err.y + az * err.z);
+    (m.transform_point3a(p), rounding + carried)
+}
