@@ -6,6 +6,10 @@
 //! cut itself is a set of closed loops of such vertices; they are capped with planar polygons
 //! (outer loops and the holes inside them) triangulated by earcut. The cap reuses the loop
 //! vertices themselves, so the result is closed by construction, not by welding nearby points.
+//! Where earcut drops collinear or repeated loop vertices, or leaves a zero-area sliver out (a cut
+//! running across a flat, triangulated face), the cap triangles next to the gap are split at the
+//! missing vertices, so that every edge is paired again ([`restore_dropped_vertices`],
+//! [`close_cap`]).
 //!
 //! Works for non-convex meshes too: a cut through a non-convex solid can leave several loops, and
 //! loops inside loops (holes, islands), which is why the cap is a polygon-with-holes triangulation
@@ -247,7 +251,7 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
 /// between kept loop neighbours a and d lies on the cap edge a→d: the cap triangle (a, d, x) is
 /// replaced by the fan (a, b1, x), (b1, b2, x), …, (bk, d, x), which covers the same area.
 fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(), IceError> {
-    let referenced: std::collections::HashSet<u32> = cap.iter().flatten().copied().collect();
+    let referenced: HashSet<u32> = cap.iter().flatten().copied().collect();
     let Some(first_kept) = ring.iter().position(|i| referenced.contains(i)) else {
         return Err(IceError::Clip("a cut loop vanished in triangulation".into()));
     };
