@@ -6,13 +6,17 @@
 //! cut itself is a set of closed loops of such vertices; they are capped with planar polygons
 //! (outer loops and the holes inside them) triangulated by earcut. The cap reuses the loop
 //! vertices themselves, so the result is closed by construction, not by welding nearby points.
+//! Where earcut drops collinear or repeated loop vertices, or leaves a zero-area sliver out (a cut
+//! running across a flat, triangulated face), the cap triangles next to the gap are split at the
+//! missing vertices, so that every edge is paired again ([`restore_dropped_vertices`],
+//! [`close_cap`]).
 //!
 //! Works for non-convex meshes too: a cut through a non-convex solid can leave several loops, and
 //! loops inside loops (holes, islands), which is why the cap is a polygon-with-holes triangulation
 //! and not a fan. Vertices lying exactly on the plane count as outside (a consistent tie-break,
 //! so no vertex is ever both).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use glam::{DVec2, DVec3};
 
@@ -22,17 +26,8 @@ use crate::scene::TriMesh;
 /// The part of closed `mesh` where `normal·x < offset`, closed again by caps in the plane whose
 /// triangles face `+normal` and belong to primitive group `cap_group`. A mesh entirely on the kept
 /// side comes back unchanged; one entirely outside comes back empty (no triangles).
-pub fn clip_closed(
-    mesh: &TriMesh,
-    normal: DVec3,
-    offset: f64,
-    cap_group: u32,
-) -> Result<TriMesh, IceError> {
-    let dist: Vec<f64> = mesh
-        .positions
-        .iter()
-        .map(|p| normal.dot(*p) - offset)
-        .collect();
+pub fn clip_closed(mesh: &TriMesh, normal: DVec3, offset: f64, cap_group: u32) -> Result<TriMesh, IceError> {
+    let dist: Vec<f64> = mesh.positions.iter().map(|p| normal.dot(*p) - offset).collect();
     let inside = |i: u32| dist[i as usize] < 0.0;
     let used = mesh.triangles.iter().flatten();
     if used.clone().all(|&i| inside(i)) {
@@ -127,9 +122,9 @@ fn chain_loops(mut next: HashMap<u32, u32>) -> Result<Vec<Vec<u32>>, IceError> {
         let mut cur = next.remove(&start).unwrap_or(start);
         while cur != start {
             ring.push(cur);
-            cur = next
-                .remove(&cur)
-                .ok_or_else(|| IceError::Clip("the cut does not close into loops (open input mesh?)".into()))?;
+            cur = next.remove(&cur).ok_or_else(|| {
+                IceError::Clip("the cut does not close into loops (open input mesh?)".into())
+            })?;
         }
         loops.push(ring);
     }
@@ -159,7 +154,9 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
         .iter()
         .zip(&areas)
         .map(|(r, a)| {
-            let (lo, hi) = r.iter().fold((r[0], r[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let (lo, hi) = r
+                .iter()
+                .fold((r[0], r[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
             a.abs() <= 1e-12 * (hi - lo).length_squared()
         })
         .collect();
@@ -197,7 +194,9 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
             }
             // Near-duplicate vertices (a cut passing within rounding of a vertex) are left out of
             // the triangulation, whose orientation tests they would confuse, and put back below.
-            let (lo, hi) = flat[r].iter().fold((flat[r][0], flat[r][0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let (lo, hi) = flat[r]
+                .iter()
+                .fold((flat[r][0], flat[r][0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
             let merge = 1e-9 * (hi - lo).length();
             let start = data.len();
             let mut last: Option<DVec2> = None;
@@ -230,9 +229,17 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
         if winding < 0.0 {
             cap.iter_mut().for_each(|t| t.swap(1, 2));
         }
+        let boundary: Vec<(u32, u32)> = rings
+            .iter()
+            .flat_map(|&r| {
+                let ring = &loops[r];
+                (0..ring.len()).map(move |k| (ring[k], ring[(k + 1) % ring.len()]))
+            })
+            .collect();
         for &r in &rings {
             restore_dropped_vertices(&mut cap, &loops[r])?;
         }
+        close_cap(&mut cap, &boundary, &out.positions)?;
         out.triangle_group.extend(std::iter::repeat_n(group, cap.len()));
         out.triangles.extend(cap);
     }
@@ -244,7 +251,7 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
 /// between kept loop neighbours a and d lies on the cap edge a→d: the cap triangle (a, d, x) is
 /// replaced by the fan (a, b1, x), (b1, b2, x), …, (bk, d, x), which covers the same area.
 fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(), IceError> {
-    let referenced: std::collections::HashSet<u32> = cap.iter().flatten().copied().collect();
+    let referenced: HashSet<u32> = cap.iter().flatten().copied().collect();
     let Some(first_kept) = ring.iter().position(|i| referenced.contains(i)) else {
         return Err(IceError::Clip("a cut loop vanished in triangulation".into()));
     };
@@ -263,7 +270,11 @@ fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(),
             let (ti, e) = cap
                 .iter()
                 .enumerate()
-                .find_map(|(ti, t)| (0..3).find(|&e| t[e] == a && t[(e + 1) % 3] == d).map(|e| (ti, e)))
+                .find_map(|(ti, t)| {
+                    (0..3)
+                        .find(|&e| t[e] == a && t[(e + 1) % 3] == d)
+                        .map(|e| (ti, e))
+                })
                 .ok_or_else(|| IceError::Clip("cap triangulation does not follow the cut loop".into()))?;
             let x = cap[ti][(e + 2) % 3];
             let chain: Vec<u32> = std::iter::once(a).chain(run).chain(std::iter::once(d)).collect();
@@ -271,6 +282,69 @@ fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(),
             cap.extend(chain.windows(2).skip(1).map(|w| [w[0], w[1], x]));
         }
         k = j;
+    }
+    Ok(())
+}
+
+/// After [`restore_dropped_vertices`], makes the cap's triangles pair up exactly with the cut
+/// loops: earcut may also leave a zero-area sliver between collinear vertices uncovered (a cut
+/// running along a flat face), which leaves edges unpaired. The gaps are the cycles of the half-edges still missing: a loop edge the cap does not
+/// have, or the twin of a cap edge that has none (and is not a loop edge). Each cycle is a sliver
+/// of (almost) collinear vertices: the cap triangle (q, p, x) on its longest edge p→q is split
+/// into (q, w1, x), (w1, w2, x), …, (wm, p, x) along the rest of the cycle q→w1→…→wm→p, which
+/// covers the same area with proper triangles. A cycle whose longest edge is a loop edge (a whole
+/// loop earcut left out) is closed by a fan.
+fn close_cap(cap: &mut Vec<[u32; 3]>, boundary: &[(u32, u32)], positions: &[DVec3]) -> Result<(), IceError> {
+    let edges: HashSet<(u32, u32)> = cap
+        .iter()
+        .flat_map(|t| (0..3).map(move |e| (t[e], t[(e + 1) % 3])))
+        .collect();
+    let loop_edges: HashSet<(u32, u32)> = boundary.iter().copied().collect();
+    let missing = boundary.iter().copied().filter(|e| !edges.contains(e));
+    let twins_missing = edges
+        .iter()
+        .filter(|&&(a, b)| !edges.contains(&(b, a)) && !loop_edges.contains(&(a, b)))
+        .map(|&(a, b)| (b, a));
+    let mut next: HashMap<u32, u32> = HashMap::new();
+    for (a, b) in missing.chain(twins_missing) {
+        if next.insert(a, b).is_some() {
+            return Err(IceError::Clip("the cap's gaps are not simple cycles".into()));
+        }
+    }
+    let mut starts: Vec<u32> = next.keys().copied().collect();
+    starts.sort_unstable();
+    for start in starts {
+        let Some(mut cur) = next.remove(&start) else {
+            continue;
+        };
+        let mut cycle = vec![start];
+        while cur != start {
+            cycle.push(cur);
+            cur = next
+                .remove(&cur)
+                .ok_or_else(|| IceError::Clip("a gap in the cap does not close".into()))?;
+        }
+        let n = cycle.len();
+        let edge_length =
+            |k: usize| positions[cycle[k] as usize].distance_squared(positions[cycle[(k + 1) % n] as usize]);
+        let longest = (0..n)
+            .max_by(|&x, &y| edge_length(x).total_cmp(&edge_length(y)))
+            .unwrap_or(0);
+        cycle.rotate_left(longest); // [p, q, w1, …, wm]
+        let (p, q) = (cycle[0], cycle[1]);
+        let owner = cap
+            .iter()
+            .position(|t| (0..3).any(|e| t[e] == q && t[(e + 1) % 3] == p));
+        match owner {
+            Some(ti) => {
+                let e = (0..3).find(|&e| cap[ti][e] == q).unwrap_or(0);
+                let x = cap[ti][(e + 2) % 3];
+                let path: Vec<u32> = cycle[1..].iter().copied().chain(std::iter::once(p)).collect();
+                cap[ti] = [path[0], path[1], x];
+                cap.extend(path.windows(2).skip(1).map(|w| [w[0], w[1], x]));
+            }
+            None => cap.extend((1..n - 1).map(|k| [cycle[0], cycle[k], cycle[k + 1]])),
+        }
     }
     Ok(())
 }
@@ -349,8 +423,12 @@ mod tests {
         let inner = box_mesh(DVec3::ONE, DVec3::splat(2.0));
         let base = m.positions.len() as u32;
         m.positions.extend(inner.positions);
-        m.triangles
-            .extend(inner.triangles.iter().map(|t| [t[0] + base, t[2] + base, t[1] + base]));
+        m.triangles.extend(
+            inner
+                .triangles
+                .iter()
+                .map(|t| [t[0] + base, t[2] + base, t[1] + base]),
+        );
         m.triangle_group.extend(inner.triangle_group);
         assert!((volume(&m) - 26.0).abs() < 1e-12);
         let n = DVec3::new(0.1, -0.05, 1.0).normalize();
@@ -375,7 +453,11 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let r = |rng: &mut rand_chacha::ChaCha8Rng, a: f64, b: f64| {
-            DVec3::new(rng.random_range(a..b), rng.random_range(a..b), rng.random_range(a..b))
+            DVec3::new(
+                rng.random_range(a..b),
+                rng.random_range(a..b),
+                rng.random_range(a..b),
+            )
         };
         for trial in 0..100 {
             let mut m = box_mesh(DVec3::ZERO, DVec3::ONE);
@@ -385,10 +467,16 @@ mod tests {
                 let kept = clip_closed(&m, n, d, 0).unwrap();
                 let other = clip_closed(&m, -n, -d, 0).unwrap();
                 for part in [&kept, &other] {
-                    assert!(part.triangles.is_empty() || part.is_closed(), "trial {trial} cut {cut}");
+                    assert!(
+                        part.triangles.is_empty() || part.is_closed(),
+                        "trial {trial} cut {cut}"
+                    );
                 }
                 let (v, a, b) = (volume(&m), volume(&kept), volume(&other));
-                assert!((a + b - v).abs() <= 1e-12, "trial {trial} cut {cut}: {a} + {b} != {v}");
+                assert!(
+                    (a + b - v).abs() <= 1e-12,
+                    "trial {trial} cut {cut}: {a} + {b} != {v}"
+                );
                 m = kept;
             }
         }
