@@ -3,7 +3,9 @@
 
 use glam::{DMat4, DVec3};
 use icefall::ice::IceError;
-use icefall::ice::bubbles::{AIR, BubbleOptions, Cloud, CloudMean, RadiusRange, add_bubbles, closed_mesh_nodes};
+use icefall::ice::bubbles::{
+    AIR, BubbleOptions, Cloud, CloudMean, RadiusRange, add_bubbles, closed_mesh_nodes,
+};
 use icefall::ice::fracture::fracture_node;
 use icefall::ice::point_in_mesh::Solid;
 use icefall::ice::shapes::box_mesh;
@@ -15,19 +17,29 @@ fn box_scene(lo: DVec3, hi: DVec3, world: DMat4) -> Scene {
         file: "test".into(),
         up_axis: "Z_UP".into(),
         meter: 1.0,
-        geometries: vec![Geometry { id: "Cube-mesh".into(), name: "Cube".into(), shape: Shape::Mesh(box_mesh(lo, hi)) }],
+        geometries: vec![Geometry {
+            id: "Cube-mesh".into(),
+            name: "Cube".into(),
+            shape: Shape::Mesh(box_mesh(lo, hi)),
+        }],
         nodes: vec![Node {
             name: "Cube".into(),
             id: "Cube".into(),
             parent: None,
             local: world,
             world,
-            instance: Some(GeometryInstance { geometry: 0, materials: vec![Some(0)] }),
+            instance: Some(GeometryInstance {
+                geometry: 0,
+                materials: vec![Some(0)],
+            }),
         }],
         materials: vec![Material {
             id: "ice".into(),
             name: "ice".into(),
-            kind: MaterialKind::Glass { tint: [1.0; 3], ior: 1.31 },
+            kind: MaterialKind::Glass {
+                tint: [1.0; 3],
+                ior: 1.31,
+            },
             ior: Some(1.31),
         }],
         lights: vec![],
@@ -68,9 +80,16 @@ fn centres_and_radii_follow_the_requested_distributions() {
     let mut scene = box_scene(DVec3::splat(-1.0), DVec3::splat(1.0), DMat4::IDENTITY);
     let mean = DVec3::new(0.1, -0.2, 0.05);
     let (n, sigma) = (4000, 0.1);
-    let radius = RadiusRange { min: 0.001, max: 0.003 };
+    let radius = RadiusRange {
+        min: 0.001,
+        max: 0.003,
+    };
     let options = BubbleOptions {
-        clouds: vec![Cloud { count: n, mean: CloudMean::Point(mean), sigma }],
+        clouds: vec![Cloud {
+            count: n,
+            mean: CloudMean::Point(mean),
+            sigma,
+        }],
         radius,
         seed: 11,
         no_overlap: false,
@@ -85,8 +104,14 @@ fn centres_and_radii_follow_the_requested_distributions() {
         let (m, sd) = mean_and_sd(&xs);
         // Bounds: 4 standard errors (σ/√n for the mean, ≈ σ/√(2n) for the standard deviation).
         let n = n as f64;
-        assert!((m - mean[axis]).abs() < 4.0 * sigma / n.sqrt(), "axis {axis}: mean {m}");
-        assert!((sd - sigma).abs() < 4.0 * sigma / (2.0 * n).sqrt(), "axis {axis}: sd {sd}");
+        assert!(
+            (m - mean[axis]).abs() < 4.0 * sigma / n.sqrt(),
+            "axis {axis}: mean {m}"
+        );
+        assert!(
+            (sd - sigma).abs() < 4.0 * sigma / (2.0 * n).sqrt(),
+            "axis {axis}: sd {sd}"
+        );
     }
     // Radii: normal(mean (min+max)/2, sd (max−min)/4) truncated at ±2 sd; the truncated normal's
     // standard deviation is sd·√(1 − 4φ(2)/(2Φ(2) − 1)) = 0.87962 sd.
@@ -94,19 +119,40 @@ fn centres_and_radii_follow_the_requested_distributions() {
     assert!(rs.iter().all(|r| (radius.min..=radius.max).contains(r)));
     let (m, sd) = mean_and_sd(&rs);
     let expected_sd = 0.87962 * radius.sigma();
-    assert!((m - radius.mean()).abs() < 4.0 * expected_sd / (n as f64).sqrt(), "radius mean {m}");
-    assert!((sd / expected_sd - 1.0).abs() < 0.05, "radius sd {sd} vs {expected_sd}");
+    assert!(
+        (m - radius.mean()).abs() < 4.0 * expected_sd / (n as f64).sqrt(),
+        "radius mean {m}"
+    );
+    assert!(
+        (sd / expected_sd - 1.0).abs() < 0.05,
+        "radius sd {sd} vs {expected_sd}"
+    );
 }
 
 #[test]
 fn a_dense_core_and_a_sparse_spread_overlay() {
-    let mut scene = box_scene(DVec3::splat(-1.0), DVec3::splat(1.0), DMat4::from_translation(DVec3::new(5.0, 0.0, 0.0)));
+    let mut scene = box_scene(
+        DVec3::splat(-1.0),
+        DVec3::splat(1.0),
+        DMat4::from_translation(DVec3::new(5.0, 0.0, 0.0)),
+    );
     let options = BubbleOptions {
         clouds: vec![
-            Cloud { count: 1000, mean: CloudMean::CentreOfMass, sigma: 0.05 },
-            Cloud { count: 1000, mean: CloudMean::CentreOfMass, sigma: 0.2 },
+            Cloud {
+                count: 1000,
+                mean: CloudMean::CentreOfMass,
+                sigma: 0.05,
+            },
+            Cloud {
+                count: 1000,
+                mean: CloudMean::CentreOfMass,
+                sigma: 0.2,
+            },
         ],
-        radius: RadiusRange { min: 0.002, max: 0.002 },
+        radius: RadiusRange {
+            min: 0.002,
+            max: 0.002,
+        },
         seed: 3,
         no_overlap: false,
         attempts: 100,
@@ -122,7 +168,10 @@ fn a_dense_core_and_a_sparse_spread_overlay() {
         // E|x − μ|² = 3σ² for an isotropic normal; its standard error is σ²·√(6/n).
         let mean_d2 = d2.iter().sum::<f64>() / d2.len() as f64;
         let se = sigma * sigma * (6.0f64 / 1000.0).sqrt();
-        assert!((mean_d2 - 3.0 * sigma * sigma).abs() < 4.0 * se, "σ {sigma}: {mean_d2}");
+        assert!(
+            (mean_d2 - 3.0 * sigma * sigma).abs() < 4.0 * se,
+            "σ {sigma}: {mean_d2}"
+        );
     }
 }
 
@@ -135,10 +184,21 @@ fn fractured_cube() -> Scene {
 fn core_and_spread(seed: u64) -> BubbleOptions {
     BubbleOptions {
         clouds: vec![
-            Cloud { count: 300, mean: CloudMean::CentreOfMass, sigma: 0.01 },
-            Cloud { count: 200, mean: CloudMean::CentreOfMass, sigma: 0.04 },
+            Cloud {
+                count: 300,
+                mean: CloudMean::CentreOfMass,
+                sigma: 0.01,
+            },
+            Cloud {
+                count: 200,
+                mean: CloudMean::CentreOfMass,
+                sigma: 0.04,
+            },
         ],
-        radius: RadiusRange { min: 0.0005, max: 0.002 },
+        radius: RadiusRange {
+            min: 0.0005,
+            max: 0.002,
+        },
         seed,
         no_overlap: true,
         attempts: 100,
@@ -167,10 +227,16 @@ fn every_bubble_is_inside_its_piece_clear_of_its_faces_and_of_other_bubbles() {
         assert!(pieces.contains(&parent));
         let solid = solids[parent].as_ref().unwrap();
         assert!(solid.contains(c), "bubble {k} is not inside its parent");
-        assert!(solid.distance_to_surface(c) >= r, "bubble {k} pokes out of its piece");
+        assert!(
+            solid.distance_to_surface(c) >= r,
+            "bubble {k} pokes out of its piece"
+        );
         for other in &pieces {
             if *other != parent {
-                assert!(!solids[*other].as_ref().unwrap().contains(c), "bubble {k} is inside two pieces");
+                assert!(
+                    !solids[*other].as_ref().unwrap().contains(c),
+                    "bubble {k} is inside two pieces"
+                );
             }
         }
         for &(c2, r2, _) in &b[k + 1..] {
@@ -180,10 +246,18 @@ fn every_bubble_is_inside_its_piece_clear_of_its_faces_and_of_other_bubbles() {
     // Each bubble node's world is its parent's world times its local transform.
     for n in scene.nodes.iter().filter(|n| n.name.starts_with("bubble.")) {
         let p = &scene.nodes[n.parent.unwrap()];
-        assert!((p.world * n.local - n.world).abs().to_cols_array().iter().all(|&e| e < 1e-12));
+        assert!(
+            (p.world * n.local - n.world)
+                .abs()
+                .to_cols_array()
+                .iter()
+                .all(|&e| e < 1e-12)
+        );
     }
     // Exactly one air material, glass of IOR 1.0, bound to every bubble.
-    let air: Vec<usize> = (0..scene.materials.len()).filter(|&i| scene.materials[i].id == AIR).collect();
+    let air: Vec<usize> = (0..scene.materials.len())
+        .filter(|&i| scene.materials[i].id == AIR)
+        .collect();
     assert_eq!(air.len(), 1);
     assert!(matches!(scene.materials[air[0]].kind, MaterialKind::Glass { ior, .. } if ior == 1.0));
     // A second pass keeps away from the first pass's bubbles and reuses the material.
@@ -193,7 +267,10 @@ fn every_bubble_is_inside_its_piece_clear_of_its_faces_and_of_other_bubbles() {
     assert!(b.len() > before);
     for (k, &(c, r, _)) in b.iter().enumerate().skip(before) {
         for &(c2, r2, _) in &b[..before] {
-            assert!(c.distance(c2) >= r + r2, "second-pass bubble {k} overlaps the first pass");
+            assert!(
+                c.distance(c2) >= r + r2,
+                "second-pass bubble {k} overlaps the first pass"
+            );
         }
     }
     assert_eq!(scene.materials.iter().filter(|m| m.id == AIR).count(), 1);
@@ -216,8 +293,15 @@ fn a_full_volume_reports_how_many_were_kept() {
     // 1 cm cube, bubbles of 2 mm radius that may not overlap: only a handful fit.
     let mut scene = box_scene(DVec3::splat(-0.005), DVec3::splat(0.005), DMat4::IDENTITY);
     let options = BubbleOptions {
-        clouds: vec![Cloud { count: 200, mean: CloudMean::CentreOfMass, sigma: 0.003 }],
-        radius: RadiusRange { min: 0.002, max: 0.002 },
+        clouds: vec![Cloud {
+            count: 200,
+            mean: CloudMean::CentreOfMass,
+            sigma: 0.003,
+        }],
+        radius: RadiusRange {
+            min: 0.002,
+            max: 0.002,
+        },
         seed: 1,
         no_overlap: true,
         attempts: 50,
@@ -231,7 +315,11 @@ fn a_full_volume_reports_how_many_were_kept() {
 #[test]
 fn bad_radii_and_open_meshes_are_refused() {
     let scene = box_scene(DVec3::ZERO, DVec3::ONE, DMat4::IDENTITY);
-    let cloud = Cloud { count: 10, mean: CloudMean::CentreOfMass, sigma: 0.1 };
+    let cloud = Cloud {
+        count: 10,
+        mean: CloudMean::CentreOfMass,
+        sigma: 0.1,
+    };
     for (min, max) in [(-0.1, 0.2), (0.3, 0.2), (0.0, 0.1)] {
         let options = BubbleOptions {
             clouds: vec![cloud],
@@ -244,7 +332,9 @@ fn bad_radii_and_open_meshes_are_refused() {
         assert!(matches!(err, IceError::BadArgument(_)), "{min}..{max}: {err}");
     }
     let mut open = scene.clone();
-    let Shape::Mesh(m) = &mut open.geometries[0].shape else { unreachable!() };
+    let Shape::Mesh(m) = &mut open.geometries[0].shape else {
+        unreachable!()
+    };
     m.triangles.pop();
     m.triangle_group.pop();
     let options = BubbleOptions {

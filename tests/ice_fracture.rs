@@ -15,19 +15,29 @@ fn scene_of(mesh: TriMesh, world: DMat4) -> Scene {
         file: "test".into(),
         up_axis: "Z_UP".into(),
         meter: 1.0,
-        geometries: vec![Geometry { id: "Ice-mesh".into(), name: "Ice".into(), shape: Shape::Mesh(mesh) }],
+        geometries: vec![Geometry {
+            id: "Ice-mesh".into(),
+            name: "Ice".into(),
+            shape: Shape::Mesh(mesh),
+        }],
         nodes: vec![Node {
             name: "Ice".into(),
             id: "Ice".into(),
             parent: None,
             local: world,
             world,
-            instance: Some(GeometryInstance { geometry: 0, materials: vec![Some(0)] }),
+            instance: Some(GeometryInstance {
+                geometry: 0,
+                materials: vec![Some(0)],
+            }),
         }],
         materials: vec![Material {
             id: "ice".into(),
             name: "ice".into(),
-            kind: MaterialKind::Glass { tint: [1.0; 3], ior: 1.31 },
+            kind: MaterialKind::Glass {
+                tint: [1.0; 3],
+                ior: 1.31,
+            },
             ior: Some(1.31),
         }],
         lights: vec![],
@@ -38,7 +48,9 @@ fn scene_of(mesh: TriMesh, world: DMat4) -> Scene {
 /// Checks that the cells of `out` are closed, placed at their centroids and tile the input node.
 fn assert_tiles(input: &Scene, out: &Scene, pieces: usize) {
     let node = &input.nodes[0];
-    let Shape::Mesh(mesh) = &input.geometries[0].shape else { unreachable!() };
+    let Shape::Mesh(mesh) = &input.geometries[0].shape else {
+        unreachable!()
+    };
     let input_volume = volume(mesh) * node.world.determinant().abs();
     let input_solid = Solid::new(mesh, &node.world);
     assert_eq!(out.nodes.len(), pieces);
@@ -49,21 +61,33 @@ fn assert_tiles(input: &Scene, out: &Scene, pieces: usize) {
         assert_eq!(n.name, format!("Ice_cell.{:03}", k + 1));
         let inst = n.instance.as_ref().unwrap();
         assert_eq!(inst.materials, vec![Some(0)]);
-        let Shape::Mesh(cell) = &out.geometries[inst.geometry].shape else { panic!("cell {k} is not a mesh") };
+        let Shape::Mesh(cell) = &out.geometries[inst.geometry].shape else {
+            panic!("cell {k} is not a mesh")
+        };
         assert!(cell.is_closed(), "cell {k} is open");
         let (v, c) = volume_and_centroid(cell);
         assert!(v > 0.0);
         // The node's origin is the cell's centroid.
-        assert!(c.length() < 1e-12 * (1.0 + n.world.w_axis.length()), "cell {k}: centroid {c}");
+        assert!(
+            c.length() < 1e-12 * (1.0 + n.world.w_axis.length()),
+            "cell {k}: centroid {c}"
+        );
         sum += v;
         cells.push(Solid::new(cell, &n.world));
     }
-    assert!(((sum - input_volume) / input_volume).abs() < 1e-9, "cells {sum} vs input {input_volume}");
+    assert!(
+        ((sum - input_volume) / input_volume).abs() < 1e-9,
+        "cells {sum} vs input {input_volume}"
+    );
     // Points of the input are in exactly one cell; points outside are in none.
     let (lo, hi) = input_solid.bounds();
     let mut rng = ChaCha8Rng::seed_from_u64(99);
     for _ in 0..300 {
-        let p = DVec3::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y), rng.random_range(lo.z..hi.z));
+        let p = DVec3::new(
+            rng.random_range(lo.x..hi.x),
+            rng.random_range(lo.y..hi.y),
+            rng.random_range(lo.z..hi.z),
+        );
         let owners = cells.iter().filter(|s| s.contains(p)).count();
         assert_eq!(owners, input_solid.contains(p) as usize, "point {p}");
     }
@@ -72,7 +96,10 @@ fn assert_tiles(input: &Scene, out: &Scene, pieces: usize) {
 #[test]
 fn cells_of_a_placed_box_are_closed_and_tile_it() {
     let world = DMat4::from_translation(DVec3::new(10.0, -3.0, 2.0)) * DMat4::from_rotation_y(0.3);
-    let input = scene_of(box_mesh(DVec3::new(-0.1, -0.2, -0.05), DVec3::new(0.1, 0.2, 0.05)), world);
+    let input = scene_of(
+        box_mesh(DVec3::new(-0.1, -0.2, -0.05), DVec3::new(0.1, 0.2, 0.05)),
+        world,
+    );
     for seed in [1, 2] {
         let out = fracture_node(&input, 0, 20, seed).unwrap();
         assert_tiles(&input, &out, 20);
@@ -81,7 +108,13 @@ fn cells_of_a_placed_box_are_closed_and_tile_it() {
 
 #[test]
 fn cells_of_a_non_convex_melting_cube_tile_it() {
-    let mesh = MeltingCube { melt: 1.0, resolution: 12, ..MeltingCube::default() }.mesh().unwrap();
+    let mesh = MeltingCube {
+        melt: 1.0,
+        resolution: 12,
+        ..MeltingCube::default()
+    }
+    .mesh()
+    .unwrap();
     let input = scene_of(mesh, DMat4::IDENTITY);
     let out = fracture_node(&input, 0, 10, 4).unwrap();
     assert_tiles(&input, &out, 10);
@@ -98,14 +131,23 @@ fn one_piece_is_the_input_itself() {
 #[test]
 fn fracture_is_seeded() {
     let input = scene_of(box_mesh(DVec3::ZERO, DVec3::ONE), DMat4::IDENTITY);
-    assert_eq!(fracture_node(&input, 0, 6, 3).unwrap(), fracture_node(&input, 0, 6, 3).unwrap());
-    assert_ne!(fracture_node(&input, 0, 6, 3).unwrap(), fracture_node(&input, 0, 6, 4).unwrap());
+    assert_eq!(
+        fracture_node(&input, 0, 6, 3).unwrap(),
+        fracture_node(&input, 0, 6, 3).unwrap()
+    );
+    assert_ne!(
+        fracture_node(&input, 0, 6, 3).unwrap(),
+        fracture_node(&input, 0, 6, 4).unwrap()
+    );
 }
 
 #[test]
 fn zero_pieces_and_open_meshes_are_refused() {
     let input = scene_of(box_mesh(DVec3::ZERO, DVec3::ONE), DMat4::IDENTITY);
-    assert!(matches!(fracture_node(&input, 0, 0, 1), Err(IceError::BadArgument(_))));
+    assert!(matches!(
+        fracture_node(&input, 0, 0, 1),
+        Err(IceError::BadArgument(_))
+    ));
     let mut open = box_mesh(DVec3::ZERO, DVec3::ONE);
     open.triangles.truncate(10);
     open.triangle_group.truncate(10);

@@ -1,12 +1,15 @@
-//! What a bare scene is missing to render well: a scene exported without a camera gets one that
-//! frames the whole motion, a scene without lights a studio key and fill light, and a scene with
-//! no scenery (nothing but the pieces) a floor where the simulation's floor is.
+//! What a bare scene is missing to render well. A scene of nothing but pieces (no lights, no
+//! scenery) is staged in a Cornell box standing on the simulation's floor ([`cornell_stage`]:
+//! coloured walls give the clear ice something to refract). Otherwise a scene without lights gets
+//! a studio key and fill light, and one without scenery a floor. A scene without a camera gets one
+//! that frames the whole motion.
 //!
 //! The camera needs the motion, so the simulation runs first (it is cheap next to rendering): the
 //! bounds of every piece over every frame decide where the camera stands.
 
 use glam::{DMat4, DVec3};
 
+use crate::ice::stage::cornell_stage;
 use crate::scene::{
     AreaShape, Camera, Geometry, GeometryInstance, Light, LightKind, Material, MaterialKind, Node, Scene,
     Shape, TriMesh,
@@ -18,6 +21,8 @@ pub const DEFAULT_XFOV_DEG: f64 = 39.597_752_709_049_88;
 /// Where the default camera looks from, as seen from the target: Blender's default camera
 /// position (7.36, −6.93, 4.96) relative to the origin, a three-quarter view from above.
 const VIEW_DIRECTION: DVec3 = DVec3::new(7.358_9, -6.925_8, 4.958_3);
+/// The view into a Cornell stage: through its open front (−y), a little from above.
+const STAGE_VIEW_DIRECTION: DVec3 = DVec3::new(0.0, -1.0, 0.3);
 /// Share of the image height and width the motion may fill (the rest is margin).
 const FILL: f64 = 0.9;
 /// Reflectance of the default floor: a mid grey that the clear ice stands out against.
@@ -32,6 +37,8 @@ const FILL_RATIO: f64 = 0.35;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Added {
     pub camera: bool,
+    /// A Cornell box (walls and its light) around the motion.
+    pub stage: bool,
     pub lights: bool,
     pub floor: bool,
 }
@@ -85,11 +92,11 @@ fn looking_at(eye: DVec3, target: DVec3) -> DMat4 {
     )
 }
 
-/// A camera looking along Blender's default view direction at the centre of `lo..hi`, just far
+/// A camera looking from direction `view` (target to camera) at the centre of `lo..hi`, just far
 /// enough that all eight corners of the box fall inside the central [`FILL`] of the image.
-pub fn framing_camera(lo: DVec3, hi: DVec3, aspect: f64) -> Camera {
+pub fn framing_camera(lo: DVec3, hi: DVec3, aspect: f64, view: DVec3) -> Camera {
     let centre = (lo + hi) * 0.5;
-    let back = VIEW_DIRECTION.normalize();
+    let back = view.normalize();
     let forward = -back;
     let right = forward.cross(DVec3::Z).normalize();
     let up = right.cross(forward);
@@ -226,9 +233,10 @@ pub fn add_floor(scene: &mut Scene, lo: DVec3, hi: DVec3, z: f64) {
     });
 }
 
-/// Completes `scene` for rendering: a camera framing `motion` (the bounds of the pieces over the
-/// whole simulation) when it has none, studio lights when it has none, a floor at `floor_z`
-/// when it has no scenery. New nodes go after the existing ones, so node indices (and the
+/// Completes `scene` for rendering: a Cornell stage around `motion` (the bounds of the pieces
+/// over the whole simulation) when it has neither lights nor scenery, else studio lights when it
+/// has no lights and a floor at `floor_z` when it has no scenery; a camera framing the motion
+/// when it has none. New nodes go after the existing ones, so node indices (and the
 /// simulation's deltas) stay valid.
 pub fn complete_for_render(
     scene: &mut Scene,
@@ -239,16 +247,27 @@ pub fn complete_for_render(
 ) -> Added {
     let (lo, hi) = motion;
     let mut added = Added::default();
-    if has_no_scenery(scene, piece_nodes) {
+    let bare = has_no_scenery(scene, piece_nodes);
+    if bare && scene.lights.is_empty() {
+        let camera = scene.camera.take();
+        cornell_stage(lo, hi, floor_z).add_to(scene);
+        // The stage's camera shows the whole room; the framing camera below shows the pieces.
+        scene.camera = camera;
+        added.stage = true;
+    } else if bare {
         add_floor(scene, lo, hi, floor_z);
         added.floor = true;
-    }
-    if scene.lights.is_empty() {
+    } else if scene.lights.is_empty() {
         scene.lights = studio_lights(lo, hi, floor_z);
         added.lights = true;
     }
     if scene.camera.is_none() {
-        scene.camera = Some(framing_camera(lo, hi, aspect));
+        let view = if added.stage {
+            STAGE_VIEW_DIRECTION
+        } else {
+            VIEW_DIRECTION
+        };
+        scene.camera = Some(framing_camera(lo, hi, aspect, view));
         added.camera = true;
     }
     added
@@ -270,7 +289,7 @@ mod tests {
     fn the_framing_camera_sees_every_corner_and_fills_the_frame() {
         let (lo, hi) = (DVec3::new(-1.0, -0.5, 0.0), DVec3::new(2.0, 1.5, 4.0));
         for aspect in [4.0 / 3.0, 16.0 / 9.0, 0.75] {
-            let cam = framing_camera(lo, hi, aspect);
+            let cam = framing_camera(lo, hi, aspect, VIEW_DIRECTION);
             let mut widest: f64 = 0.0;
             for k in 0..8 {
                 let p = DVec3::new(
@@ -371,7 +390,7 @@ mod tests {
     }
 
     #[test]
-    fn a_bare_scene_gets_camera_lights_and_floor_and_a_full_one_nothing() {
+    fn a_bare_scene_is_staged_and_a_complete_one_left_alone() {
         let mut scene = cube_scene();
         let motion = (DVec3::ZERO, DVec3::ONE);
         let added = complete_for_render(&mut scene, &[0], motion, -0.5, 4.0 / 3.0);
@@ -379,17 +398,55 @@ mod tests {
             added,
             Added {
                 camera: true,
-                lights: true,
-                floor: true
+                stage: true,
+                ..Added::default()
             }
         );
-        assert_eq!(scene.nodes.len(), 2);
-        assert_eq!(scene.nodes[1].world.w_axis.z, -0.5);
-        assert_eq!(scene.lights.len(), 2);
-        // Now it has all three: completing again adds nothing.
+        assert_eq!(scene.lights.len(), 1);
+        let floor = scene.nodes.iter().find(|n| n.name == "stage_floor").unwrap();
+        let Shape::Mesh(mesh) = &scene.geometries[floor.instance.as_ref().unwrap().geometry].shape else {
+            panic!("the stage floor is a mesh")
+        };
+        assert!(
+            mesh.positions.iter().all(|p| p.z == -0.5),
+            "the stage stands on the floor"
+        );
+        // The framing camera looks into the open front (−y) of the room.
+        let cam = scene.camera.as_ref().unwrap();
+        assert!(cam.forward().y > 0.9 && cam.name == "icefall default camera");
+        let nodes = scene.nodes.len();
         let again = complete_for_render(&mut scene, &[0], motion, -0.5, 4.0 / 3.0);
         assert_eq!(again, Added::default());
-        assert_eq!(scene.nodes.len(), 2);
+        assert_eq!(scene.nodes.len(), nodes);
+    }
+
+    #[test]
+    fn lights_without_scenery_get_a_floor_and_scenery_without_lights_get_studio_lights() {
+        let motion = (DVec3::ZERO, DVec3::ONE);
+        let mut lit = cube_scene();
+        lit.lights = studio_lights(motion.0, motion.1, 0.0);
+        let added = complete_for_render(&mut lit, &[0], motion, -0.5, 1.0);
+        assert_eq!(
+            added,
+            Added {
+                camera: true,
+                floor: true,
+                ..Added::default()
+            }
+        );
+        assert_eq!(lit.nodes.last().unwrap().world.w_axis.z, -0.5);
+
+        let mut staged = cube_scene();
+        let added = complete_for_render(&mut staged, &[], motion, 0.0, 1.0);
+        assert_eq!(
+            added,
+            Added {
+                camera: true,
+                lights: true,
+                ..Added::default()
+            }
+        );
+        assert_eq!(staged.lights.len(), 2);
     }
 
     #[test]

@@ -116,6 +116,12 @@ pub fn run(
             scene.file
         );
     }
+    if added.stage {
+        eprintln!(
+            "{}: no lights and no scenery; staging it in a Cornell box",
+            scene.file
+        );
+    }
     if added.lights {
         eprintln!("{}: no lights; using a studio key and fill light", scene.file);
     }

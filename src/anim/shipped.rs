@@ -87,7 +87,9 @@ pub fn load(source: &SceneSource, materials: Option<&Path>) -> Result<Scene, Sce
             let mut scene = collada_read::parse_str(s.dae, &file)?;
             match (materials, s.materials) {
                 (Some(path), _) => overrides::apply_file(&mut scene, path)?,
-                (None, Some(_)) => todo!(),
+                (None, Some(text)) => {
+                    overrides::apply_str(&mut scene, text, &format!("{}.materials.toml (shipped)", s.name))?
+                }
                 (None, None) => {}
             }
             Ok(scene)

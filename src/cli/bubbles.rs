@@ -41,7 +41,11 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let options = BubbleOptions {
-        clouds: args.cloud.iter().map(|s| parse_cloud(s)).collect::<anyhow::Result<_>>()?,
+        clouds: args
+            .cloud
+            .iter()
+            .map(|s| parse_cloud(s))
+            .collect::<anyhow::Result<_>>()?,
         radius: parse_radius(&args.radius)?,
         seed: args.seed,
         no_overlap: args.no_overlap,
@@ -59,14 +63,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .compile_matcher();
         pieces.retain(|&i| glob.is_match(&scene.nodes[i].name));
         if pieces.is_empty() {
-            bail!("--nodes `{pattern}`: no node with a closed mesh in {} matches", args.input.display());
+            bail!(
+                "--nodes `{pattern}`: no node with a closed mesh in {} matches",
+                args.input.display()
+            );
         }
     }
-    let reports = add_bubbles(&mut scene, &pieces, &options).with_context(|| args.input.display().to_string())?;
-    collada_write::write_file(&scene, &args.output).with_context(|| format!("writing {}", args.output.display()))?;
+    let reports =
+        add_bubbles(&mut scene, &pieces, &options).with_context(|| args.input.display().to_string())?;
+    collada_write::write_file(&scene, &args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
     for (k, r) in reports.iter().enumerate() {
-        let note = if r.kept < r.requested { " (the volume could not hold them all)" } else { "" };
-        println!("cloud {}: kept {} of {} bubbles{note}", k + 1, r.kept, r.requested);
+        let note = if r.kept < r.requested {
+            " (the volume could not hold them all)"
+        } else {
+            ""
+        };
+        println!(
+            "cloud {}: kept {} of {} bubbles{note}",
+            k + 1,
+            r.kept,
+            r.requested
+        );
     }
     println!("wrote {} ({} pieces)", args.output.display(), pieces.len());
     Ok(())
@@ -79,7 +97,10 @@ pub(crate) fn refuse_to_overwrite(input: &Path, output: &Path) -> anyhow::Result
         _ => false,
     };
     if same {
-        bail!("the output {} is the input: write to another file", output.display());
+        bail!(
+            "the output {} is the input: write to another file",
+            output.display()
+        );
     }
     Ok(())
 }
@@ -118,7 +139,10 @@ fn parse_cloud(spec: &str) -> anyhow::Result<Cloud> {
 
 fn parse_radius(spec: &str) -> anyhow::Result<RadiusRange> {
     let context = || format!("--radius `{spec}` (expected MIN..MAX in metres, e.g. 0.0005..0.002)");
-    let (min, max) = spec.split_once("..").context("missing `..`").with_context(context)?;
+    let (min, max) = spec
+        .split_once("..")
+        .context("missing `..`")
+        .with_context(context)?;
     let parse = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
     let (Some(min), Some(max)) = (parse(min), parse(max)) else {
         return Err(anyhow::anyhow!("MIN and MAX must be numbers")).with_context(context);

@@ -45,21 +45,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (scene, source) = match (&args.input, args.cube) {
         (Some(input), _) => {
             super::bubbles::refuse_to_overwrite(input, &args.output)?;
-            (scene::load(input, args.materials.as_deref())?, input.display().to_string())
+            (
+                scene::load(input, args.materials.as_deref())?,
+                input.display().to_string(),
+            )
         }
         (None, Some(size)) => {
             if !(size.is_finite() && size > 0.0) {
                 bail!("--cube: SIZE must be a positive length in metres, got {size}");
             }
             let h = DVec3::splat(size / 2.0);
-            (single_object_scene("Cube", box_mesh(-h, h), false), format!("--cube {size}"))
+            (
+                single_object_scene("Cube", box_mesh(-h, h), false),
+                format!("--cube {size}"),
+            )
         }
         (None, None) => bail!("give a scene to fracture or --cube SIZE"),
     };
     let node = pick_node(&scene, args.node.as_deref()).with_context(|| source.clone())?;
     let name = scene.nodes[node].name.clone();
-    let out = fracture_node(&scene, node, pieces, args.seed).with_context(|| format!("{source}: node `{name}`"))?;
-    collada_write::write_file(&out, &args.output).with_context(|| format!("writing {}", args.output.display()))?;
+    let out =
+        fracture_node(&scene, node, pieces, args.seed).with_context(|| format!("{source}: node `{name}`"))?;
+    collada_write::write_file(&out, &args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
     println!("wrote {}: `{name}` in {pieces} pieces", args.output.display());
     Ok(())
 }
@@ -78,7 +86,10 @@ fn pick_node(scene: &Scene, name: Option<&str>) -> anyhow::Result<usize> {
         [] => bail!("no node with a closed mesh to fracture (an open mesh cannot be fractured)"),
         many => bail!(
             "several closed meshes ({}): name one with --node",
-            many.iter().map(|&i| scene.nodes[i].name.as_str()).collect::<Vec<_>>().join(", ")
+            many.iter()
+                .map(|&i| scene.nodes[i].name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }

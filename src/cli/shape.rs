@@ -14,7 +14,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::ice::shapes::{MeltingCube, box_mesh};
 use crate::ice::stage::cornell_stage;
 use crate::scene::{
-    Distribution, Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape, TriMesh, collada_write,
+    Distribution, Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape, TriMesh,
+    collada_write,
 };
 
 #[derive(Debug, clap::Args)]
@@ -67,7 +68,12 @@ impl CubeArgs {
     fn cube(&self) -> anyhow::Result<MeltingCube> {
         let resolution = u32::try_from(self.resolution)
             .with_context(|| format!("--resolution must be between 2 and 64, got {}", self.resolution))?;
-        let cube = MeltingCube { size: self.size, melt: self.melt, resolution, seed: self.seed };
+        let cube = MeltingCube {
+            size: self.size,
+            melt: self.melt,
+            resolution,
+            seed: self.seed,
+        };
         cube.mesh()?; // validates
         Ok(cube)
     }
@@ -78,7 +84,12 @@ pub fn ice_material() -> Material {
     Material {
         id: "ice".into(),
         name: "ice".into(),
-        kind: MaterialKind::RoughGlass { tint: [1.0; 3], ior: 1.31, alpha: 0.02, distribution: Distribution::Beckmann },
+        kind: MaterialKind::RoughGlass {
+            tint: [1.0; 3],
+            ior: 1.31,
+            alpha: 0.02,
+            distribution: Distribution::Beckmann,
+        },
         ior: Some(1.31),
     }
 }
@@ -88,7 +99,10 @@ pub fn water_material() -> Material {
     Material {
         id: "water".into(),
         name: "water".into(),
-        kind: MaterialKind::Glass { tint: [1.0; 3], ior: 1.33 },
+        kind: MaterialKind::Glass {
+            tint: [1.0; 3],
+            ior: 1.33,
+        },
         ior: Some(1.33),
     }
 }
@@ -110,14 +124,21 @@ fn empty_scene(file: &str) -> Scene {
 fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize, world: DMat4) {
     mesh.groups = vec![scene.materials[material].id.clone()];
     mesh.triangle_group = vec![0; mesh.triangles.len()];
-    scene.geometries.push(Geometry { id: format!("{name}-mesh"), name: name.into(), shape: Shape::Mesh(mesh) });
+    scene.geometries.push(Geometry {
+        id: format!("{name}-mesh"),
+        name: name.into(),
+        shape: Shape::Mesh(mesh),
+    });
     scene.nodes.push(Node {
         name: name.into(),
         id: name.into(),
         parent: None,
         local: world,
         world,
-        instance: Some(GeometryInstance { geometry: scene.geometries.len() - 1, materials: vec![Some(material)] }),
+        instance: Some(GeometryInstance {
+            geometry: scene.geometries.len() - 1,
+            materials: vec![Some(material)],
+        }),
     });
 }
 
@@ -150,11 +171,17 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
         };
         let turn = DMat4::from_rotation_z(rng.random_range(0.0..std::f64::consts::TAU));
         let mut mesh = cube.mesh()?;
-        mesh.positions.iter_mut().for_each(|p| *p = turn.transform_point3(*p));
+        mesh.positions
+            .iter_mut()
+            .for_each(|p| *p = turn.transform_point3(*p));
         let (lo, hi) = mesh.bounds(&DMat4::IDENTITY).context("empty cube mesh")?;
         let footprint = (hi - lo).truncate().length() / 2.0;
         let place = (0..1000).find_map(|_| {
-            let p = DVec3::new(rng.random_range(-spread..spread), rng.random_range(-spread..spread), water_depth);
+            let p = DVec3::new(
+                rng.random_range(-spread..spread),
+                rng.random_range(-spread..spread),
+                water_depth,
+            );
             cubes
                 .iter()
                 .all(|(_, q, r)| (p - *q).truncate().length() > 1.05 * (footprint + r))
@@ -165,7 +192,9 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
     }
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for (mesh, at, _) in &cubes {
-        let (a, b) = mesh.bounds(&DMat4::from_translation(*at)).context("empty cube mesh")?;
+        let (a, b) = mesh
+            .bounds(&DMat4::from_translation(*at))
+            .context("empty cube mesh")?;
         (lo, hi) = (lo.min(a), hi.max(b));
     }
 
@@ -179,10 +208,19 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
     stage.add_to(&mut scene);
     // The slab stops a little short of the walls, so that no two surfaces coincide.
     let inset = DVec3::new(1e-3, 1e-3, 0.0) * (room_hi - room_lo).max_element();
-    let water = box_mesh(room_lo + inset, DVec3::new(room_hi.x, room_hi.y, water_depth) - inset);
+    let water = box_mesh(
+        room_lo + inset,
+        DVec3::new(room_hi.x, room_hi.y, water_depth) - inset,
+    );
     add_object(&mut scene, "Water", water, 1, DMat4::IDENTITY);
     for (k, (mesh, at, _)) in cubes.into_iter().enumerate() {
-        add_object(&mut scene, &format!("IceCube.{:03}", k + 1), mesh, 0, DMat4::from_translation(at));
+        add_object(
+            &mut scene,
+            &format!("IceCube.{:03}", k + 1),
+            mesh,
+            0,
+            DMat4::from_translation(at),
+        );
     }
     Ok(scene)
 }

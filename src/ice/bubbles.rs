@@ -123,7 +123,10 @@ impl BubbleOptions {
             }
             if let CloudMean::Point(p) = c.mean {
                 if !p.is_finite() {
-                    return Err(IceError::BadArgument(format!("--cloud {}: mean {p} is not finite", k + 1)));
+                    return Err(IceError::BadArgument(format!(
+                        "--cloud {}: mean {p} is not finite",
+                        k + 1
+                    )));
                 }
             }
         }
@@ -138,9 +141,9 @@ impl BubbleOptions {
 pub fn closed_mesh_nodes(scene: &Scene) -> Vec<usize> {
     (0..scene.nodes.len())
         .filter(|&i| {
-            scene.nodes[i].instance.as_ref().is_some_and(|inst| {
-                matches!(&scene.geometries[inst.geometry].shape, Shape::Mesh(m) if m.is_closed())
-            })
+            scene.nodes[i].instance.as_ref().is_some_and(
+                |inst| matches!(&scene.geometries[inst.geometry].shape, Shape::Mesh(m) if m.is_closed()),
+            )
         })
         .collect()
 }
@@ -154,22 +157,37 @@ struct Bubble {
 
 /// Scatters bubbles inside the nodes `pieces` (each a closed mesh) and adds them to `scene` as
 /// child nodes of their pieces. Returns, per cloud, how many were requested and kept.
-pub fn add_bubbles(scene: &mut Scene, pieces: &[usize], options: &BubbleOptions) -> Result<Vec<CloudReport>, IceError> {
+pub fn add_bubbles(
+    scene: &mut Scene,
+    pieces: &[usize],
+    options: &BubbleOptions,
+) -> Result<Vec<CloudReport>, IceError> {
     options.validate()?;
     if pieces.is_empty() {
-        return Err(IceError::NoTarget("no piece to put bubbles in (no node with a closed mesh matched)".into()));
+        return Err(IceError::NoTarget(
+            "no piece to put bubbles in (no node with a closed mesh matched)".into(),
+        ));
     }
     let mut solids = Vec::with_capacity(pieces.len());
     let (mut total_volume, mut moment) = (0.0, DVec3::ZERO);
     for &p in pieces {
         let node = &scene.nodes[p];
-        let inst = node.instance.as_ref().ok_or_else(|| IceError::NoTarget(format!("node `{}` has no geometry", node.name)))?;
+        let inst = node
+            .instance
+            .as_ref()
+            .ok_or_else(|| IceError::NoTarget(format!("node `{}` has no geometry", node.name)))?;
         let geometry = &scene.geometries[inst.geometry];
         let Shape::Mesh(mesh) = &geometry.shape else {
-            return Err(IceError::NoTarget(format!("node `{}` is a sphere, not a mesh", node.name)));
+            return Err(IceError::NoTarget(format!(
+                "node `{}` is a sphere, not a mesh",
+                node.name
+            )));
         };
         if !mesh.is_closed() {
-            return Err(IceError::OpenMesh { node: node.name.clone(), geometry: geometry.id.clone() });
+            return Err(IceError::OpenMesh {
+                node: node.name.clone(),
+                geometry: geometry.id.clone(),
+            });
         }
         let (v, c) = volume_and_centroid(mesh);
         let v = v * node.world.determinant().abs();
@@ -196,7 +214,10 @@ pub fn add_bubbles(scene: &mut Scene, pieces: &[usize], options: &BubbleOptions)
                     StandardNormal.sample(&mut rng),
                     StandardNormal.sample(&mut rng),
                 );
-                let candidate = Bubble { centre: mean + cloud.sigma * offset, radius: options.radius.sample(&mut rng) };
+                let candidate = Bubble {
+                    centre: mean + cloud.sigma * offset,
+                    radius: options.radius.sample(&mut rng),
+                };
                 if options.no_overlap
                     && existing
                         .iter()
@@ -215,11 +236,18 @@ pub fn add_bubbles(scene: &mut Scene, pieces: &[usize], options: &BubbleOptions)
                 break;
             }
         }
-        reports.push(CloudReport { requested: cloud.count, kept });
+        reports.push(CloudReport {
+            requested: cloud.count,
+            kept,
+        });
     }
 
     let air = air_material(scene);
-    let first_number = scene.nodes.iter().filter(|n| n.name.starts_with("bubble.")).count();
+    let first_number = scene
+        .nodes
+        .iter()
+        .filter(|n| n.name.starts_with("bubble."))
+        .count();
     for (k, (piece, bubble)) in placed.into_iter().enumerate() {
         let number = first_number + k + 1;
         let piece_world = scene.nodes[piece].world;
@@ -232,7 +260,10 @@ pub fn add_bubbles(scene: &mut Scene, pieces: &[usize], options: &BubbleOptions)
         scene.geometries.push(Geometry {
             id: unique_id(scene, &format!("bubble_{number:04}-mesh")),
             name: format!("bubble.{number:04}"),
-            shape: Shape::Sphere { radius, proxy: Some(proxy) },
+            shape: Shape::Sphere {
+                radius,
+                proxy: Some(proxy),
+            },
         });
         scene.nodes.push(Node {
             name: format!("bubble.{number:04}"),
@@ -240,7 +271,10 @@ pub fn add_bubbles(scene: &mut Scene, pieces: &[usize], options: &BubbleOptions)
             parent: Some(piece),
             local,
             world,
-            instance: Some(GeometryInstance { geometry: scene.geometries.len() - 1, materials: vec![Some(air)] }),
+            instance: Some(GeometryInstance {
+                geometry: scene.geometries.len() - 1,
+                materials: vec![Some(air)],
+            }),
         });
     }
     Ok(reports)
@@ -272,7 +306,10 @@ fn air_material(scene: &mut Scene) -> usize {
     scene.materials.push(Material {
         id: AIR.into(),
         name: AIR.into(),
-        kind: MaterialKind::Glass { tint: [1.0; 3], ior: 1.0 },
+        kind: MaterialKind::Glass {
+            tint: [1.0; 3],
+            ior: 1.0,
+        },
         ior: Some(1.0),
     });
     scene.materials.len() - 1
@@ -280,9 +317,13 @@ fn air_material(scene: &mut Scene) -> usize {
 
 /// `base`, or `base.1`, `base.2`, … if a node or geometry already uses it.
 fn unique_id(scene: &Scene, base: &str) -> String {
-    let taken = |id: &str| scene.nodes.iter().any(|n| n.id == id) || scene.geometries.iter().any(|g| g.id == id);
+    let taken =
+        |id: &str| scene.nodes.iter().any(|n| n.id == id) || scene.geometries.iter().any(|g| g.id == id);
     if !taken(base) {
         return base.to_string();
     }
-    (1..).map(|k| format!("{base}.{k}")).find(|id| !taken(id)).expect("some suffix is free")
+    (1..)
+        .map(|k| format!("{base}.{k}"))
+        .find(|id| !taken(id))
+        .expect("some suffix is free")
 }

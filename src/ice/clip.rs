@@ -22,17 +22,8 @@ use crate::scene::TriMesh;
 /// The part of closed `mesh` where `normal·x < offset`, closed again by caps in the plane whose
 /// triangles face `+normal` and belong to primitive group `cap_group`. A mesh entirely on the kept
 /// side comes back unchanged; one entirely outside comes back empty (no triangles).
-pub fn clip_closed(
-    mesh: &TriMesh,
-    normal: DVec3,
-    offset: f64,
-    cap_group: u32,
-) -> Result<TriMesh, IceError> {
-    let dist: Vec<f64> = mesh
-        .positions
-        .iter()
-        .map(|p| normal.dot(*p) - offset)
-        .collect();
+pub fn clip_closed(mesh: &TriMesh, normal: DVec3, offset: f64, cap_group: u32) -> Result<TriMesh, IceError> {
+    let dist: Vec<f64> = mesh.positions.iter().map(|p| normal.dot(*p) - offset).collect();
     let inside = |i: u32| dist[i as usize] < 0.0;
     let used = mesh.triangles.iter().flatten();
     if used.clone().all(|&i| inside(i)) {
@@ -127,9 +118,9 @@ fn chain_loops(mut next: HashMap<u32, u32>) -> Result<Vec<Vec<u32>>, IceError> {
         let mut cur = next.remove(&start).unwrap_or(start);
         while cur != start {
             ring.push(cur);
-            cur = next
-                .remove(&cur)
-                .ok_or_else(|| IceError::Clip("the cut does not close into loops (open input mesh?)".into()))?;
+            cur = next.remove(&cur).ok_or_else(|| {
+                IceError::Clip("the cut does not close into loops (open input mesh?)".into())
+            })?;
         }
         loops.push(ring);
     }
@@ -159,7 +150,9 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
         .iter()
         .zip(&areas)
         .map(|(r, a)| {
-            let (lo, hi) = r.iter().fold((r[0], r[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let (lo, hi) = r
+                .iter()
+                .fold((r[0], r[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
             a.abs() <= 1e-12 * (hi - lo).length_squared()
         })
         .collect();
@@ -197,7 +190,9 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
             }
             // Near-duplicate vertices (a cut passing within rounding of a vertex) are left out of
             // the triangulation, whose orientation tests they would confuse, and put back below.
-            let (lo, hi) = flat[r].iter().fold((flat[r][0], flat[r][0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let (lo, hi) = flat[r]
+                .iter()
+                .fold((flat[r][0], flat[r][0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
             let merge = 1e-9 * (hi - lo).length();
             let start = data.len();
             let mut last: Option<DVec2> = None;
@@ -263,7 +258,11 @@ fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(),
             let (ti, e) = cap
                 .iter()
                 .enumerate()
-                .find_map(|(ti, t)| (0..3).find(|&e| t[e] == a && t[(e + 1) % 3] == d).map(|e| (ti, e)))
+                .find_map(|(ti, t)| {
+                    (0..3)
+                        .find(|&e| t[e] == a && t[(e + 1) % 3] == d)
+                        .map(|e| (ti, e))
+                })
                 .ok_or_else(|| IceError::Clip("cap triangulation does not follow the cut loop".into()))?;
             let x = cap[ti][(e + 2) % 3];
             let chain: Vec<u32> = std::iter::once(a).chain(run).chain(std::iter::once(d)).collect();
@@ -349,8 +348,12 @@ mod tests {
         let inner = box_mesh(DVec3::ONE, DVec3::splat(2.0));
         let base = m.positions.len() as u32;
         m.positions.extend(inner.positions);
-        m.triangles
-            .extend(inner.triangles.iter().map(|t| [t[0] + base, t[2] + base, t[1] + base]));
+        m.triangles.extend(
+            inner
+                .triangles
+                .iter()
+                .map(|t| [t[0] + base, t[2] + base, t[1] + base]),
+        );
         m.triangle_group.extend(inner.triangle_group);
         assert!((volume(&m) - 26.0).abs() < 1e-12);
         let n = DVec3::new(0.1, -0.05, 1.0).normalize();
@@ -375,7 +378,11 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let r = |rng: &mut rand_chacha::ChaCha8Rng, a: f64, b: f64| {
-            DVec3::new(rng.random_range(a..b), rng.random_range(a..b), rng.random_range(a..b))
+            DVec3::new(
+                rng.random_range(a..b),
+                rng.random_range(a..b),
+                rng.random_range(a..b),
+            )
         };
         for trial in 0..100 {
             let mut m = box_mesh(DVec3::ZERO, DVec3::ONE);
@@ -385,10 +392,16 @@ mod tests {
                 let kept = clip_closed(&m, n, d, 0).unwrap();
                 let other = clip_closed(&m, -n, -d, 0).unwrap();
                 for part in [&kept, &other] {
-                    assert!(part.triangles.is_empty() || part.is_closed(), "trial {trial} cut {cut}");
+                    assert!(
+                        part.triangles.is_empty() || part.is_closed(),
+                        "trial {trial} cut {cut}"
+                    );
                 }
                 let (v, a, b) = (volume(&m), volume(&kept), volume(&other));
-                assert!((a + b - v).abs() <= 1e-12, "trial {trial} cut {cut}: {a} + {b} != {v}");
+                assert!(
+                    (a + b - v).abs() <= 1e-12,
+                    "trial {trial} cut {cut}: {a} + {b} != {v}"
+                );
                 m = kept;
             }
         }

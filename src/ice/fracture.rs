@@ -82,14 +82,23 @@ pub fn fracture_node(scene: &Scene, node: usize, pieces: usize, seed: u64) -> Re
     }
     let target = &scene.nodes[node];
     let Some(instance) = &target.instance else {
-        return Err(IceError::NoTarget(format!("node `{}` has no geometry to fracture", target.name)));
+        return Err(IceError::NoTarget(format!(
+            "node `{}` has no geometry to fracture",
+            target.name
+        )));
     };
     let geometry = &scene.geometries[instance.geometry];
     let Shape::Mesh(mesh) = &geometry.shape else {
-        return Err(IceError::NoTarget(format!("node `{}` is a sphere, not a mesh", target.name)));
+        return Err(IceError::NoTarget(format!(
+            "node `{}` is a sphere, not a mesh",
+            target.name
+        )));
     };
     if !mesh.is_closed() {
-        return Err(IceError::OpenMesh { node: target.name.clone(), geometry: geometry.id.clone() });
+        return Err(IceError::OpenMesh {
+            node: target.name.clone(),
+            geometry: geometry.id.clone(),
+        });
     }
     if scene.nodes.iter().any(|n| n.parent == Some(node)) {
         return Err(IceError::BadArgument(format!(
@@ -139,7 +148,9 @@ pub fn fracture_node(scene: &Scene, node: usize, pieces: usize, seed: u64) -> Re
 /// the triangles so that they keep facing out.
 pub fn transformed(mesh: &TriMesh, transform: &DMat4) -> TriMesh {
     let mut m = mesh.clone();
-    m.positions.iter_mut().for_each(|p| *p = transform.transform_point3(*p));
+    m.positions
+        .iter_mut()
+        .for_each(|p| *p = transform.transform_point3(*p));
     if transform.determinant() < 0.0 {
         m.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
@@ -206,7 +217,10 @@ mod tests {
             assert!(Solid::new(c, &DMat4::IDENTITY).contains(seeds[k]));
             sum += v;
         }
-        assert!(((sum - total) / total).abs() < 1e-9, "cells {sum} vs input {total}");
+        assert!(
+            ((sum - total) / total).abs() < 1e-9,
+            "cells {sum} vs input {total}"
+        );
     }
 
     #[test]
@@ -219,7 +233,13 @@ mod tests {
 
     #[test]
     fn voronoi_cells_of_a_non_convex_melting_cube_tile_it() {
-        let m = MeltingCube { melt: 1.0, resolution: 10, ..MeltingCube::default() }.mesh().unwrap();
+        let m = MeltingCube {
+            melt: 1.0,
+            resolution: 10,
+            ..MeltingCube::default()
+        }
+        .mesh()
+        .unwrap();
         check_tiling(&m, 8, 5);
     }
 }

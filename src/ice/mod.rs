@@ -26,7 +26,9 @@ pub enum IceError {
     #[error("{0}")]
     BadArgument(String),
     /// A mesh that must be closed (watertight, consistently oriented) is not.
-    #[error("node `{node}`: mesh `{geometry}` is not closed (every edge must join exactly two consistently oriented triangles)")]
+    #[error(
+        "node `{node}`: mesh `{geometry}` is not closed (every edge must join exactly two consistently oriented triangles)"
+    )]
     OpenMesh { node: String, geometry: String },
     /// The scene holds no node that the operation can work on.
     #[error("{0}")]

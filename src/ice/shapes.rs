@@ -163,7 +163,10 @@ impl Noise {
     }
 
     fn at(&self, p: DVec3) -> f64 {
-        self.waves.iter().map(|(k, phase, a)| a * (k.dot(p) + phase).sin()).sum()
+        self.waves
+            .iter()
+            .map(|(k, phase, a)| a * (k.dot(p) + phase).sin())
+            .sum()
     }
 }
 
@@ -235,7 +238,10 @@ mod tests {
     #[test]
     fn melting_cube_is_closed_flat_based_and_smaller_than_the_cube() {
         for melt in [0.0, 0.5, 1.0] {
-            let c = MeltingCube { melt, ..MeltingCube::default() };
+            let c = MeltingCube {
+                melt,
+                ..MeltingCube::default()
+            };
             let m = c.mesh().unwrap();
             assert!(m.is_closed(), "melt {melt}");
             let (v, centroid) = volume_and_centroid(&m);
@@ -259,16 +265,34 @@ mod tests {
                     rng.random_range(lo.z..hi.z),
                 );
                 let w = s.winding_number(p);
-                assert!(w.abs() < 1e-6 || (w - 1.0).abs() < 1e-6, "melt {melt}: w({p}) = {w}");
+                assert!(
+                    w.abs() < 1e-6 || (w - 1.0).abs() < 1e-6,
+                    "melt {melt}: w({p}) = {w}"
+                );
             }
         }
     }
 
     #[test]
     fn melting_cube_is_seeded() {
-        let a = MeltingCube { seed: 7, ..MeltingCube::default() }.mesh().unwrap();
-        let b = MeltingCube { seed: 7, ..MeltingCube::default() }.mesh().unwrap();
-        let c = MeltingCube { seed: 8, ..MeltingCube::default() }.mesh().unwrap();
+        let a = MeltingCube {
+            seed: 7,
+            ..MeltingCube::default()
+        }
+        .mesh()
+        .unwrap();
+        let b = MeltingCube {
+            seed: 7,
+            ..MeltingCube::default()
+        }
+        .mesh()
+        .unwrap();
+        let c = MeltingCube {
+            seed: 8,
+            ..MeltingCube::default()
+        }
+        .mesh()
+        .unwrap();
         assert_eq!(a, b);
         assert_ne!(a.positions, c.positions);
     }
@@ -276,9 +300,18 @@ mod tests {
     #[test]
     fn melting_cube_rejects_bad_parameters() {
         for bad in [
-            MeltingCube { size: -1.0, ..MeltingCube::default() },
-            MeltingCube { melt: 1.5, ..MeltingCube::default() },
-            MeltingCube { resolution: 1, ..MeltingCube::default() },
+            MeltingCube {
+                size: -1.0,
+                ..MeltingCube::default()
+            },
+            MeltingCube {
+                melt: 1.5,
+                ..MeltingCube::default()
+            },
+            MeltingCube {
+                resolution: 1,
+                ..MeltingCube::default()
+            },
         ] {
             assert!(matches!(bad.mesh(), Err(IceError::BadArgument(_))));
         }

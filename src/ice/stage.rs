@@ -11,7 +11,8 @@
 use glam::{DMat4, DVec3};
 
 use crate::scene::{
-    AreaShape, Camera, Geometry, GeometryInstance, Light, LightKind, Material, MaterialKind, Node, Scene, Shape, TriMesh,
+    AreaShape, Camera, Geometry, GeometryInstance, Light, LightKind, Material, MaterialKind, Node, Scene,
+    Shape, TriMesh,
 };
 
 /// Room side / largest object extent.
@@ -45,11 +46,31 @@ pub fn cornell_stage(lo: DVec3, hi: DVec3, floor_z: f64) -> Stage {
     let p = DVec3::new;
     // Each wall: four corners counter-clockwise seen from inside the room, and its material.
     let walls: [(&str, [DVec3; 4], usize); 5] = [
-        ("floor", [p(x0, y0, z0), p(x1, y0, z0), p(x1, y1, z0), p(x0, y1, z0)], 0),
-        ("ceiling", [p(x0, y0, z1), p(x0, y1, z1), p(x1, y1, z1), p(x1, y0, z1)], 0),
-        ("back_wall", [p(x0, y1, z0), p(x1, y1, z0), p(x1, y1, z1), p(x0, y1, z1)], 0),
-        ("left_wall", [p(x0, y0, z0), p(x0, y1, z0), p(x0, y1, z1), p(x0, y0, z1)], 1),
-        ("right_wall", [p(x1, y0, z0), p(x1, y0, z1), p(x1, y1, z1), p(x1, y1, z0)], 2),
+        (
+            "floor",
+            [p(x0, y0, z0), p(x1, y0, z0), p(x1, y1, z0), p(x0, y1, z0)],
+            0,
+        ),
+        (
+            "ceiling",
+            [p(x0, y0, z1), p(x0, y1, z1), p(x1, y1, z1), p(x1, y0, z1)],
+            0,
+        ),
+        (
+            "back_wall",
+            [p(x0, y1, z0), p(x1, y1, z0), p(x1, y1, z1), p(x0, y1, z1)],
+            0,
+        ),
+        (
+            "left_wall",
+            [p(x0, y0, z0), p(x0, y1, z0), p(x0, y1, z1), p(x0, y0, z1)],
+            1,
+        ),
+        (
+            "right_wall",
+            [p(x1, y0, z0), p(x1, y0, z1), p(x1, y1, z1), p(x1, y1, z0)],
+            2,
+        ),
     ];
     let material = |name: &str, reflectance: [f64; 3]| Material {
         id: name.into(),
@@ -81,14 +102,21 @@ pub fn cornell_stage(lo: DVec3, hi: DVec3, floor_z: f64) -> Stage {
             parent: None,
             local: DMat4::IDENTITY,
             world: DMat4::IDENTITY,
-            instance: Some(GeometryInstance { geometry: geometries.len() - 1, materials: vec![Some(m)] }),
+            instance: Some(GeometryInstance {
+                geometry: geometries.len() - 1,
+                materials: vec![Some(m)],
+            }),
         });
     }
     let light_side = side / 4.0;
     let area = light_side * light_side;
     let light = Light {
         name: "stage_light".into(),
-        kind: LightKind::Area { shape: AreaShape::Square, size_x: light_side, size_y: light_side },
+        kind: LightKind::Area {
+            shape: AreaShape::Square,
+            size_x: light_side,
+            size_y: light_side,
+        },
         color: LIGHT_COLOR,
         // L = P / (π A)  ⇒  P = π A L.
         power_w: std::f64::consts::PI * area * LIGHT_RADIANCE,
@@ -105,7 +133,13 @@ pub fn cornell_stage(lo: DVec3, hi: DVec3, floor_z: f64) -> Stage {
         xfov_deg: CAMERA_XFOV_DEG,
         aspect_ratio: 1.0,
     };
-    Stage { geometries, nodes, materials, light, camera }
+    Stage {
+        geometries,
+        nodes,
+        materials,
+        light,
+        camera,
+    }
 }
 
 impl Stage {
@@ -144,12 +178,16 @@ mod tests {
             assert!(d.y > 0.0 && (d.x / d.y).abs() < half && (d.z / d.y).abs() < half);
         }
         // The light faces down from just under the ceiling, with the radiance we asked for.
-        let LightKind::Area { size_x, size_y, .. } = s.light.kind else { panic!() };
+        let LightKind::Area { size_x, size_y, .. } = s.light.kind else {
+            panic!()
+        };
         let radiance = s.light.power_w / (std::f64::consts::PI * size_x * size_y);
         assert!((radiance - LIGHT_RADIANCE).abs() < 1e-9);
         assert!((s.light.world.transform_vector3(-DVec3::Z) + DVec3::Z).length() < 1e-12);
         // The floor's normal points up (into the room).
-        let Shape::Mesh(floor) = &s.geometries[0].shape else { panic!() };
+        let Shape::Mesh(floor) = &s.geometries[0].shape else {
+            panic!()
+        };
         let [a, b, c] = floor.triangles[0].map(|i| floor.positions[i as usize]);
         assert!((b - a).cross(c - a).z > 0.0);
     }
