@@ -48,7 +48,11 @@ macro_rules! shipped {
 }
 
 /// Every shipped scene, in the order `icefall scenes` lists them.
-pub const SHIPPED: &[ShippedScene] = &[];
+pub const SHIPPED: &[ShippedScene] = &[shipped!(
+    "cube_cracked",
+    "a 30-piece cracked ice cube above a floor, with a camera and an area light (Blender-made)",
+    materials
+)];
 
 /// The shipped scene a command-line name refers to: `cube_cracked`, `cube_cracked.dae` or
 /// `fractures/cube_cracked.dae` all name `cube_cracked`.

@@ -42,10 +42,10 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
     /// Frame size WxH, or W alone (the height then follows the camera's aspect ratio)
-    #[arg(long, default_value = "200x150", value_parser = parse_size)]
+    #[arg(long, default_value = "240", value_parser = parse_size)]
     pub size: Size,
     /// Samples per pixel
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
     /// Longest path in vertices (1 = emitters only, 2 = direct light); ice needs a few bounces
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..))]
