@@ -50,7 +50,7 @@ fn sim(out: &Path, extra: &[&str]) -> String {
 fn counts(log: &str) -> (u64, u64) {
     let line = log
         .lines()
-        .find(|l| l.starts_with("rendered "))
+        .find(|l| l.starts_with("rendered ") && l.contains(", kept "))
         .unwrap_or_else(|| panic!("no report line in:\n{log}"));
     let nums: Vec<u64> = line
         .split(|c: char| !c.is_ascii_digit())

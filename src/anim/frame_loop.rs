@@ -172,7 +172,7 @@ pub fn run(
             write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);
         }
-        progress.finish();
+        progress.finish(started);
     }
 
     // 5. The GIF, when the whole animation is on disk (a job array's last slice completes it).
@@ -244,13 +244,16 @@ impl Progress {
                 total,
                 "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}",
             ),
-            samples: bar(per_frame, "samples [{bar:30}] {human_pos}/{human_len}  {per_sec}"),
+            samples: bar(
+                per_frame,
+                "samples [{bar:30}] {human_pos}/{human_len} of frame {msg}",
+            ),
             _bars: bars,
         }
     }
 
     fn start_frame(&self, k: u64) {
-        self.frames.set_message(format!("frame {k}"));
+        self.samples.set_message(k.to_string());
         self.samples.reset();
     }
 
@@ -259,19 +262,28 @@ impl Progress {
     }
 
     fn finish_frame(&self, k: u64, done: u64, started: Instant) {
+        let elapsed = started.elapsed().as_secs_f64();
+        let rate = (self.samples.length().unwrap_or(0) * done) as f64 / elapsed / 1e6;
         self.frames.set_position(done);
+        self.frames.set_message(format!("{rate:.2} Msamples/s"));
         if self.quiet {
-            let elapsed = started.elapsed().as_secs_f64();
             let eta = elapsed / done as f64 * (self.total - done) as f64;
             eprintln!(
-                "frame {k} rendered ({done}/{}), {elapsed:.1} s elapsed, ETA {eta:.1} s",
+                "frame {k} rendered ({done}/{}), {elapsed:.1} s elapsed, ETA {eta:.1} s, {rate:.2} Msamples/s",
                 self.total
             );
         }
     }
 
-    fn finish(&self) {
+    fn finish(&self, started: Instant) {
         self.samples.finish_and_clear();
-        self.frames.finish();
+        self.frames.finish_and_clear();
+        let elapsed = started.elapsed().as_secs_f64();
+        let samples = self.samples.length().unwrap_or(0) * self.total;
+        eprintln!(
+            "rendered {} frame(s) in {elapsed:.1} s ({:.2} Msamples/s)",
+            self.total,
+            samples as f64 / elapsed / 1e6
+        );
     }
 }
