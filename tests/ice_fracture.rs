@@ -155,3 +155,40 @@ fn zero_pieces_and_open_meshes_are_refused() {
     assert!(matches!(err, IceError::OpenMesh { .. }), "{err}");
     assert!(err.to_string().contains("`Ice`"), "{err}");
 }
+
+#[test]
+fn a_cut_grazing_a_vertex_of_the_flat_base_still_closes() {
+    // Regression: one bisector of these cells runs across the melting cube's flat base within
+    // rounding of a vertex; earcut then left a zero-area sliver out of the cap.
+    let mesh = MeltingCube {
+        size: 0.05,
+        melt: 0.7,
+        resolution: 11,
+        seed: 27,
+    }
+    .mesh()
+    .unwrap();
+    let input = scene_of(mesh, DMat4::IDENTITY);
+    let out = fracture_node(&input, 0, 29, 27).unwrap();
+    assert_tiles(&input, &out, 29);
+}
+
+/// A sweep over shapes, resolutions, piece counts and seeds (about a minute in release):
+/// `cargo test --release --test ice_fracture -- --ignored`.
+#[test]
+#[ignore]
+fn sweep_of_melting_cubes_fractures_cleanly() {
+    for s in 1..=200u64 {
+        let cube = MeltingCube {
+            size: 0.05,
+            melt: (s % 11) as f64 / 10.0,
+            resolution: 4 + (s % 30) as u32,
+            seed: s,
+        };
+        let input = scene_of(cube.mesh().unwrap(), DMat4::IDENTITY);
+        let pieces = 2 + (s % 40) as usize;
+        let out =
+            fracture_node(&input, 0, pieces, s).unwrap_or_else(|e| panic!("{cube:?}, {pieces} pieces: {e}"));
+        assert_tiles(&input, &out, pieces);
+    }
+}

@@ -87,7 +87,7 @@ pub fn ice_material() -> Material {
         kind: MaterialKind::RoughGlass {
             tint: [1.0; 3],
             ior: 1.31,
-            alpha: 0.02,
+            alpha: 0.1,
             distribution: Distribution::Beckmann,
         },
         ior: Some(1.31),
@@ -160,8 +160,8 @@ pub fn single_object_scene(name: &str, mesh: TriMesh, stage: bool) -> Scene {
 fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
     let mut rng = ChaCha8Rng::seed_from_u64(base.seed);
     let water_depth = 0.2 * base.size;
-    let mut cubes: Vec<(TriMesh, DVec3, f64)> = Vec::new(); // mesh, position, footprint radius
-    let spread = base.size * (count as f64).sqrt();
+    let mut meshes = Vec::with_capacity(count);
+    let mut footprint: f64 = 0.0; // the largest cube's horizontal half-diagonal
     for k in 0..count {
         let cube = MeltingCube {
             size: base.size * rng.random_range(0.8..1.1),
@@ -175,23 +175,30 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
             .iter_mut()
             .for_each(|p| *p = turn.transform_point3(*p));
         let (lo, hi) = mesh.bounds(&DMat4::IDENTITY).context("empty cube mesh")?;
-        let footprint = (hi - lo).truncate().length() / 2.0;
-        let place = (0..1000).find_map(|_| {
-            let p = DVec3::new(
-                rng.random_range(-spread..spread),
-                rng.random_range(-spread..spread),
-                water_depth,
-            );
-            cubes
-                .iter()
-                .all(|(_, q, r)| (p - *q).truncate().length() > 1.05 * (footprint + r))
-                .then_some(p)
-        });
-        let place = place.context("could not place the cubes apart from each other")?;
-        cubes.push((mesh, place, footprint));
+        footprint = footprint.max((hi - lo).truncate().length() / 2.0);
+        meshes.push(mesh);
     }
+    // On a ring whose neighbouring places are 2.5 footprints apart (a jitter of ±0.1 rad keeps
+    // them over 2.2 apart), so no two cubes touch; one cube sits in the middle.
+    let step = std::f64::consts::TAU / count as f64;
+    let ring = if count == 1 {
+        0.0
+    } else {
+        1.25 * footprint / (step / 2.0).sin().min(1.0)
+    };
+    let cubes: Vec<(TriMesh, DVec3)> = meshes
+        .into_iter()
+        .enumerate()
+        .map(|(k, mesh)| {
+            let angle = k as f64 * step + rng.random_range(-0.1..0.1);
+            (
+                mesh,
+                DVec3::new(ring * angle.cos(), ring * angle.sin(), water_depth),
+            )
+        })
+        .collect();
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for (mesh, at, _) in &cubes {
+    for (mesh, at) in &cubes {
         let (a, b) = mesh
             .bounds(&DMat4::from_translation(*at))
             .context("empty cube mesh")?;
@@ -213,7 +220,7 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
         DVec3::new(room_hi.x, room_hi.y, water_depth) - inset,
     );
     add_object(&mut scene, "Water", water, 1, DMat4::IDENTITY);
-    for (k, (mesh, at, _)) in cubes.into_iter().enumerate() {
+    for (k, (mesh, at)) in cubes.into_iter().enumerate() {
         add_object(
             &mut scene,
             &format!("IceCube.{:03}", k + 1),

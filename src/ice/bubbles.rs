@@ -255,7 +255,7 @@ pub fn add_bubbles(
         let world = piece_world * local;
         // The node's scale (inherited from the piece) multiplies the radius: undo it.
         let radius = bubble.radius / world.determinant().abs().cbrt();
-        let mut proxy = icosphere(radius, 1);
+        let mut proxy = icosphere(radius, 0);
         proxy.groups = vec![AIR.to_string()];
         scene.geometries.push(Geometry {
             id: unique_id(scene, &format!("bubble_{number:04}-mesh")),

@@ -12,7 +12,7 @@
 //! and not a fan. Vertices lying exactly on the plane count as outside (a consistent tie-break,
 //! so no vertex is ever both).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use glam::{DVec2, DVec3};
 
@@ -225,9 +225,17 @@ fn cap_loops(out: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3, group: u32) -
         if winding < 0.0 {
             cap.iter_mut().for_each(|t| t.swap(1, 2));
         }
+        let boundary: Vec<(u32, u32)> = rings
+            .iter()
+            .flat_map(|&r| {
+                let ring = &loops[r];
+                (0..ring.len()).map(move |k| (ring[k], ring[(k + 1) % ring.len()]))
+            })
+            .collect();
         for &r in &rings {
             restore_dropped_vertices(&mut cap, &loops[r])?;
         }
+        close_cap(&mut cap, &boundary, &out.positions)?;
         out.triangle_group.extend(std::iter::repeat_n(group, cap.len()));
         out.triangles.extend(cap);
     }
@@ -270,6 +278,69 @@ fn restore_dropped_vertices(cap: &mut Vec<[u32; 3]>, ring: &[u32]) -> Result<(),
             cap.extend(chain.windows(2).skip(1).map(|w| [w[0], w[1], x]));
         }
         k = j;
+    }
+    Ok(())
+}
+
+/// After [`restore_dropped_vertices`], makes the cap's triangles pair up exactly with the cut
+/// loops: earcut may also leave a zero-area sliver between collinear vertices uncovered (a cut
+/// running along a flat face), which leaves edges unpaired. The gaps are the cycles of the half-edges still missing: a loop edge the cap does not
+/// have, or the twin of a cap edge that has none (and is not a loop edge). Each cycle is a sliver
+/// of (almost) collinear vertices: the cap triangle (q, p, x) on its longest edge p→q is split
+/// into (q, w1, x), (w1, w2, x), …, (wm, p, x) along the rest of the cycle q→w1→…→wm→p, which
+/// covers the same area with proper triangles. A cycle whose longest edge is a loop edge (a whole
+/// loop earcut left out) is closed by a fan.
+fn close_cap(cap: &mut Vec<[u32; 3]>, boundary: &[(u32, u32)], positions: &[DVec3]) -> Result<(), IceError> {
+    let edges: HashSet<(u32, u32)> = cap
+        .iter()
+        .flat_map(|t| (0..3).map(move |e| (t[e], t[(e + 1) % 3])))
+        .collect();
+    let loop_edges: HashSet<(u32, u32)> = boundary.iter().copied().collect();
+    let missing = boundary.iter().copied().filter(|e| !edges.contains(e));
+    let twins_missing = edges
+        .iter()
+        .filter(|&&(a, b)| !edges.contains(&(b, a)) && !loop_edges.contains(&(a, b)))
+        .map(|&(a, b)| (b, a));
+    let mut next: HashMap<u32, u32> = HashMap::new();
+    for (a, b) in missing.chain(twins_missing) {
+        if next.insert(a, b).is_some() {
+            return Err(IceError::Clip("the cap's gaps are not simple cycles".into()));
+        }
+    }
+    let mut starts: Vec<u32> = next.keys().copied().collect();
+    starts.sort_unstable();
+    for start in starts {
+        let Some(mut cur) = next.remove(&start) else {
+            continue;
+        };
+        let mut cycle = vec![start];
+        while cur != start {
+            cycle.push(cur);
+            cur = next
+                .remove(&cur)
+                .ok_or_else(|| IceError::Clip("a gap in the cap does not close".into()))?;
+        }
+        let n = cycle.len();
+        let edge_length =
+            |k: usize| positions[cycle[k] as usize].distance_squared(positions[cycle[(k + 1) % n] as usize]);
+        let longest = (0..n)
+            .max_by(|&x, &y| edge_length(x).total_cmp(&edge_length(y)))
+            .unwrap_or(0);
+        cycle.rotate_left(longest); // [p, q, w1, …, wm]
+        let (p, q) = (cycle[0], cycle[1]);
+        let owner = cap
+            .iter()
+            .position(|t| (0..3).any(|e| t[e] == q && t[(e + 1) % 3] == p));
+        match owner {
+            Some(ti) => {
+                let e = (0..3).find(|&e| cap[ti][e] == q).unwrap_or(0);
+                let x = cap[ti][(e + 2) % 3];
+                let path: Vec<u32> = cycle[1..].iter().copied().chain(std::iter::once(p)).collect();
+                cap[ti] = [path[0], path[1], x];
+                cap.extend(path.windows(2).skip(1).map(|w| [w[0], w[1], x]));
+            }
+            None => cap.extend((1..n - 1).map(|k| [cycle[0], cycle[k], cycle[k + 1]])),
+        }
     }
     Ok(())
 }

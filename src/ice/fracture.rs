@@ -39,6 +39,11 @@ pub fn voronoi_cells(mesh: &TriMesh, seeds: &[DVec3]) -> Result<Vec<TriMesh>, Ic
                 let n = sj - si;
                 cell = clip_closed(&cell, n, n.dot((si + sj) / 2.0), 0)?;
             }
+            // Closed by construction; checked all the same, since a piece that is not closed
+            // would silently break mass properties and rendering downstream.
+            if !cell.triangles.is_empty() && !cell.is_closed() {
+                return Err(IceError::Clip(format!("cell {} came out open", i + 1)));
+            }
             Ok(cell)
         })
         .collect()

@@ -100,7 +100,7 @@ impl MeltingCube {
         // Shape amounts, in units of the half edge (the unit cube is [-1, 1]³).
         let rounding = 0.12 + 0.45 * m; // edge radius
         let height_loss = 0.3 * m; // fraction of the height melted away
-        let sag = 0.12 * m; // how far the middle of the top sinks, in half edges
+        let sag = 0.2 * m; // how far the middle of the top sinks, in half edges
         let spread = 0.25 * m; // how far the foot spreads, fraction of the half width
         let flat = 0.6 * rounding; // how much of the bottom rounding the meltwater flattens
         let noise = Noise::new(self.seed, 0.04 * m);

@@ -16,7 +16,7 @@ use crate::scene::{
 };
 
 /// Room side / largest object extent.
-pub const ROOM_FACTOR: f64 = 2.5;
+pub const ROOM_FACTOR: f64 = 2.0;
 /// Horizontal field of view of the camera, degrees.
 pub const CAMERA_XFOV_DEG: f64 = 40.0;
 /// Radiance of the area light, W/(m² sr) (white, times `LIGHT_COLOR`).
