@@ -48,11 +48,23 @@ macro_rules! shipped {
 }
 
 /// Every shipped scene, in the order `icefall scenes` lists them.
-pub const SHIPPED: &[ShippedScene] = &[shipped!(
-    "cube_cracked",
-    "a 30-piece cracked ice cube above a floor, with a camera and an area light (Blender-made)",
-    materials
-)];
+pub const SHIPPED: &[ShippedScene] = &[
+    shipped!(
+        "cube_cracked",
+        "a 30-piece cracked ice cube above the floor of a Cornell box (made in Blender)",
+        materials
+    ),
+    shipped!(
+        "melting_cracked",
+        "a half-melted 5 cm cube in 12 pieces with a white core of bubbles, in a Cornell box",
+        materials
+    ),
+    shipped!(
+        "cornell_ice_water",
+        "three melting ice cubes with bubbles on water, in a Cornell box",
+        materials
+    ),
+];
 
 /// The shipped scene a command-line name refers to: `cube_cracked`, `cube_cracked.dae` or
 /// `fractures/cube_cracked.dae` all name `cube_cracked`.
