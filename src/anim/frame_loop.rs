@@ -214,6 +214,7 @@ pub fn run(
 struct Progress {
     quiet: bool,
     total: u64,
+    samples_per_frame: u64,
     frames: ProgressBar,
     samples: ProgressBar,
     _bars: MultiProgress,
@@ -240,6 +241,7 @@ impl Progress {
         Progress {
             quiet: job.quiet,
             total,
+            samples_per_frame: per_frame,
             frames: bar(
                 total,
                 "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}",
@@ -263,7 +265,7 @@ impl Progress {
 
     fn finish_frame(&self, k: u64, done: u64, started: Instant) {
         let elapsed = started.elapsed().as_secs_f64();
-        let rate = (self.samples.length().unwrap_or(0) * done) as f64 / elapsed / 1e6;
+        let rate = (self.samples_per_frame * done) as f64 / elapsed / 1e6;
         self.frames.set_position(done);
         self.frames.set_message(format!("{rate:.2} Msamples/s"));
         if self.quiet {
@@ -279,7 +281,7 @@ impl Progress {
         self.samples.finish_and_clear();
         self.frames.finish_and_clear();
         let elapsed = started.elapsed().as_secs_f64();
-        let samples = self.samples.length().unwrap_or(0) * self.total;
+        let samples = self.samples_per_frame * self.total;
         eprintln!(
             "rendered {} frame(s) in {elapsed:.1} s ({:.2} Msamples/s)",
             self.total,
