@@ -116,6 +116,12 @@ pub fn run(
             scene.file
         );
     }
+    if added.stage {
+        eprintln!(
+            "{}: no lights and no scenery; staging it in a Cornell box",
+            scene.file
+        );
+    }
     if added.lights {
         eprintln!("{}: no lights; using a studio key and fill light", scene.file);
     }
@@ -166,7 +172,7 @@ pub fn run(
             write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);
         }
-        progress.finish();
+        progress.finish(started);
     }
 
     // 5. The GIF, when the whole animation is on disk (a job array's last slice completes it).
@@ -208,6 +214,7 @@ pub fn run(
 struct Progress {
     quiet: bool,
     total: u64,
+    samples_per_frame: u64,
     frames: ProgressBar,
     samples: ProgressBar,
     _bars: MultiProgress,
@@ -234,17 +241,21 @@ impl Progress {
         Progress {
             quiet: job.quiet,
             total,
+            samples_per_frame: per_frame,
             frames: bar(
                 total,
                 "frames  [{bar:30}] {pos}/{len}  {elapsed_precise} elapsed, ETA {eta_precise}  {msg}",
             ),
-            samples: bar(per_frame, "samples [{bar:30}] {human_pos}/{human_len}  {per_sec}"),
+            samples: bar(
+                per_frame,
+                "samples [{bar:30}] {human_pos}/{human_len} of frame {msg}",
+            ),
             _bars: bars,
         }
     }
 
     fn start_frame(&self, k: u64) {
-        self.frames.set_message(format!("frame {k}"));
+        self.samples.set_message(k.to_string());
         self.samples.reset();
     }
 
@@ -253,19 +264,28 @@ impl Progress {
     }
 
     fn finish_frame(&self, k: u64, done: u64, started: Instant) {
+        let elapsed = started.elapsed().as_secs_f64();
+        let rate = (self.samples_per_frame * done) as f64 / elapsed / 1e6;
         self.frames.set_position(done);
+        self.frames.set_message(format!("{rate:.2} Msamples/s"));
         if self.quiet {
-            let elapsed = started.elapsed().as_secs_f64();
             let eta = elapsed / done as f64 * (self.total - done) as f64;
             eprintln!(
-                "frame {k} rendered ({done}/{}), {elapsed:.1} s elapsed, ETA {eta:.1} s",
+                "frame {k} rendered ({done}/{}), {elapsed:.1} s elapsed, ETA {eta:.1} s, {rate:.2} Msamples/s",
                 self.total
             );
         }
     }
 
-    fn finish(&self) {
+    fn finish(&self, started: Instant) {
         self.samples.finish_and_clear();
-        self.frames.finish();
+        self.frames.finish_and_clear();
+        let elapsed = started.elapsed().as_secs_f64();
+        let samples = self.samples_per_frame * self.total;
+        eprintln!(
+            "rendered {} frame(s) in {elapsed:.1} s ({:.2} Msamples/s)",
+            self.total,
+            samples as f64 / elapsed / 1e6
+        );
     }
 }

@@ -48,7 +48,23 @@ macro_rules! shipped {
 }
 
 /// Every shipped scene, in the order `icefall scenes` lists them.
-pub const SHIPPED: &[ShippedScene] = &[];
+pub const SHIPPED: &[ShippedScene] = &[
+    shipped!(
+        "cube_cracked",
+        "a 30-piece cracked ice cube above the floor of a Cornell box (made in Blender)",
+        materials
+    ),
+    shipped!(
+        "melting_cracked",
+        "a half-melted 5 cm cube in 12 pieces with a white core of bubbles, in a Cornell box",
+        materials
+    ),
+    shipped!(
+        "cornell_ice_water",
+        "three melting ice cubes with bubbles on water, in a Cornell box",
+        materials
+    ),
+];
 
 /// The shipped scene a command-line name refers to: `cube_cracked`, `cube_cracked.dae` or
 /// `fractures/cube_cracked.dae` all name `cube_cracked`.
@@ -87,7 +103,9 @@ pub fn load(source: &SceneSource, materials: Option<&Path>) -> Result<Scene, Sce
             let mut scene = collada_read::parse_str(s.dae, &file)?;
             match (materials, s.materials) {
                 (Some(path), _) => overrides::apply_file(&mut scene, path)?,
-                (None, Some(_)) => todo!(),
+                (None, Some(text)) => {
+                    overrides::apply_str(&mut scene, text, &format!("{}.materials.toml (shipped)", s.name))?
+                }
                 (None, None) => {}
             }
             Ok(scene)
