@@ -22,6 +22,8 @@ pub mod synthetic;
 
 use std::path::{Path, PathBuf};
 
+use plotters::prelude::SeriesLabelPosition;
+
 use crate::scene::Scene;
 use crate::sim::{SimError, SimParams};
 
@@ -78,7 +80,7 @@ pub fn sim_sweep(quick: bool) -> sim_error::Sweep {
         }
     } else {
         sim_error::Sweep {
-            substeps: vec![1, 2, 4, 8, 16, 32, 64, 128],
+            substeps: vec![1, 2, 4, 8, 16, 32, 64, 128, 256],
             duration: 2.0,
             refine: 8,
         }
@@ -108,7 +110,7 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
     let sim = sim_sweep(options.quick);
     let runs = sim_error::sweep(scene, &params, &sim)?;
     let cases = stability::cases(scene, options.quick);
-    let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.05 })?;
+    let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.02 })?;
     let render_skipped = if options.skip_render {
         Some("left out (--no-render)".to_string())
     } else {
@@ -152,7 +154,13 @@ fn write_files(report: &Report, out: &Path) -> Result<Vec<PathBuf>, ReportError>
     )?);
     for (name, x_is_time) in [("error_vs_time.png", true), ("error_vs_dt.png", false)] {
         let path = out.join(name);
-        plot::write_loglog_png(&path, &summary::panels(&report.runs, x_is_time), 2)
+        // Errors fall with time and rise with dt: put the legend where the lines are not.
+        let legend = if x_is_time {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::UpperLeft
+        };
+        plot::write_loglog_png(&path, &summary::panels(&report.runs, x_is_time), 2, legend)
             .map_err(|e| ReportError::Write(path.display().to_string(), e))?;
         files.push(path);
     }

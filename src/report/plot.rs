@@ -41,7 +41,12 @@ fn register_font() {
 }
 
 /// Renders `panels` on a grid of `columns` columns and writes the PNG atomically to `path`.
-pub fn write_loglog_png(path: &Path, panels: &[Panel], columns: usize) -> Result<(), String> {
+pub fn write_loglog_png(
+    path: &Path,
+    panels: &[Panel],
+    columns: usize,
+    legend: SeriesLabelPosition,
+) -> Result<(), String> {
     let columns = columns.clamp(1, panels.len().max(1));
     let rows = panels.len().div_ceil(columns).max(1);
     let (w, h) = (PANEL_W * columns as u32, PANEL_H * rows as u32);
@@ -52,7 +57,7 @@ pub fn write_loglog_png(path: &Path, panels: &[Panel], columns: usize) -> Result
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let areas = root.split_evenly((rows, columns));
         for (panel, area) in panels.iter().zip(areas.iter()) {
-            draw_panel(area, panel).map_err(|e| format!("plot {:?}: {e}", panel.title))?;
+            draw_panel(area, panel, legend.clone()).map_err(|e| format!("plot {:?}: {e}", panel.title))?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
@@ -101,6 +106,7 @@ fn decade_label(v: &f64) -> String {
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel,
+    legend: SeriesLabelPosition,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let series: Vec<(&str, Vec<(f64, f64)>)> = panel
         .series
@@ -135,7 +141,7 @@ fn draw_panel<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend)
         .label_font(("sans-serif", 13))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
@@ -167,7 +173,7 @@ mod tests {
             y_label: "error [m]".into(),
             series: vec![line("order 1", 1), line("order 4", 4)],
         };
-        write_loglog_png(&path, &[panel.clone(), panel], 2).unwrap();
+        write_loglog_png(&path, &[panel.clone(), panel], 2, SeriesLabelPosition::UpperLeft).unwrap();
         let img = image::open(&path).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (2 * PANEL_W, PANEL_H));
         // Something other than white was drawn, in more than one colour (lines, text, axes).

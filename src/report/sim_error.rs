@@ -120,7 +120,7 @@ fn simulate(
         friction: params.friction,
     };
     let mut m = Measured {
-        wall_seconds: 0.0,
+        wall_seconds: wall_time(scene, &params, frames as u64 * u64::from(substeps))?,
         impact_frame: None,
         poses: vec![poses(&world)],
         before_impact: 0.0,
@@ -132,18 +132,32 @@ fn simulate(
     for frame in 1..=frames {
         for _ in 0..substeps {
             let had_impact = world.impact().is_some();
-            let t0 = Instant::now();
+            let velocities: Vec<DVec3> = match flight {
+                Some(_) => world.bodies().iter().map(Body::velocity).collect(),
+                None => Vec::new(),
+            };
             world.step();
-            m.wall_seconds += t0.elapsed().as_secs_f64();
             if refine > 1 {
                 if let Some((copies, airborne)) = &mut flight {
                     let h = world.dt() / f64::from(refine);
-                    for (copy, up) in copies.iter_mut().zip(airborne.iter_mut()).filter(|(_, up)| **up) {
+                    let bodies = world.bodies().iter().zip(&velocities);
+                    for ((copy, (body, v0)), up) in copies
+                        .iter_mut()
+                        .zip(bodies)
+                        .zip(airborne.iter_mut())
+                        .filter(|(_, up)| **up)
+                    {
                         for _ in 0..refine {
                             contact::advance(copy, Integrator::Rk4, g, h, &floor);
                         }
-                        // Leave a margin of a tenth of the piece's size: no contact in either run.
-                        *up = copy.lowest_z() > floor.z + 0.1 * copy.radius();
+                        // Flight ends for good when either the run's piece or its copy comes within
+                        // a tenth of its size of the floor, or the run's velocity changed by more than
+                        // gravity (a bounce inside a long step): no contact in either.
+                        let clear = |b: &Body| b.lowest_z() > floor.z + 0.1 * b.radius();
+                        let dv = g * world.dt();
+                        let free =
+                            (body.velocity() - *v0 - dv).length() <= 1e-9 * (v0.length() + dv.length());
+                        *up = clear(copy) && clear(body) && free;
                     }
                 } else if !had_impact && world.impact().is_some() {
                     flight = Some((world.bodies().to_vec(), vec![true; world.bodies().len()]));
@@ -162,7 +176,7 @@ fn simulate(
         }
         if let Some((copies, airborne)) = &flight {
             for ((body, copy), up) in world.bodies().iter().zip(copies).zip(airborne) {
-                if *up && body.lowest_z() > floor.z + 0.1 * body.radius() {
+                if *up {
                     m.flight_position = m
                         .flight_position
                         .max((body.position() - copy.position()).length());
@@ -175,6 +189,33 @@ fn simulate(
         m.poses.push(poses(&world));
     }
     Ok(m)
+}
+
+/// Wall time of `steps` steps of a fresh world, nothing else measured: the fastest of at least
+/// three repetitions (and of as many as fit in 50 ms), which removes most of the noise of a
+/// shared machine, as benchmark tools do.
+fn wall_time(scene: &Scene, params: &SimParams, steps: u64) -> Result<f64, SimError> {
+    let world = World::from_scene(scene, params)?;
+    Ok(fastest_of(|| {
+        let mut w = world.clone();
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            w.step();
+        }
+        t0.elapsed().as_secs_f64()
+    }))
+}
+
+/// The smallest of repeated timings of `run` (which returns its own elapsed seconds).
+fn fastest_of(mut run: impl FnMut() -> f64) -> f64 {
+    let (mut best, mut total, mut count) = (f64::INFINITY, 0.0, 0);
+    while count < 3 || (total < 0.05 && count < 100) {
+        let t = run();
+        best = best.min(t);
+        total += t;
+        count += 1;
+    }
+    best
 }
 
 fn poses(world: &World) -> Poses {
@@ -207,14 +248,21 @@ fn oscillator(integrator: Integrator, count: usize) -> Vec<Run> {
         .map(|k| {
             let steps = 32usize << k;
             let h = std::f64::consts::TAU / steps as f64;
-            let mut states = Vec::with_capacity(steps);
-            let (mut x, mut v) = (DVec3::X, DVec3::ZERO);
-            let t0 = Instant::now();
-            for _ in 0..steps {
-                (x, v) = crate::sim::integrator::step(integrator, x, v, h, |x, _| -x);
-                states.push(x.x);
-            }
-            let wall_seconds = t0.elapsed().as_secs_f64();
+            let integrate = || {
+                let (mut x, mut v) = (DVec3::X, DVec3::ZERO);
+                let mut states = Vec::with_capacity(steps);
+                for _ in 0..steps {
+                    (x, v) = crate::sim::integrator::step(integrator, x, v, h, |x, _| -x);
+                    states.push(x.x);
+                }
+                states
+            };
+            let wall_seconds = fastest_of(|| {
+                let t0 = Instant::now();
+                std::hint::black_box(integrate());
+                t0.elapsed().as_secs_f64()
+            });
+            let states = integrate();
             let error = states
                 .iter()
                 .enumerate()
