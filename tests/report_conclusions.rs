@@ -121,20 +121,28 @@ fn errors_fall_as_dt_falls() {
             }
         }
     }
-    // After impact the problem is non-smooth: not monotone step by step, but the finest dt is at
-    // least 10x better than the coarsest, and the fitted order is about one (0.6 .. 1.5).
+    // After impact, against a reference run at the same clock times: the impact is declared at
+    // the end of the step that crosses the impact height, so its time is late by a fraction of dt
+    // that jumps about as dt changes. Every integrator, rk4 too, falls to order 1, with a noisy
+    // slope: 1 ± 0.35 on the six quick runs (the full report's nine give 1.00 / 0.99 / 1.05).
     for kind in ["position_after_impact", "orientation_after_impact"] {
+        for method in ["explicit-euler", "semi-implicit-euler", "rk4"] {
+            let p = order(kind, method);
+            assert!((p - 1.0).abs() < 0.35, "{kind} {method}: order {p}");
+        }
+    }
+    // With floor contacts the problem is non-smooth (and chaotic on long runs): not monotone step
+    // by step, but the finest dt is still better than the coarsest on this short run.
+    for kind in ["position_with_contacts", "orientation_with_contacts"] {
         for method in ["explicit-euler", "semi-implicit-euler", "rk4"] {
             let r = runs(kind, method);
             let (coarse, fine) = (r.first().unwrap(), r.last().unwrap());
             assert!(
-                fine.error * 10.0 < coarse.error,
+                fine.error < coarse.error,
                 "{kind} {method}: {} -> {}",
                 coarse.error,
                 fine.error
             );
-            let p = order(kind, method);
-            assert!((0.6..1.5).contains(&p), "{kind} {method}: order {p}");
         }
     }
 }

@@ -108,13 +108,21 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
     let params = SimParams::default();
     let pieces = crate::sim::World::from_scene(scene, &params)?.bodies().len();
     let sim = sim_sweep(options.quick);
-    let runs = sim_error::sweep(scene, &params, &sim)?;
+    let mut runs = sim_error::sweep(scene, &params, &sim)?;
     let cases = stability::cases(scene, options.quick);
     let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.02 })?;
     let render_skipped = if options.skip_render {
         Some("left out (--no-render)".to_string())
+    } else if scene.camera.is_none() {
+        Some(format!("left out: {label} has no camera"))
     } else {
-        Some("left out: the renderer is not merged yet".to_string())
+        match render_error::sweep(scene, &render_sweep(options.quick)) {
+            Ok(r) => {
+                runs.extend(r);
+                None
+            }
+            Err(e) => Some(format!("left out: {e}")),
+        }
     };
     let mut report = Report {
         scene: label.to_string(),

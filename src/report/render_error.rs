@@ -11,6 +11,15 @@
 //! spp (and against time, which is proportional to spp). The reference's own noise adds about
 //! `relMSE(spp) · spp / reference_spp`: keep `spp ≤ reference_spp / 16` for a bias under ~6 %.
 
+use std::time::Instant;
+
+use super::Run;
+use crate::render::{RenderError, RenderSettings, Renderer};
+use crate::scene::Scene;
+
+/// Mixed into the seed of the reference render.
+const REFERENCE_SEED: u64 = 0x5eed_0f_4ef;
+
 /// The ε of the relative MSE.
 pub const EPSILON: f64 = 0.01;
 
@@ -38,6 +47,39 @@ pub fn relative_mse(image: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
         })
         .sum();
     sum / (3 * image.len().max(1)) as f64
+}
+
+/// Renders the scene at every spp of the sweep and at the reference spp: one `render` run per spp.
+pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
+    let renderer = Renderer::new(scene)?;
+    let settings = |spp, seed| RenderSettings {
+        width: sweep.width,
+        height: sweep.height,
+        spp,
+        max_depth: sweep.max_depth,
+        seed,
+        threads: None,
+    };
+    // A different seed makes the reference independent of the renders it judges.
+    let reference = renderer.render(
+        &settings(sweep.reference_spp, sweep.seed ^ REFERENCE_SEED),
+        &|_| {},
+    );
+    Ok(sweep
+        .spp
+        .iter()
+        .map(|&spp| {
+            let t0 = Instant::now();
+            let film = renderer.render(&settings(spp, sweep.seed), &|_| {});
+            Run {
+                kind: "render",
+                method: "path-tracer",
+                dt_or_spp: f64::from(spp),
+                wall_seconds: t0.elapsed().as_secs_f64(),
+                error: relative_mse(&film.pixels, &reference.pixels),
+            }
+        })
+        .collect())
 }
 
 #[cfg(test)]

@@ -10,10 +10,14 @@
 //!   state, while the piece is still in the air: the smooth part. The reference is the same state
 //!   advanced by the simulation's own code at a step `refine` times smaller with rk4. Orientation
 //!   uses the simulation's implicit-midpoint rotation whatever the integrator (second order).
-//! * `position_after_impact`, `orientation_after_impact`: every frame after impact, against a
-//!   whole reference run with rk4 at the far smaller step `dt_min / refine`. Impact is declared at
-//!   a step, so its time is only known to O(dt), and floor contacts are non-smooth: every
-//!   integrator falls to first order, which is what these rows show.
+//! * `position_after_impact`, `orientation_after_impact`: the same flight, but against a whole
+//!   reference run with rk4 at the far smaller step `dt_min / refine`, at the same clock times.
+//!   Impact is declared at a step, so its time is only known to O(dt): every integrator falls to
+//!   first order, which is what these rows show.
+//! * `position_with_contacts`, `orientation_with_contacts`: every frame after impact to the end,
+//!   floor contacts included, against the same reference. Which corner of a tumbling piece lands
+//!   first depends on everything before, so beyond the first contacts the trajectories diverge
+//!   (chaos, not an integrator's fault) and the error saturates at the scene's size.
 //! * `oscillator`: the integrators' step on x'' = −x (a force that is not constant, where rk4 is
 //!   not exact), max error over one period: the textbook orders 1, 1 and 4.
 
@@ -50,8 +54,10 @@ type Poses = Vec<(DVec3, DQuat)>;
 /// One simulation run, with its per-frame poses and its measured errors.
 struct Measured {
     wall_seconds: f64,
-    /// Frame index of the first frame after impact (None: no impact in the run).
+    /// Index of the first frame after impact (None: no impact in the run).
     impact_frame: Option<usize>,
+    /// Per piece, the frame in which it first met the floor after impact.
+    landing_frame: Vec<Option<usize>>,
     poses: Vec<Poses>,
     before_impact: f64,
     flight_position: f64,
@@ -73,7 +79,7 @@ pub fn sweep(scene: &Scene, base: &SimParams, sweep: &Sweep) -> Result<Vec<Run>,
     for integrator in INTEGRATORS {
         for &n in &sweep.substeps {
             let m = simulate(scene, base, integrator, n, sweep.duration, sweep.refine)?;
-            let (pos_after, rot_after) = after_impact_error(&m, &reference);
+            let after = against_reference(&m, &reference);
             let dt = 1.0 / (base.fps * f64::from(n));
             let row = |kind, error| Run {
                 kind,
@@ -85,17 +91,27 @@ pub fn sweep(scene: &Scene, base: &SimParams, sweep: &Sweep) -> Result<Vec<Run>,
             runs.push(row("position_before_impact", m.before_impact));
             runs.push(row("position_flight", m.flight_position));
             runs.push(row("orientation_flight", m.flight_orientation));
-            runs.push(row("position_after_impact", pos_after));
-            runs.push(row("orientation_after_impact", rot_after));
+            runs.push(row("position_after_impact", after.flight.0));
+            runs.push(row("orientation_after_impact", after.flight.1));
+            runs.push(row("position_with_contacts", after.all.0));
+            runs.push(row("orientation_with_contacts", after.all.1));
         }
         runs.extend(oscillator(integrator, sweep.substeps.len()));
     }
     Ok(runs)
 }
 
+/// True when a piece is near the floor (within a tenth of its size) or its velocity changed by
+/// more than gravity over the step (`v0` before it): a contact may have acted.
+fn landing(body: &Body, v0: DVec3, dv_gravity: DVec3, floor_z: f64) -> bool {
+    let near = body.lowest_z() <= floor_z + 0.1 * body.radius();
+    let kicked = (body.velocity() - v0 - dv_gravity).length() > 1e-9 * (v0.length() + dv_gravity.length());
+    near || kicked
+}
+
 /// Simulates `duration` seconds with `substeps` steps per frame. With `refine` > 1, it also
 /// tracks each piece from its post-impact state with a `refine` times smaller rk4 step until the
-/// piece first nears the floor, for the flight errors.
+/// piece lands (in either), for the flight errors.
 fn simulate(
     scene: &Scene,
     base: &SimParams,
@@ -112,6 +128,7 @@ fn simulate(
     let mut world = World::from_scene(scene, &params)?;
     let frames = (duration * params.fps).round() as usize;
     let g = DVec3::new(0.0, 0.0, -params.gravity);
+    let dv_gravity = g * world.dt();
     let start: Vec<DVec3> = world.bodies().iter().map(Body::position).collect();
     let v0 = DVec3::new(0.0, 0.0, -params.v0);
     let floor = Floor {
@@ -122,6 +139,7 @@ fn simulate(
     let mut m = Measured {
         wall_seconds: wall_time(scene, &params, frames as u64 * u64::from(substeps))?,
         impact_frame: None,
+        landing_frame: vec![None; start.len()],
         poses: vec![poses(&world)],
         before_impact: 0.0,
         flight_position: 0.0,
@@ -132,35 +150,32 @@ fn simulate(
     for frame in 1..=frames {
         for _ in 0..substeps {
             let had_impact = world.impact().is_some();
-            let velocities: Vec<DVec3> = match flight {
-                Some(_) => world.bodies().iter().map(Body::velocity).collect(),
-                None => Vec::new(),
-            };
+            let velocities: Vec<DVec3> = world.bodies().iter().map(Body::velocity).collect();
             world.step();
-            if refine > 1 {
-                if let Some((copies, airborne)) = &mut flight {
-                    let h = world.dt() / f64::from(refine);
-                    let bodies = world.bodies().iter().zip(&velocities);
-                    for ((copy, (body, v0)), up) in copies
-                        .iter_mut()
-                        .zip(bodies)
-                        .zip(airborne.iter_mut())
-                        .filter(|(_, up)| **up)
-                    {
-                        for _ in 0..refine {
-                            contact::advance(copy, Integrator::Rk4, g, h, &floor);
-                        }
-                        // Flight ends for good when either the run's piece or its copy comes within
-                        // a tenth of its size of the floor, or the run's velocity changed by more than
-                        // gravity (a bounce inside a long step): no contact in either.
-                        let clear = |b: &Body| b.lowest_z() > floor.z + 0.1 * b.radius();
-                        let dv = g * world.dt();
-                        let free =
-                            (body.velocity() - *v0 - dv).length() <= 1e-9 * (v0.length() + dv.length());
-                        *up = clear(copy) && clear(body) && free;
-                    }
-                } else if !had_impact && world.impact().is_some() {
+            if !had_impact {
+                if world.impact().is_some() && refine > 1 {
                     flight = Some((world.bodies().to_vec(), vec![true; world.bodies().len()]));
+                }
+                continue;
+            }
+            for ((body, v0), landed) in world.bodies().iter().zip(&velocities).zip(&mut m.landing_frame) {
+                if landed.is_none() && landing(body, *v0, dv_gravity, floor.z) {
+                    *landed = Some(frame);
+                }
+            }
+            if let Some((copies, airborne)) = &mut flight {
+                let h = world.dt() / f64::from(refine);
+                for ((copy, landed), up) in copies
+                    .iter_mut()
+                    .zip(&m.landing_frame)
+                    .zip(airborne.iter_mut())
+                    .filter(|(_, up)| **up)
+                {
+                    let before = copy.velocity();
+                    for _ in 0..refine {
+                        contact::advance(copy, Integrator::Rk4, g, h, &floor);
+                    }
+                    *up = landed.is_none() && !landing(copy, before, dv_gravity, floor.z);
                 }
             }
         }
@@ -226,19 +241,35 @@ fn poses(world: &World) -> Poses {
         .collect()
 }
 
-/// Max position and orientation difference over the pieces and the frames after impact in both.
-fn after_impact_error(run: &Measured, reference: &Measured) -> (f64, f64) {
+/// Max position and orientation differences against the reference run over the frames after
+/// impact in both: `flight` while the piece has not yet landed in either run, `all` to the end.
+struct AfterImpact {
+    flight: (f64, f64),
+    all: (f64, f64),
+}
+
+fn against_reference(run: &Measured, reference: &Measured) -> AfterImpact {
     let (Some(a), Some(b)) = (run.impact_frame, reference.impact_frame) else {
-        return (f64::NAN, f64::NAN);
+        return AfterImpact {
+            flight: (f64::NAN, f64::NAN),
+            all: (f64::NAN, f64::NAN),
+        };
     };
-    let mut err = (0.0_f64, 0.0_f64);
-    for (p, r) in run.poses.iter().zip(&reference.poses).skip(a.max(b)) {
-        for ((x, q), (xr, qr)) in p.iter().zip(r) {
-            err.0 = err.0.max((*x - *xr).length());
-            err.1 = err.1.max(rotation_angle_between(*q, *qr));
+    let mut out = AfterImpact {
+        flight: (0.0, 0.0),
+        all: (0.0, 0.0),
+    };
+    for (frame, (p, r)) in run.poses.iter().zip(&reference.poses).enumerate().skip(a.max(b)) {
+        for (i, ((x, q), (xr, qr))) in p.iter().zip(r).enumerate() {
+            let e = ((*x - *xr).length(), rotation_angle_between(*q, *qr));
+            out.all = (out.all.0.max(e.0), out.all.1.max(e.1));
+            let landed = |m: &Measured| m.landing_frame[i].is_some_and(|f| f <= frame);
+            if !landed(run) && !landed(reference) {
+                out.flight = (out.flight.0.max(e.0), out.flight.1.max(e.1));
+            }
         }
     }
-    err
+    out
 }
 
 /// The harmonic oscillator x'' = −x from x = 1, v = 0 over one period 2π, with 32, 64, ... steps

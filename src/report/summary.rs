@@ -18,8 +18,8 @@ pub struct Kind {
     pub max_error: f64,
     /// Fit only runs with dt at most this (s); see [`rotation_fit_max_dt`].
     pub max_dt: fn() -> f64,
-    /// Expected order per method, in the order of `METHODS`; `None`: exact (round-off only).
-    pub theory: [Option<f64>; 3],
+    /// Expected order per method, in the order of `METHODS`.
+    pub theory: &'static str,
     pub why: &'static str,
 }
 
@@ -37,7 +37,7 @@ pub fn rotation_fit_max_dt() -> f64 {
 
 pub const METHODS: [&str; 3] = ["explicit-euler", "semi-implicit-euler", "rk4"];
 
-pub const KINDS: [Kind; 7] = [
+pub const KINDS: [Kind; 9] = [
     Kind {
         kind: "position_before_impact",
         title: "position before impact vs exact parabola",
@@ -45,7 +45,7 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-10,
         max_error: 0.2,
         max_dt: no_limit,
-        theory: [Some(1.0), Some(1.0), None],
+        theory: "1/1/exact",
         why: "free fall is a parabola: Euler errs by g*t*dt/2, rk4 is exact",
     },
     Kind {
@@ -55,7 +55,7 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-10,
         max_error: 0.2,
         max_dt: no_limit,
-        theory: [Some(1.0), Some(1.0), None],
+        theory: "1/1/exact",
         why: "same parabola, from each run's own post-impact state",
     },
     Kind {
@@ -65,7 +65,7 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-10,
         max_error: 0.2,
         max_dt: rotation_fit_max_dt,
-        theory: [Some(2.0), Some(2.0), Some(2.0)],
+        theory: "2/2/2",
         why: "every integrator rotates by the implicit midpoint rule (2nd order, keeps energy and L)",
     },
     Kind {
@@ -75,8 +75,8 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-10,
         max_error: 0.2,
         max_dt: no_limit,
-        theory: [Some(1.0), Some(1.0), Some(1.0)],
-        why: "impact is declared at a step, its time known to O(dt); contacts are non-smooth",
+        theory: "1/1/1",
+        why: "until landing; impact is declared at a step, so its time is known to O(dt)",
     },
     Kind {
         kind: "orientation_after_impact",
@@ -85,7 +85,27 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-10,
         max_error: 0.2,
         max_dt: rotation_fit_max_dt,
-        theory: [Some(1.0), Some(1.0), Some(1.0)],
+        theory: "1/1/1",
+        why: "as above",
+    },
+    Kind {
+        kind: "position_with_contacts",
+        title: "position, impact to end, vs rk4 reference",
+        unit: "m",
+        min_error: 1e-10,
+        max_error: 0.2,
+        max_dt: no_limit,
+        theory: "<=1/saturates",
+        why: "floor contacts make tumbling pieces chaotic: errors stop falling at the scene's size",
+    },
+    Kind {
+        kind: "orientation_with_contacts",
+        title: "orientation, impact to end, vs rk4 reference",
+        unit: "rad",
+        min_error: 1e-10,
+        max_error: 0.2,
+        max_dt: no_limit,
+        theory: "<=1/saturates",
         why: "as above",
     },
     Kind {
@@ -95,7 +115,7 @@ pub const KINDS: [Kind; 7] = [
         min_error: 1e-12,
         max_error: 0.2,
         max_dt: no_limit,
-        theory: [Some(1.0), Some(1.0), Some(4.0)],
+        theory: "1/1/4",
         why: "a non-constant force: the textbook orders",
     },
     Kind {
@@ -105,7 +125,7 @@ pub const KINDS: [Kind; 7] = [
         min_error: 0.0,
         max_error: f64::INFINITY,
         max_dt: no_limit,
-        theory: [None, None, None],
+        theory: "-1 (vs spp)",
         why: "Monte Carlo: relMSE falls as 1/spp",
     },
 ];
@@ -127,6 +147,13 @@ pub fn order_of(runs: &[Run], kind: &str, method: &str) -> Option<LogLogFit> {
         .filter(|p| p.0 <= max_dt)
         .collect();
     measured_order(&study, k.min_error, k.max_error)
+}
+
+/// True when every run of a kind and method is at round-off (below the fit window).
+fn all_below(runs: &[Run], kind: &Kind, method: &str) -> bool {
+    runs.iter()
+        .filter(|r| r.kind == kind.kind && r.method == method)
+        .all(|r| r.error < kind.min_error)
 }
 
 /// The methods that have runs of `kind`, in a fixed order.
@@ -241,13 +268,9 @@ pub fn text(report: &Report) -> String {
     {
         let cell = |m: &str| match order_of(&report.runs, k.kind, m) {
             Some(fit) => format!("{:.2}", fit.slope),
-            None => "exact".to_string(),
+            None if all_below(&report.runs, k, m) => "exact".to_string(),
+            None => "-".to_string(),
         };
-        let theory: Vec<String> = k
-            .theory
-            .iter()
-            .map(|t| t.map_or("exact".into(), |p| format!("{p}")))
-            .collect();
         let _ = writeln!(
             s,
             "  {:<26} {:>15} {:>20} {:>8}   {} ({})",
@@ -255,13 +278,13 @@ pub fn text(report: &Report) -> String {
             cell(METHODS[0]),
             cell(METHODS[1]),
             cell(METHODS[2]),
-            theory.join("/"),
+            k.theory,
             k.why
         );
     }
     let _ = writeln!(
         s,
-        "  (\"exact\": every error is at round-off, no slope to fit. rk4's fourth order shows on the oscillator only:\n   \
+        "  (\"exact\": every error is at round-off, no slope to fit; \"-\": no run in the fit window.\n   rk4's fourth order shows on the oscillator only:\n   \
          in icefall the only force in flight is gravity, whose parabola rk4 integrates exactly, and the rotation\n   \
          is the same implicit-midpoint rule for every integrator.)"
     );
