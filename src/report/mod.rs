@@ -56,6 +56,7 @@ pub struct Report {
     pub sim: sim_error::Sweep,
     pub runs: Vec<Run>,
     pub stability: Vec<stability::Row>,
+    pub render: render_error::Sweep,
     /// Why the rendering part is missing, when it is.
     pub render_skipped: Option<String>,
     /// The files written.
@@ -87,16 +88,18 @@ pub fn sim_sweep(quick: bool) -> sim_error::Sweep {
     }
 }
 
+/// The `icefall render` defaults (16:9, max depth 16) at half their width (an eighth in quick
+/// mode), and a 512-spp reference: the rendering part then takes about a minute on two cores.
 pub fn render_sweep(quick: bool) -> render_error::Sweep {
     let (width, height, spp, reference_spp) = if quick {
-        (48, 36, vec![1, 2, 4, 8], 128)
+        (40, 24, vec![1, 2, 4, 8], 128)
     } else {
-        (160, 120, vec![1, 2, 4, 8, 16, 32, 64], 1024)
+        (160, 90, vec![1, 2, 4, 8, 16, 32], 512)
     };
     render_error::Sweep {
         width,
         height,
-        max_depth: 8,
+        max_depth: 16,
         seed: 0,
         spp,
         reference_spp,
@@ -111,12 +114,13 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
     let mut runs = sim_error::sweep(scene, &params, &sim)?;
     let cases = stability::cases(scene, options.quick);
     let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.02 })?;
+    let render = render_sweep(options.quick);
     let render_skipped = if options.skip_render {
         Some("left out (--no-render)".to_string())
     } else if scene.camera.is_none() {
         Some(format!("left out: {label} has no camera"))
     } else {
-        match render_error::sweep(scene, &render_sweep(options.quick)) {
+        match render_error::sweep(scene, &render) {
             Ok(r) => {
                 runs.extend(r);
                 None
@@ -130,6 +134,7 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
         sim,
         runs,
         stability: rows,
+        render,
         render_skipped,
         files: Vec::new(),
     };

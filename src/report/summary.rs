@@ -324,9 +324,22 @@ pub fn text(report: &Report) -> String {
         }
         None => {
             let fit = order_of(&report.runs, "render", "path-tracer");
+            let r = &report.render;
             let _ = writeln!(
                 s,
-                "\nrendering: relative MSE vs spp slope {} (theory -1, Monte Carlo variance ~ 1/spp)",
+                "\nrendering ({}x{}, max depth {}, spp {:?} against an independent {}-spp render):",
+                r.width, r.height, r.max_depth, r.spp, r.reference_spp
+            );
+            for run in report.runs.iter().filter(|x| x.kind == "render") {
+                let _ = writeln!(
+                    s,
+                    "  {:>5} spp  {:>8.3} s  relative MSE {:.3e}",
+                    run.dt_or_spp, run.wall_seconds, run.error
+                );
+            }
+            let _ = writeln!(
+                s,
+                "  slope of relMSE vs spp: {} (theory -1: Monte Carlo variance falls as 1/spp)",
                 fit.map_or("n/a".into(), |f| format!("{:.2}", f.slope))
             );
         }
