@@ -56,7 +56,8 @@ impl World {
                 (lo, hi) = (lo.min(p), hi.max(p));
             }
             let mut body = Body::new(&solid, params.density);
-            body.set_velocity(DVec3::new(0.0, 0.0, -params.v0), DVec3::ZERO);
+            // 0 − v0 rather than −v0: no "-0" in the output when v0 = 0.
+            body.set_velocity(DVec3::new(0.0, 0.0, 0.0 - params.v0), DVec3::ZERO);
             bodies.push(body);
         }
         let floor_z = params.floor.unwrap_or_else(|| floor::find(scene, &nodes, lo, hi));
@@ -166,6 +167,10 @@ impl World {
     /// The pieces, in the order of [`World::piece_nodes`].
     pub fn bodies(&self) -> &[Body] {
         &self.bodies
+    }
+    /// The pieces, to set up a state by hand (e.g. a spin with no impact, for tests and reports).
+    pub fn bodies_mut(&mut self) -> &mut [Body] {
+        &mut self.bodies
     }
     /// Problems that did not stop the simulation (e.g. an inverted mesh that was flipped).
     pub fn warnings(&self) -> &[String] {
