@@ -22,6 +22,8 @@ pub mod synthetic;
 
 use std::path::{Path, PathBuf};
 
+use plotters::prelude::SeriesLabelPosition;
+
 use crate::scene::Scene;
 use crate::sim::{SimError, SimParams};
 
@@ -54,6 +56,7 @@ pub struct Report {
     pub sim: sim_error::Sweep,
     pub runs: Vec<Run>,
     pub stability: Vec<stability::Row>,
+    pub render: render_error::Sweep,
     /// Why the rendering part is missing, when it is.
     pub render_skipped: Option<String>,
     /// The files written.
@@ -78,23 +81,25 @@ pub fn sim_sweep(quick: bool) -> sim_error::Sweep {
         }
     } else {
         sim_error::Sweep {
-            substeps: vec![1, 2, 4, 8, 16, 32, 64, 128],
+            substeps: vec![1, 2, 4, 8, 16, 32, 64, 128, 256],
             duration: 2.0,
             refine: 8,
         }
     }
 }
 
+/// The `icefall render` defaults (16:9, max depth 16) at half their width (an eighth in quick
+/// mode), and a 512-spp reference: the rendering part then takes about a minute on two cores.
 pub fn render_sweep(quick: bool) -> render_error::Sweep {
     let (width, height, spp, reference_spp) = if quick {
-        (48, 36, vec![1, 2, 4, 8], 128)
+        (40, 24, vec![1, 2, 4, 8], 128)
     } else {
-        (160, 120, vec![1, 2, 4, 8, 16, 32, 64], 1024)
+        (160, 90, vec![1, 2, 4, 8, 16, 32], 512)
     };
     render_error::Sweep {
         width,
         height,
-        max_depth: 8,
+        max_depth: 16,
         seed: 0,
         spp,
         reference_spp,
@@ -106,13 +111,22 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
     let params = SimParams::default();
     let pieces = crate::sim::World::from_scene(scene, &params)?.bodies().len();
     let sim = sim_sweep(options.quick);
-    let runs = sim_error::sweep(scene, &params, &sim)?;
+    let mut runs = sim_error::sweep(scene, &params, &sim)?;
     let cases = stability::cases(scene, options.quick);
-    let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.05 })?;
+    let rows = stability::table(&cases, if options.quick { 0.25 } else { 0.02 })?;
+    let render = render_sweep(options.quick);
     let render_skipped = if options.skip_render {
         Some("left out (--no-render)".to_string())
+    } else if scene.camera.is_none() {
+        Some(format!("left out: {label} has no camera"))
     } else {
-        Some("left out: the renderer is not merged yet".to_string())
+        match render_error::sweep(scene, &render) {
+            Ok(r) => {
+                runs.extend(r);
+                None
+            }
+            Err(e) => Some(format!("left out: {e}")),
+        }
     };
     let mut report = Report {
         scene: label.to_string(),
@@ -120,6 +134,7 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
         sim,
         runs,
         stability: rows,
+        render,
         render_skipped,
         files: Vec::new(),
     };
@@ -152,7 +167,13 @@ fn write_files(report: &Report, out: &Path) -> Result<Vec<PathBuf>, ReportError>
     )?);
     for (name, x_is_time) in [("error_vs_time.png", true), ("error_vs_dt.png", false)] {
         let path = out.join(name);
-        plot::write_loglog_png(&path, &summary::panels(&report.runs, x_is_time), 2)
+        // Errors fall with time and rise with dt: put the legend where the lines are not.
+        let legend = if x_is_time {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::UpperLeft
+        };
+        plot::write_loglog_png(&path, &summary::panels(&report.runs, x_is_time), 2, legend)
             .map_err(|e| ReportError::Write(path.display().to_string(), e))?;
         files.push(path);
     }
