@@ -6,12 +6,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use glam::{DMat4, DVec3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::ice::shapes::{MeltingCube, box_mesh};
+use crate::ice::shapes::MeltingCube;
 use crate::ice::stage::cornell_stage;
 use crate::scene::{
     Distribution, Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape, TriMesh,
@@ -33,6 +33,7 @@ pub enum Kind {
         /// Put it in a Cornell box (walls, area light, camera)
         #[arg(long)]
         stage: bool,
+        /// Where to write the scene (.dae)
         #[arg(short, long)]
         output: PathBuf,
     },
@@ -43,6 +44,7 @@ pub enum Kind {
         /// How many cubes (1 to 9)
         #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
         cubes: i64,
+        /// Where to write the scene (.dae)
         #[arg(short, long)]
         output: PathBuf,
     },
@@ -156,7 +158,8 @@ pub fn single_object_scene(name: &str, mesh: TriMesh, stage: bool) -> Scene {
 }
 
 /// Melting cubes of slightly different sizes and melts, turned at random about z, resting on a
-/// water slab (their bases on its top face) without touching each other, in a Cornell box.
+/// thin puddle of water (their bases on its flat top) without touching each other, in a Cornell
+/// box. The puddle does not cover the whole floor: the rest of the floor is lit directly.
 fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
     let mut rng = ChaCha8Rng::seed_from_u64(base.seed);
     let water_depth = 0.2 * base.size;
@@ -205,20 +208,21 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
         (lo, hi) = (lo.min(a), hi.max(b));
     }
 
+    // The water: a puddle (a crisp, unmelted rounded cube squashed flat: flat top, rounded rim)
+    // reaching past the cubes by half a cube, its top at the cubes' bases.
+    let margin = DVec3::new(0.5 * base.size, 0.5 * base.size, 0.0);
+    let (pool_lo, pool_hi) = (lo - margin, hi + margin);
+    let mut water = MeltingCube { melt: 0.0, ..base }.mesh()?;
+    let (wlo, whi) = water.bounds(&DMat4::IDENTITY).context("empty water mesh")?;
+    let scale = (pool_hi - pool_lo) / (whi - wlo);
+    for p in water.positions.iter_mut() {
+        let q = (*p - wlo) * scale + pool_lo;
+        *p = DVec3::new(q.x, q.y, (p.z - wlo.z) / (whi.z - wlo.z) * water_depth);
+    }
+
     let mut scene = empty_scene("ice-on-water");
     scene.materials.extend([ice_material(), water_material()]);
-    let stage = cornell_stage(DVec3::new(lo.x, lo.y, 0.0), hi, 0.0);
-    let (room_lo, room_hi) = match &stage.geometries[0].shape {
-        Shape::Mesh(floor) => floor.bounds(&DMat4::IDENTITY).context("empty floor")?,
-        Shape::Sphere { .. } => bail!("the stage's floor is not a mesh"),
-    };
-    stage.add_to(&mut scene);
-    // The slab stops a little short of the walls, so that no two surfaces coincide.
-    let inset = DVec3::new(1e-3, 1e-3, 0.0) * (room_hi - room_lo).max_element();
-    let water = box_mesh(
-        room_lo + inset,
-        DVec3::new(room_hi.x, room_hi.y, water_depth) - inset,
-    );
+    cornell_stage(pool_lo.with_z(0.0), hi.max(pool_hi), 0.0).add_to(&mut scene);
     add_object(&mut scene, "Water", water, 1, DMat4::IDENTITY);
     for (k, (mesh, at)) in cubes.into_iter().enumerate() {
         add_object(
