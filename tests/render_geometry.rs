@@ -3,7 +3,7 @@
 mod render_common;
 
 use glam::{Affine3A, Quat, Vec3A};
-use icefall::render::accel::{Accel, Shape, blas::Blas};
+use icefall::render::accel::{Accel, Shape, Skip, blas::Blas};
 use icefall::render::sphere::Sphere;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -69,10 +69,10 @@ fn rays_through_shared_edges_and_vertices_never_slip_through() {
                 let outside = to_world.transform_point3a(p + away);
                 for origin in [inside, outside] {
                     let dir = (target - origin).normalize();
-                    if accel.intersect(origin, dir, f32::INFINITY).is_none() {
+                    if accel.intersect(origin, dir, f32::INFINITY, &Skip::NONE).is_none() {
                         misses += 1;
                     }
-                    if !accel.occluded(origin, dir, f32::INFINITY) {
+                    if !accel.occluded(origin, dir, f32::INFINITY, &Skip::NONE) {
                         misses += 1;
                     }
                 }
@@ -115,14 +115,16 @@ fn offset_rays_leave_a_closed_mesh_without_self_hits() {
             rng.random_range(-1.0..1.0),
         )
         .normalize();
-        let hit = accel.intersect(centre, d, f32::INFINITY).expect("closed mesh");
+        let hit = accel
+            .intersect(centre, d, f32::INFINITY, &Skip::NONE)
+            .expect("closed mesh");
         // Continue outwards: nothing else is there. Reflect back inwards: the far side, not t ≈ 0.
         let out = offset_ray_origin(hit.p, hit.p_error, hit.n, d);
-        if accel.intersect(out, d, f32::INFINITY).is_some() {
+        if accel.intersect(out, d, f32::INFINITY, &Skip::NONE).is_some() {
             bad += 1;
         }
         let back = offset_ray_origin(hit.p, hit.p_error, hit.n, -d);
-        match accel.intersect(back, -d, f32::INFINITY) {
+        match accel.intersect(back, -d, f32::INFINITY, &Skip::NONE) {
             Some(h) if h.t > 0.01 => {}
             _ => bad += 1,
         }
@@ -216,17 +218,18 @@ fn tlas_matches_brute_force_on_random_instances() {
                                     inv.transform_point3a(o),
                                     inv.transform_vector3a(d),
                                     f32::INFINITY,
+                                    |_, _| false,
                                 )?
                                 .hit
                                 .t
                         }
-                        Shape::Sphere(sp) => sp.intersect_t(o, d, f32::INFINITY)?,
+                        Shape::Sphere(sp) => sp.intersect_t(o, d, 0.0, f32::INFINITY)?,
                         Shape::Area(_) => unreachable!(),
                     };
                     Some((t, i as u32))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
-            let got = accel.intersect(o, d, f32::INFINITY);
+            let got = accel.intersect(o, d, f32::INFINITY, &Skip::NONE);
             match (brute, got) {
                 (None, None) => {}
                 (Some((t, i)), Some(h)) => {
@@ -237,11 +240,101 @@ fn tlas_matches_brute_force_on_random_instances() {
                 }
                 (b, g) => panic!("brute force {b:?} vs accel {:?}", g.map(|h| (h.t, h.instance))),
             }
-            assert_eq!(brute.is_some(), accel.occluded(o, d, f32::INFINITY));
+            assert_eq!(brute.is_some(), accel.occluded(o, d, f32::INFINITY, &Skip::NONE));
         }
         assert!(
             hits > 1500,
             "only {hits} rays hit anything: the test would not test much"
         );
+    }
+}
+
+/// A crack: two boxes sharing a face, the exact same coordinates. A ray leaving the first box
+/// through the shared face, started as the integrator starts crossing rays, meets the second box's
+/// face at t ≈ 0⁺ (not skipped over), then the second box's far side.
+#[test]
+fn a_ray_crossing_a_crack_meets_the_coincident_face() {
+    use glam::DVec3;
+    use icefall::render::ray::offset_behind;
+    let a = Blas::new(&cuboid(
+        DVec3::new(-0.5, -0.5, -0.5),
+        DVec3::new(0.0, 0.5, 0.5),
+        false,
+    ))
+    .unwrap();
+    let b = Blas::new(&cuboid(
+        DVec3::new(0.0, -0.5, -0.5),
+        DVec3::new(0.5, 0.5, 0.5),
+        false,
+    ))
+    .unwrap();
+    let id = Affine3A::IDENTITY;
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for moved in [false, true] {
+        let mut accel = Accel::new(
+            vec![a.clone(), b.clone()],
+            vec![
+                Shape::Mesh {
+                    blas: 0,
+                    to_world: id,
+                },
+                Shape::Mesh {
+                    blas: 1,
+                    to_world: id,
+                },
+            ],
+        );
+        if moved {
+            // Both pieces under the same rigid motion: still exactly coincident in mesh space.
+            let m = Affine3A::from_rotation_translation(
+                Quat::from_rotation_y(0.3),
+                glam::Vec3::new(2.0, 0.1, -1.0),
+            );
+            accel.set_shapes(vec![
+                Shape::Mesh { blas: 0, to_world: m },
+                Shape::Mesh { blas: 1, to_world: m },
+            ]);
+        }
+        for _ in 0..500 {
+            let origin = Vec3A::new(-0.25, rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
+            let origin = match accel.shapes()[0] {
+                Shape::Mesh { to_world, .. } => to_world.transform_point3a(origin),
+                _ => unreachable!(),
+            };
+            let dir = match accel.shapes()[0] {
+                Shape::Mesh { to_world, .. } => to_world.transform_vector3a(
+                    Vec3A::new(1.0, rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)).normalize(),
+                ),
+                _ => unreachable!(),
+            };
+            // The closest hit is one of the two coincident faces (the integrator puts the leaving
+            // one first); leave the first box through its own face.
+            let exit = accel
+                .intersect(origin, dir, f32::INFINITY, &Skip::NONE.with(1, f32::INFINITY))
+                .unwrap();
+            assert_eq!(exit.instance, 0);
+            let either = accel.intersect(origin, dir, f32::INFINITY, &Skip::NONE).unwrap();
+            assert!(
+                (either.t - exit.t).abs() <= 1e-5 * exit.t,
+                "the crack faces coincide"
+            );
+            let (o, t) = offset_behind(exit.p, exit.p_error, exit.n, dir, 4.0);
+            let entry = accel
+                .intersect(o, dir, f32::INFINITY, &Skip::NONE.with(0, t))
+                .unwrap();
+            assert_eq!(entry.instance, 1, "the crack's second face");
+            assert!(
+                entry.t < 1e-4,
+                "at the crack, not beyond: t = {} (moved {moved}, exit {:?}, o {o}, skip t {t})",
+                entry.t,
+                exit
+            );
+            let (o, t) = offset_behind(entry.p, entry.p_error, entry.n, dir, 4.0);
+            let far = accel
+                .intersect(o, dir, f32::INFINITY, &Skip::NONE.with(1, t).with(0, t))
+                .unwrap();
+            assert_eq!(far.instance, 1);
+            assert!(far.t > 0.1, "the far side of the second box, t = {}", far.t);
+        }
     }
 }

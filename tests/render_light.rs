@@ -269,3 +269,54 @@ fn progress_counts_every_sample() {
     });
     assert_eq!(last.into_inner(), 40 * 20 * 2);
 }
+
+/// A crack seen head-on: two ice boxes sharing a face (exactly coincident), in front of an
+/// emitting wall, everything else black. At normal incidence each ice/air interface reflects
+/// R = ((n−1)/(n+1))²; light crosses 4 interfaces (two at the crack) and, summing the incoherent
+/// inter-reflections, T = (1−R)/(1+3R) = 0.9313, against 0.9647 if the crack's second face were
+/// skipped or 0.9474 with 3 interfaces: the crack has to be rendered as two faces.
+#[test]
+fn a_crack_transmits_like_four_interfaces() {
+    let n: f64 = 1.31;
+    let r = ((n - 1.0) / (n + 1.0)).powi(2);
+    let expected = (1.0 - r) / (1.0 + 3.0 * r);
+    let mut b = SceneBuilder::default();
+    let ice = b.material(MaterialKind::Glass {
+        tint: [1.0; 3],
+        ior: n,
+    });
+    let wall = b.material(MaterialKind::Emitter { radiance: [1.0; 3] });
+    b.node(
+        Shape::Mesh(cuboid(
+            DVec3::new(-0.5, -0.5, -0.5),
+            DVec3::new(0.0, 0.5, 0.5),
+            false,
+        )),
+        DMat4::IDENTITY,
+        ice,
+        None,
+    );
+    b.node(
+        Shape::Mesh(cuboid(
+            DVec3::new(0.0, -0.5, -0.5),
+            DVec3::new(0.5, 0.5, 0.5),
+            false,
+        )),
+        DMat4::IDENTITY,
+        ice,
+        None,
+    );
+    // The emitting wall at x = 1, facing the camera (−x): the inward side of a box's x = 1 face.
+    let mut emitter = cuboid(DVec3::new(1.0, -3.0, -3.0), DVec3::new(2.0, 3.0, 3.0), false);
+    emitter
+        .triangles
+        .retain(|t| t.iter().all(|&i| emitter.positions[i as usize].x == 1.0));
+    emitter.triangle_group.truncate(emitter.triangles.len());
+    b.node(Shape::Mesh(emitter), DMat4::IDENTITY, wall, None);
+    let scene = b.build(camera(DVec3::new(-4.0, 0.0, 0.0), DVec3::ZERO, 2.0));
+    let film = render(&scene, &settings(24, 64, 16));
+    // Within the 1° half-angle, Fresnel reflectance changes by < 1e-5 relative; the reflection
+    // at the crack's second face that heads back to the first is traced with the first face
+    // stepped over, a second-order (R²) effect: 1e-3 allowed for both.
+    assert_converges(&film, [expected; 3], 1e-3, "crack");
+}

@@ -11,10 +11,11 @@ use glam::{Vec2, Vec3A};
 
 use super::{
     accel::Accel,
+    accel::{Hit, Skip},
     frame::Frame,
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
-    ray::{SHADOW_EPSILON, offset_ray_origin},
+    ray::{SHADOW_EPSILON, offset_behind, offset_ray_origin},
     sampler::PixelSampler,
 };
 
@@ -40,7 +41,58 @@ fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
     }
 }
 
+/// How far behind a surface a crossing ray starts, in units of the hit point's error bound.
+const BEHIND: f32 = 4.0;
+
+/// The start of a ray leaving `hit` in unit direction `w`, and what it must not see.
+///
+/// A reflected ray starts beyond the error bound on its own side. A ray crossing the surface
+/// starts just behind it and ignores that surface for the first few ulps, so a coincident face of
+/// another piece (a crack: ice | air | ice with zero gap) is met next, at t ≈ 0⁺. When the surface
+/// itself was met within the previous skip window (it coincides with the one before), that one is
+/// ignored too, so the ray does not bounce between the two faces of the crack.
+fn spawn(hit: &Hit, w: Vec3A, wo: Vec3A, prev: &Skip) -> (Vec3A, Skip) {
+    if w.dot(hit.n) * wo.dot(hit.n) > 0.0 {
+        return (offset_ray_origin(hit.p, hit.p_error, hit.n, w), Skip::NONE);
+    }
+    let (origin, t) = offset_behind(hit.p, hit.p_error, hit.n, w, BEHIND);
+    let mut skip = Skip::NONE.with(hit.instance, t);
+    if let Some(&(coincident, _)) = prev
+        .entries
+        .iter()
+        .find(|&&(i, _)| i != u32::MAX && prev.ignores(i, hit.t))
+    {
+        skip = skip.with(coincident, t);
+    }
+    (origin, skip)
+}
+
 impl PathTracer<'_> {
+    fn is_dielectric(&self, hit: &Hit) -> bool {
+        matches!(
+            self.instances[hit.instance as usize].surface(hit.triangle),
+            Surface::Dielectric(_)
+        )
+    }
+
+    /// At a crack two dielectric faces coincide, and the closest-hit query may return either. The
+    /// ray must leave the piece it is in before it enters the next (total internal reflection
+    /// happens on the way out), so an entering hit is replaced by a coincident leaving one.
+    fn leave_before_enter(&self, origin: Vec3A, dir: Vec3A, hit: Hit, skip: &Skip) -> Hit {
+        if dir.dot(hit.n) >= 0.0 || !self.is_dielectric(&hit) {
+            return hit;
+        }
+        let cos = dir.dot(hit.n).abs().max(1e-6);
+        let window = hit.t * (1.0 + 1e-5) + 4.0 * hit.n.abs().dot(hit.p_error) / cos;
+        match self
+            .accel
+            .intersect(origin, dir, window, &skip.with(hit.instance, f32::INFINITY))
+        {
+            Some(other) if dir.dot(other.n) > 0.0 && self.is_dielectric(&other) => other,
+            _ => hit,
+        }
+    }
+
     /// Radiance arriving at `origin` from direction `dir` (unit).
     pub fn radiance(&self, mut origin: Vec3A, mut dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
         let mut radiance = Vec3A::ZERO;
@@ -53,7 +105,9 @@ impl PathTracer<'_> {
         if self.max_depth == 0 {
             return radiance;
         }
-        while let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY) {
+        let mut skip = Skip::NONE;
+        while let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY, &skip) {
+            let hit = self.leave_before_enter(origin, dir, hit, &skip);
             let wo = -dir;
             let instance = &self.instances[hit.instance as usize];
             let bsdf = match *instance.surface(hit.triangle) {
@@ -92,8 +146,17 @@ impl PathTracer<'_> {
                     if !opaque || wi_local.z > 0.0 {
                         let f = bsdf.eval(wo_local, wi_local) * wi_local.z.abs();
                         if f != Vec3A::ZERO {
-                            let o = offset_ray_origin(hit.p, hit.p_error, hit.n, ls.wi);
-                            if !self.accel.occluded(o, ls.target - o, 1.0 - SHADOW_EPSILON) {
+                            let (o, mut shadow_skip) = spawn(&hit, ls.wi, wo, &skip);
+                            let to_light = ls.target - o;
+                            // The shadow ray's parameter runs to 1 at the light, not in metres.
+                            let scale = to_light.length().recip();
+                            for e in &mut shadow_skip.entries {
+                                e.1 *= scale;
+                            }
+                            if !self
+                                .accel
+                                .occluded(o, to_light, 1.0 - SHADOW_EPSILON, &shadow_skip)
+                            {
                                 let w = if delta {
                                     1.0
                                 } else {
@@ -114,7 +177,7 @@ impl PathTracer<'_> {
                 break;
             }
             dir = frame.to_world(bs.wi).normalize();
-            origin = offset_ray_origin(hit.p, hit.p_error, hit.n, dir);
+            (origin, skip) = spawn(&hit, dir, wo, &skip);
             prev_specular = bs.specular;
             prev_pdf = bs.pdf;
             prev_p = hit.p;

@@ -66,6 +66,20 @@ pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A 
     )
 }
 
+/// How a ray that crosses a surface starts: just behind the surface on the side it comes from
+/// (`factor` times the error bound away), with the distance along `w` (unit) within which it
+/// must ignore the surface it crosses. Starting behind rather than beyond lets it see a second
+/// surface that coincides with the first (the far face of a crack) instead of stepping over it.
+pub fn offset_behind(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A, factor: f32) -> (Vec3A, f32) {
+    // An exact coordinate (a face on x = 0) has no error, yet the ray must start strictly behind
+    // the surface: a floor of a few ulps of the point's magnitude.
+    let p_error = p_error.max(Vec3A::splat(gamma(3) * p.abs().max_element() + f32::MIN_POSITIVE));
+    let origin = offset_ray_origin(p, factor * p_error, n, -w);
+    let depth = (origin - p).dot(n).abs() + n.abs().dot(p_error);
+    let cos = w.dot(n).abs().max(1e-6);
+    (origin, 2.0 * depth / cos)
+}
+
 /// Fraction of a shadow ray's parametric length left out at its far end, so the light's own
 /// surface (offset separately) is not counted as an occluder.
 pub const SHADOW_EPSILON: f32 = 1e-4;

@@ -26,8 +26,8 @@ impl Sphere {
         (self.center - self.radius, self.center + self.radius)
     }
 
-    /// The closest root of |o + t·d − c| = r with `t` in `(0, t_max)`.
-    pub fn intersect_t(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<f32> {
+    /// The closest root of |o + t·d − c| = r with `t` in `(t_min, t_max)` (`t_min` ≥ 0).
+    pub fn intersect_t(&self, origin: Vec3A, dir: Vec3A, t_min: f32, t_max: f32) -> Option<f32> {
         let o = origin.as_dvec3() - self.center.as_dvec3();
         let d = dir.as_dvec3();
         let r = self.radius as f64;
@@ -47,8 +47,9 @@ impl Sphere {
         if t0 > t1 {
             std::mem::swap(&mut t0, &mut t1);
         }
-        let t = if t0 > 0.0 { t0 } else { t1 };
-        (t > 0.0 && t < t_max as f64 && t.is_finite()).then_some(t as f32)
+        let t_min = (t_min as f64).max(0.0);
+        let t = if t0 > t_min { t0 } else { t1 };
+        (t > t_min && t < t_max as f64 && t.is_finite()).then_some(t as f32)
     }
 
     /// The surface point at `t`, reprojected onto the sphere, with its error bound (pbrt-v4 §6.8.5).
@@ -76,14 +77,20 @@ mod tests {
             center: Vec3A::new(0.0, 0.0, 5.0),
             radius: 1.0,
         };
-        let t = s.intersect_t(Vec3A::ZERO, Vec3A::Z, f32::INFINITY).unwrap();
+        let t = s.intersect_t(Vec3A::ZERO, Vec3A::Z, 0.0, f32::INFINITY).unwrap();
         assert!((t - 4.0).abs() < 1e-6);
         let t = s
             .intersect_t(Vec3A::new(0.0, 0.0, 5.0), Vec3A::Z, f32::INFINITY)
             .unwrap();
         assert!((t - 1.0).abs() < 1e-6);
-        assert!(s.intersect_t(Vec3A::ZERO, -Vec3A::Z, f32::INFINITY).is_none());
-        assert!(s.intersect_t(Vec3A::ZERO, Vec3A::Z, 3.9).is_none());
+        assert!(
+            s.intersect_t(Vec3A::ZERO, -Vec3A::Z, 0.0, f32::INFINITY)
+                .is_none()
+        );
+        assert!(s.intersect_t(Vec3A::ZERO, Vec3A::Z, 0.0, 3.9).is_none());
+        // Leaving out the near root gives the far one.
+        let t = s.intersect_t(Vec3A::ZERO, Vec3A::Z, 4.5, f32::INFINITY).unwrap();
+        assert!((t - 6.0).abs() < 1e-6);
     }
 
     #[test]
@@ -94,7 +101,7 @@ mod tests {
         };
         let o = Vec3A::new(0.0, 0.0, 0.0);
         let d = (s.center + Vec3A::new(0.003, 0.002, 0.0) - o).normalize();
-        let t = s.intersect_t(o, d, f32::INFINITY).unwrap();
+        let t = s.intersect_t(o, d, 0.0, f32::INFINITY).unwrap();
         let h = s.hit_at(o, d, t);
         let r = (h.p.as_dvec3() - s.center.as_dvec3()).length();
         assert!((r - 0.01).abs() < h.p_error.max_element() as f64 * 2.0, "{r}");

@@ -15,6 +15,7 @@ use crate::scene::TriMesh;
 /// A triangle's bounding box, widened by a few ulps of its coordinates: obvhs's box test is
 /// not conservative under rounding, and a ray grazing a box that holds an edge must not cull it
 /// (the triangle test decides, watertightly).
+#[derive(Clone)]
 struct PaddedTriangle(Aabb);
 
 impl PaddedTriangle {
@@ -31,6 +32,7 @@ impl Boundable for PaddedTriangle {
     }
 }
 
+#[derive(Clone)]
 pub struct Blas {
     bvh: CwBvh,
     /// Triangle vertices in the BVH's primitive order (no indirection while traversing).
@@ -92,8 +94,15 @@ impl Blas {
         out
     }
 
-    /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)`.
-    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<BlasHit> {
+    /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)`, leaving out hits for which
+    /// `ignore(source triangle, t)` is true.
+    pub fn intersect(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        t_max: f32,
+        ignore: impl Fn(u32, f32) -> bool,
+    ) -> Option<BlasHit> {
         let wray = WatertightRay::new(origin, dir);
         let mut best: Option<(TriangleHit, usize)> = None;
         let mut hit = RayHit::none();
@@ -101,11 +110,11 @@ impl Blas {
             BvhRay::new(origin, dir, 0.0, t_max),
             &mut hit,
             |ray, id| match wray.intersect(&self.triangles[id], ray.tmax) {
-                Some(h) => {
+                Some(h) if !ignore(self.source_index[id], h.t) => {
                     best = Some((h, id));
                     h.t
                 }
-                None => f32::INFINITY,
+                _ => f32::INFINITY,
             },
         );
         best.map(|(hit, id)| BlasHit {
@@ -115,13 +124,14 @@ impl Blas {
         })
     }
 
-    /// True when anything lies on `origin + t·dir` for `t` in `(0, t_max)`.
-    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> bool {
+    /// True when anything not ignored lies on `origin + t·dir` for `t` in `(0, t_max)`.
+    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, ignore: impl Fn(u32, f32) -> bool) -> bool {
         let wray = WatertightRay::new(origin, dir);
         !self
             .bvh
             .ray_traverse_miss(BvhRay::new(origin, dir, 0.0, t_max), |ray, id| {
                 wray.intersect(&self.triangles[id], ray.tmax)
+                    .filter(|h| !ignore(self.source_index[id], h.t))
                     .map_or(f32::INFINITY, |h| h.t)
             })
     }

@@ -55,6 +55,40 @@ pub struct Hit {
     pub triangle: u32,
 }
 
+/// Surfaces a ray must not see: up to three instances, each for `t` up to its own bound (the
+/// surface a crossing ray just left and a coincident one, as at a crack; or a whole instance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Skip {
+    pub entries: [(u32, f32); 3],
+}
+
+impl Skip {
+    pub const NONE: Skip = Skip {
+        entries: [(u32::MAX, 0.0); 3],
+    };
+
+    /// Whether a hit on `instance` at `t` is left out.
+    pub fn ignores(&self, instance: u32, t: f32) -> bool {
+        self.entries.iter().any(|&(i, bound)| i == instance && t <= bound)
+    }
+
+    /// The lower bound on `t` for hits on `instance`.
+    fn t_min(&self, instance: u32) -> f32 {
+        self.entries
+            .iter()
+            .filter(|e| e.0 == instance)
+            .map(|e| e.1)
+            .fold(0.0, f32::max)
+    }
+
+    /// This skip plus `instance` up to `t`, in the first free entry (or replacing the last).
+    pub fn with(mut self, instance: u32, t: f32) -> Skip {
+        let slot = self.entries.iter().position(|e| e.0 == u32::MAX).unwrap_or(2);
+        self.entries[slot] = (instance, t);
+        self
+    }
+}
+
 /// A TLAS leaf entry standing for the merged static meshes.
 const STATIC_ITEM: u32 = u32::MAX;
 
@@ -204,24 +238,28 @@ impl Accel {
         )
     }
 
-    /// The closest hit with `t` in `(0, t_max)`.
-    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<Hit> {
+    /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
+    pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
         let mut best: Option<Candidate> = None;
         let t = self.tlas.closest(origin, dir, t_max, |item, t_max| {
             let item = self.items[item as usize];
             if item == STATIC_ITEM {
-                let h = self.statics.as_ref()?.blas.intersect(origin, dir, t_max)?;
+                let statics = self.statics.as_ref()?;
+                let h = statics.blas.intersect(origin, dir, t_max, |tri, t| {
+                    skip.ignores(statics.owner[tri as usize].0, t)
+                })?;
                 best = Some(Candidate::Static(h));
                 return Some(h.hit.t);
             }
             let t = match &self.shapes[item as usize] {
                 Shape::Mesh { blas, .. } => {
                     let (o, d) = self.to_local(item, origin, dir);
-                    let h = self.blases[*blas as usize].intersect(o, d, t_max)?;
+                    let h =
+                        self.blases[*blas as usize].intersect(o, d, t_max, |_, t| skip.ignores(item, t))?;
                     best = Some(Candidate::Mesh(item, h));
                     return Some(h.hit.t);
                 }
-                Shape::Sphere(s) => s.intersect_t(origin, dir, t_max)?,
+                Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max)?,
                 Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
             };
             best = Some(Candidate::Analytic(item));
@@ -288,22 +326,23 @@ impl Accel {
         })
     }
 
-    /// True when any surface lies on the ray for `t` in `(0, t_max)`.
-    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> bool {
+    /// True when any surface that `skip` does not leave out lies on the ray for `t` in `(0, t_max)`.
+    pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> bool {
         self.tlas.any(origin, dir, t_max, |item| {
             let item = self.items[item as usize];
             if item == STATIC_ITEM {
-                return self
-                    .statics
-                    .as_ref()
-                    .is_some_and(|s| s.blas.occluded(origin, dir, t_max));
+                return self.statics.as_ref().is_some_and(|s| {
+                    s.blas.occluded(origin, dir, t_max, |tri, t| {
+                        skip.ignores(s.owner[tri as usize].0, t)
+                    })
+                });
             }
             match &self.shapes[item as usize] {
                 Shape::Mesh { blas, .. } => {
                     let (o, d) = self.to_local(item, origin, dir);
-                    self.blases[*blas as usize].occluded(o, d, t_max)
+                    self.blases[*blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
                 }
-                Shape::Sphere(s) => s.intersect_t(origin, dir, t_max).is_some(),
+                Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
                 Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
             }
         })
