@@ -8,22 +8,16 @@ use std::time::Instant;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use icefall::render::{RenderSettings, Renderer};
-use icefall::scene::{self, MaterialKind, Scene};
+use icefall::scene::{self, Scene};
 
+/// The benchmark scene with its ice as smooth glass (tests/fixtures/cornell_ice_glass.toml).
 fn cornell_ice() -> Scene {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
-    let mut scene = scene::collada_read::read_file(&dir.join("cornell_ice.dae")).expect("fixture loads");
-    for m in scene
-        .materials
-        .iter_mut()
-        .filter(|m| m.name == "ice" || m.id == "ice")
-    {
-        m.kind = MaterialKind::Glass {
-            tint: [1.0; 3],
-            ior: 1.31,
-        };
-    }
-    scene
+    scene::load(
+        &dir.join("cornell_ice.dae"),
+        Some(&dir.join("cornell_ice_glass.toml")),
+    )
+    .expect("fixture loads")
 }
 
 fn settings(spp: u32) -> RenderSettings {

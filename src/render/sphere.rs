@@ -80,7 +80,7 @@ mod tests {
         let t = s.intersect_t(Vec3A::ZERO, Vec3A::Z, 0.0, f32::INFINITY).unwrap();
         assert!((t - 4.0).abs() < 1e-6);
         let t = s
-            .intersect_t(Vec3A::new(0.0, 0.0, 5.0), Vec3A::Z, f32::INFINITY)
+            .intersect_t(Vec3A::new(0.0, 0.0, 5.0), Vec3A::Z, 0.0, f32::INFINITY)
             .unwrap();
         assert!((t - 1.0).abs() < 1e-6);
         assert!(
