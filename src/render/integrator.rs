@@ -106,8 +106,15 @@ impl PathTracer<'_> {
             return radiance;
         }
         let mut skip = Skip::NONE;
+        // How many dielectric surfaces the path has entered and not left (camera in the air).
+        let mut nesting = 0u32;
         while let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY, &skip) {
-            let hit = self.leave_before_enter(origin, dir, hit, &skip);
+            // Only a ray inside some piece can be at a crack it has to leave first.
+            let hit = if nesting > 0 {
+                self.leave_before_enter(origin, dir, hit, &skip)
+            } else {
+                hit
+            };
             let wo = -dir;
             let instance = &self.instances[hit.instance as usize];
             let bsdf = match *instance.surface(hit.triangle) {
@@ -178,6 +185,13 @@ impl PathTracer<'_> {
             }
             dir = frame.to_world(bs.wi).normalize();
             (origin, skip) = spawn(&hit, dir, wo, &skip);
+            if !opaque && bs.wi.z * wo_local.z < 0.0 {
+                nesting = if wo_local.z > 0.0 {
+                    nesting + 1
+                } else {
+                    nesting.saturating_sub(1)
+                };
+            }
             prev_specular = bs.specular;
             prev_pdf = bs.pdf;
             prev_p = hit.p;
