@@ -81,20 +81,21 @@ pub fn sim_sweep(quick: bool) -> sim_error::Sweep {
         }
     } else {
         sim_error::Sweep {
-            substeps: vec![1, 2, 4, 8, 16, 32, 64, 128, 256],
+            // 10 is the default (dt = 1/240 s), the rest powers of two.
+            substeps: vec![1, 2, 4, 8, 10, 16, 32, 64, 128, 256],
             duration: 2.0,
             refine: 8,
         }
     }
 }
 
-/// The `icefall render` defaults (16:9, max depth 16) at half their width (an eighth in quick
-/// mode), and a 512-spp reference: the rendering part then takes about a minute on two cores.
+/// The `icefall render` defaults (16:9, max depth 16) at 128x72 (40x24 in quick mode), and a
+/// 1024-spp reference: the rendering part then takes about a minute on two cores.
 pub fn render_sweep(quick: bool) -> render_error::Sweep {
     let (width, height, spp, reference_spp) = if quick {
         (40, 24, vec![1, 2, 4, 8], 128)
     } else {
-        (160, 90, vec![1, 2, 4, 8, 16, 32], 512)
+        (128, 72, vec![1, 2, 4, 8, 16, 32, 64], 1024)
     };
     render_error::Sweep {
         width,

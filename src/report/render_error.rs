@@ -1,8 +1,8 @@
 //! Error of the path tracer against its run time, over samples per pixel.
 //!
-//! Each render of the scene at `spp` samples is compared with a reference render of the same
-//! scene at `reference_spp` (a different seed, so the two are independent) by the relative mean
-//! squared error
+//! Renders of the scene at `spp` samples (four seeds, errors averaged) are compared with a
+//! reference render of the same scene at `reference_spp` (another seed, so they are independent)
+//! by the relative mean squared error
 //!
 //!   relMSE = mean over pixels and channels of (x − r)² / (r² + ε),  ε = 0.01,
 //!
@@ -18,7 +18,10 @@ use crate::render::{RenderError, RenderSettings, Renderer};
 use crate::scene::Scene;
 
 /// Mixed into the seed of the reference render.
-const REFERENCE_SEED: u64 = 0x5eed_0f_4ef;
+const REFERENCE_SEED: u64 = 0x5eed_0f4e;
+
+/// Independent renders (seeds) averaged per spp.
+const RENDERS_PER_SPP: u64 = 4;
 
 /// The ε of the relative MSE.
 pub const EPSILON: f64 = 0.01;
@@ -69,14 +72,22 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         .spp
         .iter()
         .map(|&spp| {
-            let t0 = Instant::now();
-            let film = renderer.render(&settings(spp, sweep.seed), &|_| {});
+            // The mean over a few independent renders: one image's relMSE is itself noisy when
+            // a few caustic paths (fireflies) dominate it.
+            let (mut seconds, mut error) = (0.0, 0.0);
+            for k in 0..RENDERS_PER_SPP {
+                let t0 = Instant::now();
+                let film = renderer.render(&settings(spp, sweep.seed.wrapping_add(k)), &|_| {});
+                seconds += t0.elapsed().as_secs_f64();
+                error += relative_mse(&film.pixels, &reference.pixels);
+            }
+            let n = RENDERS_PER_SPP as f64;
             Run {
                 kind: "render",
                 method: "path-tracer",
                 dt_or_spp: f64::from(spp),
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                error: relative_mse(&film.pixels, &reference.pixels),
+                wall_seconds: seconds / n,
+                error: error / n,
             }
         })
         .collect())

@@ -16,6 +16,8 @@ pub struct Kind {
     /// The fit window: errors below are round-off, above are pre-asymptotic.
     pub min_error: f64,
     pub max_error: f64,
+    /// Whether a convergence order means anything here (not on chaotic trajectories).
+    pub fit: bool,
     /// Fit only runs with dt at most this (s); see [`rotation_fit_max_dt`].
     pub max_dt: fn() -> f64,
     /// Expected order per method, in the order of `METHODS`.
@@ -44,6 +46,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: true,
         max_dt: no_limit,
         theory: "1/1/exact",
         why: "free fall is a parabola: Euler errs by g*t*dt/2, rk4 is exact",
@@ -54,6 +57,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: true,
         max_dt: no_limit,
         theory: "1/1/exact",
         why: "same parabola, from each run's own post-impact state",
@@ -64,6 +68,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "rad",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: true,
         max_dt: rotation_fit_max_dt,
         theory: "2/2/2",
         why: "every integrator rotates by the implicit midpoint rule (2nd order, keeps energy and L)",
@@ -74,6 +79,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: true,
         max_dt: no_limit,
         theory: "1/1/1",
         why: "until landing; impact is declared at a step, so its time is known to O(dt)",
@@ -84,6 +90,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "rad",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: true,
         max_dt: rotation_fit_max_dt,
         theory: "1/1/1",
         why: "as above",
@@ -94,6 +101,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "m",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: false,
         max_dt: no_limit,
         theory: "<=1/saturates",
         why: "floor contacts make tumbling pieces chaotic: errors stop falling at the scene's size",
@@ -104,6 +112,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "rad",
         min_error: 1e-10,
         max_error: 0.2,
+        fit: false,
         max_dt: no_limit,
         theory: "<=1/saturates",
         why: "as above",
@@ -114,6 +123,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "m",
         min_error: 1e-12,
         max_error: 0.2,
+        fit: true,
         max_dt: no_limit,
         theory: "1/1/4",
         why: "a non-constant force: the textbook orders",
@@ -124,6 +134,7 @@ pub const KINDS: [Kind; 9] = [
         unit: "relMSE",
         min_error: 0.0,
         max_error: f64::INFINITY,
+        fit: true,
         max_dt: no_limit,
         theory: "-1 (vs spp)",
         why: "Monte Carlo: relMSE falls as 1/spp",
@@ -140,7 +151,7 @@ fn points(runs: &[Run], kind: &str, method: &str, x_is_time: bool) -> Vec<(f64, 
 
 /// The measured order of one kind and method against dt (spp for renders), on its fit window.
 pub fn order_of(runs: &[Run], kind: &str, method: &str) -> Option<LogLogFit> {
-    let k = KINDS.iter().find(|k| k.kind == kind)?;
+    let k = KINDS.iter().find(|k| k.kind == kind && k.fit)?;
     let max_dt = (k.max_dt)();
     let study: Vec<(f64, f64)> = points(runs, kind, method, false)
         .into_iter()
@@ -182,7 +193,11 @@ pub fn panels(runs: &[Run], x_is_time: bool) -> Vec<Panel> {
             Panel {
                 title: k.title.to_string(),
                 x_label: x_label.to_string(),
-                y_label: format!("max error [{}]", k.unit),
+                y_label: if k.kind == "render" {
+                    "relative MSE".to_string()
+                } else {
+                    format!("max error [{}]", k.unit)
+                },
                 series: methods_of(runs, k.kind)
                     .into_iter()
                     .map(|m| {
@@ -268,6 +283,7 @@ pub fn text(report: &Report) -> String {
     {
         let cell = |m: &str| match order_of(&report.runs, k.kind, m) {
             Some(fit) => format!("{:.2}", fit.slope),
+            None if !k.fit => "n/a".to_string(),
             None if all_below(&report.runs, k, m) => "exact".to_string(),
             None => "-".to_string(),
         };
@@ -284,10 +300,30 @@ pub fn text(report: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "  (\"exact\": every error is at round-off, no slope to fit; \"-\": no run in the fit window.\n   rk4's fourth order shows on the oscillator only:\n   \
+        "  (\"exact\": every error is at round-off, no slope to fit; \"-\": no run in the fit window;\n   \"n/a\": no order is fitted on chaotic trajectories.\n   rk4's fourth order shows on the oscillator only:\n   \
          in icefall the only force in flight is gravity, whose parabola rk4 integrates exactly, and the rotation\n   \
          is the same implicit-midpoint rule for every integrator.)"
     );
+    let defaults = crate::sim::SimParams::default();
+    let at_defaults: Vec<&Run> = report
+        .runs
+        .iter()
+        .filter(|r| r.method == defaults.integrator.name() && r.kind != "oscillator" && r.kind != "render")
+        .filter(|r| (r.dt_or_spp - defaults.dt()).abs() < 1e-12)
+        .collect();
+    if let Some(first) = at_defaults.first() {
+        let _ = writeln!(
+            s,
+            "\nat the defaults ({}, dt = 1/{} s): {:.3} ms of wall time per run",
+            defaults.integrator.name(),
+            1.0 / defaults.dt(),
+            first.wall_seconds * 1e3
+        );
+        for r in &at_defaults {
+            let unit = KINDS.iter().find(|k| k.kind == r.kind).map_or("", |k| k.unit);
+            let _ = writeln!(s, "  {:<26} {:.3e} {unit}", r.kind, r.error);
+        }
+    }
     let _ = writeln!(
         s,
         "\nstability (bounded = finite, energy gain <= {}, |L| drift in flight <= {}, orthonormality <= {}, penetration <= {} x size;\n\
