@@ -9,7 +9,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use icefall::sim::{SimParams, World};
 
-fn thousand_pieces() -> World {
+fn thousand_pieces(floor: f64) -> World {
     // Seeds on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
     let mut rng = sim_support::Lcg(1);
     let lo = DVec3::new(-0.5, -0.5, 1.2);
@@ -20,16 +20,16 @@ fn thousand_pieces() -> World {
         })
         .collect();
     let cells = sim_support::voronoi_cells_near(lo, lo + 1.0, &seeds, 0.25);
+    // Impact 1 m above the floor; with the floor far below, the pieces only fall.
     let params = SimParams {
-        floor: Some(0.0),
+        floor: Some(floor),
         ..SimParams::default()
     };
     World::from_scene(&sim_support::pieces_scene(cells), &params).unwrap()
 }
 
-fn bench(c: &mut Criterion) {
-    let world = thousand_pieces();
-    c.bench_function("sim 1000 pieces x 60 frames x 10 substeps", |b| {
+fn sixty_frames(c: &mut Criterion, name: &str, world: World) {
+    c.bench_function(name, |b| {
         b.iter_batched(
             || world.clone(),
             |mut w| {
@@ -41,6 +41,21 @@ fn bench(c: &mut Criterion) {
             BatchSize::LargeInput,
         )
     });
+}
+
+fn bench(c: &mut Criterion) {
+    // The target case: fall, burst, landing, sliding and settling on the floor.
+    sixty_frames(
+        c,
+        "sim 1000 pieces x 60 frames x 10 substeps",
+        thousand_pieces(0.0),
+    );
+    // For comparison, the same pieces never reaching a floor: fall and spin only.
+    sixty_frames(
+        c,
+        "sim 1000 pieces x 60 frames x 10 substeps, free fall only",
+        thousand_pieces(-1e6),
+    );
 }
 
 criterion_group! {

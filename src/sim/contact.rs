@@ -191,64 +191,77 @@ fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool) {
     }
 }
 
+/// One contact's solver data: effective inverse masses along x, y, z, the angular-velocity
+/// response I⁻¹(r × e) to a unit impulse along each axis, and the accumulated impulses.
+struct Row {
+    k: DVec3,
+    response: [DVec3; 3],
+    normal: f64,
+    tangent: DVec2,
+}
+
 fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
-    // Effective inverse mass of a contact along direction d: 1/m + (r×d)·I⁻¹(r×d).
-    let k = |r: DVec3, d: DVec3| {
-        let rd = r.cross(d);
-        inv_m + rd.dot(inv_i * rd)
-    };
-    let eff: Vec<DVec3> = contacts
+    let mut omega = inv_i * body.l;
+    let mut rows: Vec<Row> = contacts
         .iter()
-        .map(|c| DVec3::new(k(c.r, DVec3::X), k(c.r, DVec3::Y), k(c.r, DVec3::Z)))
+        .map(|c| {
+            let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
+            // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
+            let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
+            Row {
+                k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)),
+                response,
+                normal: 0.0,
+                tangent: DVec2::ZERO,
+            }
+        })
         .collect();
-    let mut normal = vec![0.0; contacts.len()];
-    let mut tangent = vec![DVec2::ZERO; contacts.len()];
-    let apply = |body: &mut Body, r: DVec3, j: DVec3| {
+    let apply = |body: &mut Body, omega: &mut DVec3, c: &Contact, row: &Row, j: DVec3| {
         body.v += j * inv_m;
-        body.l += r.cross(j);
+        body.l += c.r.cross(j);
+        *omega += row.response[0] * j.x + row.response[1] * j.y + row.response[2] * j.z;
     };
     if warm {
-        for (i, c) in contacts.iter().enumerate() {
+        for (c, row) in contacts.iter().zip(&mut rows) {
             if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
-                (normal[i], tangent[i]) = (n, t);
-                apply(body, c.r, DVec3::new(t.x, t.y, n));
+                (row.normal, row.tangent) = (n, t);
+                apply(body, &mut omega, c, row, DVec3::new(t.x, t.y, n));
             }
         }
     }
     for _ in 0..ITERATIONS {
         let mut change: f64 = 0.0;
-        for (i, c) in contacts.iter().enumerate() {
-            let speed = |body: &Body| body.v + (inv_i * body.l).cross(c.r);
-            let u = speed(body);
-            let total = (normal[i] + (c.target - u.z) / eff[i].z).max(0.0);
-            let dn = total - normal[i];
-            normal[i] = total;
-            apply(body, c.r, DVec3::new(0.0, 0.0, dn));
-            let u = speed(body);
-            let wanted = tangent[i] - DVec2::new(u.x / eff[i].x, u.y / eff[i].y);
-            let limit = friction * normal[i];
+        for (c, row) in contacts.iter().zip(&mut rows) {
+            let u = body.v + omega.cross(c.r);
+            let total = (row.normal + (c.target - u.z) / row.k.z).max(0.0);
+            let dn = total - row.normal;
+            row.normal = total;
+            apply(body, &mut omega, c, row, DVec3::new(0.0, 0.0, dn));
+            let u = body.v + omega.cross(c.r);
+            let wanted = row.tangent - DVec2::new(u.x / row.k.x, u.y / row.k.y);
+            let limit = friction * row.normal;
             let clamped = if wanted.length() > limit {
                 wanted.normalize_or_zero() * limit
             } else {
                 wanted
             };
-            let dt = clamped - tangent[i];
-            tangent[i] = clamped;
-            apply(body, c.r, DVec3::new(dt.x, dt.y, 0.0));
+            let dt = clamped - row.tangent;
+            row.tangent = clamped;
+            apply(body, &mut omega, c, row, DVec3::new(dt.x, dt.y, 0.0));
             change = change.max(dn.abs()).max(dt.length());
         }
         // Converged: the last sweep changed no impulse by more than 1e-7 of the total.
-        if change <= 1e-7 * normal.iter().sum::<f64>() {
+        if change <= 1e-7 * rows.iter().map(|r| r.normal).sum::<f64>() {
             break;
         }
     }
     body.warm.clear();
     if warm {
-        let kept = contacts.iter().enumerate().filter(|&(i, _)| normal[i] > 0.0);
+        let kept = contacts.iter().zip(&rows).filter(|(_, r)| r.normal > 0.0);
         body.warm
-            .extend(kept.map(|(i, c)| (c.vertex, normal[i], tangent[i])));
+            .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
     }
 }
 

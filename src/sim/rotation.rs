@@ -7,7 +7,7 @@
 //!
 //!   L₁ = L₀ + dt · L_m × (J L_m),   L_m = (L₀ + L₁)/2,
 //!
-//! solved for L_m by Newton's method. The midpoint rule keeps every quadratic invariant of the
+//! solved for L_m by fixed-point iteration when the step is small, else Newton's method. The midpoint rule keeps every quadratic invariant of the
 //! flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
 //! Written out it says L₁ = Cᵀ L₀ with C the Cayley rotation of the vector a = dt·ω_m (angle
 //! 2·atan(|a|/2) about a, quaternion ∝ (1, a/2)). Turning the body by the same C,
@@ -46,18 +46,31 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
     let half = 0.5 * h;
     let residual = |lm: DVec3| lm - l0 - half * lm.cross(j * lm);
-    // Explicit predictor, then Newton on F(L_m) = L_m − L₀ − (h/2) L_m × J L_m.
-    let mut lm = l0 + half * l0.cross(j * l0);
     let tol = 4.0 * f64::EPSILON * l0.length();
-    for _ in 0..20 {
-        let r = residual(lm);
-        if r.length() <= tol {
-            break;
+    // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. The map's Lipschitz
+    // constant is at most h·|L|·max(J); below 0.05 plain fixed-point iteration converges fast
+    // (each pass gains more than a digit) and is cheaper than Newton.
+    let mut lm = l0 + half * l0.cross(j * l0);
+    if h * l0.length() * j.max_element() < 0.05 {
+        for _ in 0..40 {
+            let next = l0 + half * lm.cross(j * lm);
+            let done = (next - lm).length() <= tol;
+            lm = next;
+            if done {
+                break;
+            }
         }
-        // dF = I − (h/2)([L_m]× J − [J L_m]×)
-        let jl = j * lm;
-        let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(j) - skew(jl)) * half;
-        lm -= jac.inverse() * r;
+    } else {
+        // Newton on F(L_m) = L_m − L₀ − (h/2) L_m × J L_m, dF = I − (h/2)([L_m]× J − [J L_m]×).
+        for _ in 0..20 {
+            let r = residual(lm);
+            if r.length() <= tol {
+                break;
+            }
+            let jl = j * lm;
+            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(j) - skew(jl)) * half;
+            lm -= jac.inverse() * r;
+        }
     }
     let a = h * (j * lm);
     let rot = DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0).normalize();
