@@ -49,6 +49,7 @@ pub struct Floor {
 /// solve aims for.
 #[derive(Clone, Copy)]
 struct Contact {
+    vertex: u32,
     r: DVec3,
     target: f64,
 }
@@ -82,6 +83,9 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         body.fly(integrator, gravity, remaining);
         let end_gap = gap_of(body);
         if end_gap >= 0.0 {
+            if end_gap > slop {
+                body.warm.clear();
+            }
             update_calm(body, remaining, end_gap, floor.z);
             return;
         }
@@ -108,7 +112,7 @@ fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
         .iter()
         .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
     if impact {
-        solve(body, &contacts, floor);
+        solve(body, &contacts, floor, false);
     }
     impact
 }
@@ -124,7 +128,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         // it may arrive at the floor, not pass it.
         (gap + h * u < slop).then(|| -gap.max(0.0) / h)
     });
-    solve(body, &contacts, floor);
+    solve(body, &contacts, floor, true);
     body.x += body.v * h;
     body.rotate(h);
     lift(body, floor.z);
@@ -151,82 +155,113 @@ fn touching(
 ) -> Vec<Contact> {
     let omega = body.angular_velocity();
     body.offsets()
-        .filter_map(|r| {
+        .zip(0u32..)
+        .filter_map(|(r, vertex)| {
             let gap = body.x.z + r.z - floor_z;
             if gap > tolerance {
                 return None;
             }
             let u = body.v.z + omega.cross(r).z;
-            target(gap, u).map(|target| Contact { r, target })
+            target(gap, u).map(|target| Contact { vertex, r, target })
         })
         .collect()
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
-/// restitution solve would add kinetic energy.
-fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor) {
+/// restitution solve would add kinetic energy. `warm` starts from the impulses the same vertices
+/// took in the previous step (resting contact then converges in a sweep or two) and keeps the new
+/// ones for the next step.
+fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool) {
     if contacts.is_empty() {
+        body.warm.clear();
         return;
     }
     let before = (body.v, body.l, body.kinetic_energy());
-    sweep(body, contacts, floor.friction);
+    sweep(body, contacts, floor.friction, warm);
     if body.kinetic_energy() > before.2 * (1.0 + 1e-12) {
         (body.v, body.l) = (before.0, before.1);
         let inelastic: Vec<Contact> = contacts
             .iter()
             .map(|c| Contact {
-                r: c.r,
                 target: c.target.min(0.0),
+                ..*c
             })
             .collect();
-        sweep(body, &inelastic, floor.friction);
+        sweep(body, &inelastic, floor.friction, false);
     }
 }
 
-fn sweep(body: &mut Body, contacts: &[Contact], friction: f64) {
+/// One contact's solver data: effective inverse masses along x, y, z, the angular-velocity
+/// response I⁻¹(r × e) to a unit impulse along each axis, and the accumulated impulses.
+struct Row {
+    k: DVec3,
+    response: [DVec3; 3],
+    normal: f64,
+    tangent: DVec2,
+}
+
+fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
-    // Effective inverse mass of a contact along direction d: 1/m + (r×d)·I⁻¹(r×d).
-    let k = |r: DVec3, d: DVec3| {
-        let rd = r.cross(d);
-        inv_m + rd.dot(inv_i * rd)
-    };
-    let eff: Vec<DVec3> = contacts
+    let mut omega = inv_i * body.l;
+    let mut rows: Vec<Row> = contacts
         .iter()
-        .map(|c| DVec3::new(k(c.r, DVec3::X), k(c.r, DVec3::Y), k(c.r, DVec3::Z)))
+        .map(|c| {
+            let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
+            // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
+            let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
+            Row {
+                k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)),
+                response,
+                normal: 0.0,
+                tangent: DVec2::ZERO,
+            }
+        })
         .collect();
-    let mut normal = vec![0.0; contacts.len()];
-    let mut tangent = vec![DVec2::ZERO; contacts.len()];
-    let apply = |body: &mut Body, r: DVec3, j: DVec3| {
+    let apply = |body: &mut Body, omega: &mut DVec3, c: &Contact, row: &Row, j: DVec3| {
         body.v += j * inv_m;
-        body.l += r.cross(j);
+        body.l += c.r.cross(j);
+        *omega += row.response[0] * j.x + row.response[1] * j.y + row.response[2] * j.z;
     };
+    if warm {
+        for (c, row) in contacts.iter().zip(&mut rows) {
+            if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
+                (row.normal, row.tangent) = (n, t);
+                apply(body, &mut omega, c, row, DVec3::new(t.x, t.y, n));
+            }
+        }
+    }
     for _ in 0..ITERATIONS {
         let mut change: f64 = 0.0;
-        for (i, c) in contacts.iter().enumerate() {
-            let speed = |body: &Body| body.v + (inv_i * body.l).cross(c.r);
-            let u = speed(body);
-            let total = (normal[i] + (c.target - u.z) / eff[i].z).max(0.0);
-            let dn = total - normal[i];
-            normal[i] = total;
-            apply(body, c.r, DVec3::new(0.0, 0.0, dn));
-            let u = speed(body);
-            let wanted = tangent[i] - DVec2::new(u.x / eff[i].x, u.y / eff[i].y);
-            let limit = friction * normal[i];
+        for (c, row) in contacts.iter().zip(&mut rows) {
+            let u = body.v + omega.cross(c.r);
+            let total = (row.normal + (c.target - u.z) / row.k.z).max(0.0);
+            let dn = total - row.normal;
+            row.normal = total;
+            apply(body, &mut omega, c, row, DVec3::new(0.0, 0.0, dn));
+            let u = body.v + omega.cross(c.r);
+            let wanted = row.tangent - DVec2::new(u.x / row.k.x, u.y / row.k.y);
+            let limit = friction * row.normal;
             let clamped = if wanted.length() > limit {
                 wanted.normalize_or_zero() * limit
             } else {
                 wanted
             };
-            let dt = clamped - tangent[i];
-            tangent[i] = clamped;
-            apply(body, c.r, DVec3::new(dt.x, dt.y, 0.0));
+            let dt = clamped - row.tangent;
+            row.tangent = clamped;
+            apply(body, &mut omega, c, row, DVec3::new(dt.x, dt.y, 0.0));
             change = change.max(dn.abs()).max(dt.length());
         }
-        // Converged: the last sweep changed no impulse by more than 1e-12 of the total.
-        if change <= 1e-12 * normal.iter().sum::<f64>() {
+        // Converged: the last sweep changed no impulse by more than 1e-7 of the total.
+        if change <= 1e-7 * rows.iter().map(|r| r.normal).sum::<f64>() {
             break;
         }
+    }
+    body.warm.clear();
+    if warm {
+        let kept = contacts.iter().zip(&rows).filter(|(_, r)| r.normal > 0.0);
+        body.warm
+            .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
     }
 }
 
