@@ -232,3 +232,77 @@ fn bad_frame_ranges_and_rates_are_one_line_errors() {
         );
     }
 }
+
+#[test]
+fn a_really_killed_run_resumes_to_the_same_bytes() {
+    // A run killed (SIGKILL) while rendering, then started again with the same arguments.
+    let dir = tempfile::tempdir().unwrap();
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "sim",
+            SCENE,
+            "--frames",
+            "24",
+            "--fps",
+            "24",
+            "--size",
+            "48x36",
+            "--spp",
+            "8",
+            "--max-depth",
+            "6",
+            "-q",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_str().unwrap().to_string()])
+        .collect()
+    };
+    let run = |out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_icefall"))
+            .args(args(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let whole = dir.path().join("whole");
+    run(&whole);
+
+    let killed = dir.path().join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_icefall"))
+        .args(args(&killed))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let third = frame(&killed, 3);
+    let start = std::time::Instant::now();
+    while !third.exists() {
+        assert!(start.elapsed().as_secs() < 120, "frame 3 never appeared");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left = frame_files(&killed)
+        .iter()
+        .filter(|n| n.ends_with(".png"))
+        .count() as u64;
+    assert!((3..24).contains(&left), "{left} frames after the kill");
+    assert!(!killed.join("cube12_origin_world.gif").exists());
+
+    let log = run(&killed);
+    assert_eq!(counts(&log), (24 - left, left), "{log}");
+    for k in 1..=24 {
+        assert_eq!(
+            std::fs::read(frame(&killed, k)).unwrap(),
+            std::fs::read(frame(&whole, k)).unwrap(),
+            "frame {k}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(gif_path(&killed)).unwrap(),
+        std::fs::read(gif_path(&whole)).unwrap()
+    );
+}
