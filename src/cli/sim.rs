@@ -14,6 +14,14 @@ use crate::render::RenderSettings;
 use crate::sim::run::{Outputs, simulate};
 
 #[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Frame k (OUT/frames/frame_000k.png) shows the scene after k frames of simulation. Rerunning the \
+same command keeps every frame already rendered with the same settings and renders the rest.
+
+The defaults take about a minute for 60 frames of fractures/cube_cracked.dae on 2 cores. Higher \
+quality costs time in proportion to pixels x samples: --size 480 --spp 128 --max-depth 16 takes \
+about 25 minutes, --size 640 --spp 256 --max-depth 16 about an hour and a half. Split a long \
+render across machines with --frame-range A..B into one shared OUT, then `icefall gif OUT/frames`.")]
 pub struct Args {
     /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
     pub scene: PathBuf,
