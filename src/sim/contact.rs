@@ -32,7 +32,7 @@ use super::body::Body;
 
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
-/// Most Gauss–Seidel sweeps over the contacts (they stop earlier once converged).
+/// Most Gauss–Seidel sweeps over the contacts (they stop once velocities are within tolerance).
 const ITERATIONS: usize = 50;
 /// Time-of-impact refinements per step before a plain contact step takes over.
 const MAX_EVENTS: usize = 4;
@@ -112,7 +112,7 @@ fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
         .iter()
         .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
     if impact {
-        solve(body, &contacts, floor, false);
+        solve(body, &contacts, floor, false, tolerance_of(resting_speed));
     }
     impact
 }
@@ -128,7 +128,13 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         // it may arrive at the floor, not pass it.
         (gap + h * u < slop).then(|| -gap.max(0.0) / h)
     });
-    solve(body, &contacts, floor, true);
+    solve(
+        body,
+        &contacts,
+        floor,
+        true,
+        tolerance_of(2.0 * gravity.length() * h),
+    );
     body.x += body.v * h;
     body.rotate(h);
     lift(body, floor.z);
@@ -171,13 +177,13 @@ fn touching(
 /// restitution solve would add kinetic energy. `warm` starts from the impulses the same vertices
 /// took in the previous step (resting contact then converges in a sweep or two) and keeps the new
 /// ones for the next step.
-fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool) {
+fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool, tolerance: f64) {
     if contacts.is_empty() {
         body.warm.clear();
         return;
     }
     let before = (body.v, body.l, body.kinetic_energy());
-    sweep(body, contacts, floor.friction, warm);
+    sweep(body, contacts, floor.friction, warm, tolerance);
     if body.kinetic_energy() > before.2 * (1.0 + 1e-12) {
         (body.v, body.l) = (before.0, before.1);
         let inelastic: Vec<Contact> = contacts
@@ -187,7 +193,7 @@ fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool) {
                 ..*c
             })
             .collect();
-        sweep(body, &inelastic, floor.friction, false);
+        sweep(body, &inelastic, floor.friction, false, tolerance);
     }
 }
 
@@ -200,7 +206,7 @@ struct Row {
     tangent: DVec2,
 }
 
-fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
+fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool, tolerance: f64) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
     let mut omega = inv_i * body.l;
@@ -232,9 +238,13 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
         }
     }
     for _ in 0..ITERATIONS {
-        let mut change: f64 = 0.0;
+        // Largest velocity error met in this sweep: a normal speed off its target (or below it,
+        // for a contact not pushing), or a sticking contact still sliding.
+        let mut residual: f64 = 0.0;
         for (c, row) in contacts.iter().zip(&mut rows) {
             let u = body.v + omega.cross(c.r);
+            let error = c.target - u.z;
+            residual = residual.max(if row.normal > 0.0 { error.abs() } else { error });
             let total = (row.normal + (c.target - u.z) / row.k.z).max(0.0);
             let dn = total - row.normal;
             row.normal = total;
@@ -242,6 +252,9 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
             let u = body.v + omega.cross(c.r);
             let wanted = row.tangent - DVec2::new(u.x / row.k.x, u.y / row.k.y);
             let limit = friction * row.normal;
+            if row.tangent.length() < limit {
+                residual = residual.max(u.truncate().length());
+            }
             let clamped = if wanted.length() > limit {
                 wanted.normalize_or_zero() * limit
             } else {
@@ -250,10 +263,8 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
             let dt = clamped - row.tangent;
             row.tangent = clamped;
             apply(body, &mut omega, c, row, DVec3::new(dt.x, dt.y, 0.0));
-            change = change.max(dn.abs()).max(dt.length());
         }
-        // Converged: the last sweep changed no impulse by more than 1e-7 of the total.
-        if change <= 1e-7 * rows.iter().map(|r| r.normal).sum::<f64>() {
+        if residual <= tolerance {
             break;
         }
     }
@@ -263,6 +274,12 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool) {
         body.warm
             .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
     }
+}
+
+/// Velocity accuracy of the impulse solve: a millionth of the resting speed (what gravity adds
+/// in two steps), so what is left penetrates by ~1e-6·g·dt² per step.
+fn tolerance_of(resting_speed: f64) -> f64 {
+    (1e-6 * resting_speed).max(1e-12)
 }
 
 /// Moves the piece up so that no vertex is below the floor.
