@@ -273,12 +273,6 @@ fn cli_bad_values_exit_1_with_a_clear_message() {
         );
         assert_eq!(err.lines().count(), 1, "{err}");
     }
-    let (code, err) = icefall(&["sim", scene, "--frames", "2"], dir.path());
-    assert_eq!(code, 1);
-    assert!(
-        err.contains("rendering is not wired yet; use --no-render"),
-        "{err}"
-    );
 }
 
 #[test]
