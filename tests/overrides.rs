@@ -329,7 +329,17 @@ fn the_shipped_override_is_valid() {
 
 #[test]
 fn load_reads_the_file_beside_the_scene_unless_told_otherwise() {
-    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures/cube_cracked.dae");
+    // A Blender export (glass comes out as lambert) with an override file beside it.
+    let dir = tempfile::tempdir().unwrap();
+    let fixture =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/blender/cornell_ice.dae");
+    let shipped = dir.path().join("cornell_ice.dae");
+    std::fs::copy(&fixture, &shipped).unwrap();
+    std::fs::write(
+        dir.path().join("cornell_ice.materials.toml"),
+        "[ice]\nkind = \"rough-glass\"\nior = 1.31\nalpha = 0.1\n",
+    )
+    .unwrap();
     let ice = |s: &Scene| s.materials.iter().find(|m| m.name == "ice").unwrap().kind;
     // Beside: rough glass. Without any override the export says lambert.
     assert!(matches!(
@@ -341,7 +351,6 @@ fn load_reads_the_file_beside_the_scene_unless_told_otherwise() {
         MaterialKind::Lambert { .. }
     ));
     // --materials wins over the file beside the scene.
-    let dir = tempfile::tempdir().unwrap();
     let other = dir.path().join("mirror.toml");
     std::fs::write(&other, "[ice]\nkind = \"mirror\"\n").unwrap();
     assert!(matches!(
