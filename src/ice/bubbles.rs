@@ -24,9 +24,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 
 use super::IceError;
-use super::icosphere::icosphere;
 use super::measure::volume_and_centroid;
 use super::point_in_mesh::Solid;
+use crate::scene::icosphere;
 use crate::scene::{Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape};
 
 /// Name and id of the bubbles' material.

@@ -8,12 +8,11 @@
 //!
 //! The building blocks are [`point_in_mesh`] (generalised winding number and point-to-triangle
 //! distance), [`clip`] (a closed mesh cut by a plane and capped), [`measure`] (volume and centroid)
-//! and [`icosphere`] (the proxy mesh a bubble carries for Blender).
+//! and [`crate::scene::icosphere`] (the proxy mesh a bubble carries for Blender).
 
 pub mod bubbles;
 pub mod clip;
 pub mod fracture;
-pub mod icosphere;
 pub mod measure;
 pub mod point_in_mesh;
 pub mod shapes;

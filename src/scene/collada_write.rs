@@ -21,7 +21,6 @@
 
 mod geometry;
 mod hosts;
-mod icosphere;
 mod ids;
 mod material;
 mod xml;

@@ -8,6 +8,7 @@
 pub mod collada_read;
 pub mod collada_write;
 pub mod error;
+mod icosphere;
 mod mesh;
 pub mod overrides;
 mod types;
@@ -15,6 +16,7 @@ mod types;
 use std::path::Path;
 
 pub use error::SceneError;
+pub use icosphere::icosphere;
 pub use types::*;
 
 /// Reads a scene and applies its material overrides: `materials` when given, else

@@ -11,9 +11,9 @@ use std::io::{self, Write};
 
 use glam::DVec3;
 
-use super::icosphere::icosphere;
 use super::ids::{GeometryIds, SceneIds};
 use super::xml::{Xml, empty, ints, leaf, nums, open, push_num};
+use crate::scene::icosphere;
 use crate::scene::{Geometry, GeometryInstance, Node, Shape, TriMesh};
 
 /// Subdivision level of a sphere's stand-in mesh (320 triangles).
@@ -41,7 +41,9 @@ pub fn written_mesh(g: &Geometry) -> Cow<'_, TriMesh> {
     match &g.shape {
         Shape::Mesh(m) | Shape::Sphere { proxy: Some(m), .. } => Cow::Borrowed(m),
         Shape::Sphere { radius, proxy: None } => {
-            Cow::Owned(icosphere(*radius, SPHERE_PROXY_LEVEL, SPHERE_SYMBOL))
+            let mut proxy = icosphere(*radius, SPHERE_PROXY_LEVEL);
+            proxy.groups = vec![SPHERE_SYMBOL.to_string()];
+            Cow::Owned(proxy)
         }
     }
 }

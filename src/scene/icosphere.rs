@@ -1,11 +1,12 @@
-//! A small icosphere: the tessellated stand-in a bubble carries so that Blender imports
-//! something visible (icefall itself renders the analytic sphere).
+//! A subdivided icosahedron: the tessellated stand-in written for an analytic sphere (a bubble),
+//! so that Blender, which knows no analytic spheres, imports something of the right size.
+//! icefall itself renders the analytic sphere.
 
 use std::collections::HashMap;
 
 use glam::DVec3;
 
-use crate::scene::TriMesh;
+use super::TriMesh;
 
 /// A closed, outward-facing icosphere of the given radius centred on the origin: an icosahedron
 /// whose triangles are split into four `subdivisions` times, every vertex pushed onto the sphere.
@@ -81,10 +82,20 @@ pub fn icosphere(radius: f64, subdivisions: u32) -> TriMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ice::measure::volume;
+
+    /// Signed volume by the divergence theorem (positive for outward winding).
+    fn volume(m: &TriMesh) -> f64 {
+        m.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    }
 
     #[test]
-    fn icosphere_is_closed_and_approaches_the_sphere_volume() {
+    fn icosphere_is_closed_outward_on_the_sphere_and_approaches_its_volume() {
         let r = 0.01;
         let sphere = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
         let mut last_error = f64::INFINITY;
@@ -92,6 +103,7 @@ mod tests {
             let m = icosphere(r, s);
             assert!(m.is_closed(), "subdivisions {s}");
             assert_eq!(m.triangles.len(), 20 * 4usize.pow(s));
+            assert!(m.positions.iter().all(|p| (p.length() - r).abs() < 1e-15));
             let v = volume(&m);
             // Inscribed polyhedron: smaller than the sphere, and closer with every subdivision.
             assert!(v > 0.0 && v < sphere);
