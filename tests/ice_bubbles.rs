@@ -8,7 +8,7 @@ use icefall::ice::bubbles::{
 };
 use icefall::ice::fracture::fracture_node;
 use icefall::ice::point_in_mesh::Solid;
-use icefall::ice::shapes::box_mesh;
+use icefall::scene::box_mesh;
 use icefall::scene::{Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape};
 
 /// A scene with one closed box node from `lo` to `hi`, placed by `world`.

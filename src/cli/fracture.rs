@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::ice::bubbles::closed_mesh_nodes;
 use crate::ice::fracture::fracture_node;
-use crate::ice::shapes::box_mesh;
+use crate::scene::box_mesh;
 use crate::scene::{self, Scene, collada_write};
 
 use super::shape::single_object_scene;

@@ -109,19 +109,6 @@ pub fn water_material() -> Material {
     }
 }
 
-fn empty_scene(file: &str) -> Scene {
-    Scene {
-        file: file.into(),
-        up_axis: "Z_UP".into(),
-        meter: 1.0,
-        geometries: Vec::new(),
-        nodes: Vec::new(),
-        materials: Vec::new(),
-        lights: Vec::new(),
-        camera: None,
-    }
-}
-
 /// Adds a root node instancing `mesh` (all its triangles in one group bound to `material`).
 fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize, world: DMat4) {
     mesh.groups = vec![scene.materials[material].id.clone()];
@@ -146,7 +133,7 @@ fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize,
 
 /// A scene with one ice object named `name`, in a Cornell box when `stage`.
 pub fn single_object_scene(name: &str, mesh: TriMesh, stage: bool) -> Scene {
-    let mut scene = empty_scene(name);
+    let mut scene = Scene::empty(name);
     scene.materials.push(ice_material());
     if stage {
         if let Some((lo, hi)) = mesh.bounds(&DMat4::IDENTITY) {
@@ -220,7 +207,7 @@ fn ice_on_water(base: MeltingCube, count: usize) -> anyhow::Result<Scene> {
         *p = DVec3::new(q.x, q.y, (p.z - wlo.z) / (whi.z - wlo.z) * water_depth);
     }
 
-    let mut scene = empty_scene("ice-on-water");
+    let mut scene = Scene::empty("ice-on-water");
     scene.materials.extend([ice_material(), water_material()]);
     cornell_stage(pool_lo.with_z(0.0), hi.max(pool_hi), 0.0).add_to(&mut scene);
     add_object(&mut scene, "Water", water, 1, DMat4::IDENTITY);

@@ -401,7 +401,7 @@ pub fn compact(mesh: TriMesh) -> TriMesh {
 mod tests {
     use super::*;
     use crate::ice::measure::volume;
-    use crate::ice::shapes::box_mesh;
+    use crate::scene::box_mesh;
 
     #[test]
     fn box_cut_obliquely_keeps_the_right_volume_on_each_side() {

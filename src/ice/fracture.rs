@@ -206,7 +206,8 @@ fn drop_unused_geometries(scene: &mut Scene) {
 mod tests {
     use super::*;
     use crate::ice::measure::volume;
-    use crate::ice::shapes::{MeltingCube, box_mesh};
+    use crate::ice::shapes::MeltingCube;
+    use crate::scene::box_mesh;
 
     fn check_tiling(mesh: &TriMesh, pieces: usize, seed: u64) {
         let solid = Solid::new(mesh, &DMat4::IDENTITY);

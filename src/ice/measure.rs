@@ -38,7 +38,7 @@ pub fn volume(mesh: &TriMesh) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ice::shapes::box_mesh;
+    use crate::scene::box_mesh;
 
     #[test]
     fn box_far_from_origin_has_exact_volume_and_centre() {

@@ -135,7 +135,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ice::shapes::box_mesh;
+    use crate::scene::box_mesh;
 
     #[test]
     fn winding_number_is_one_inside_and_zero_outside_a_box() {

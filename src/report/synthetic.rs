@@ -11,50 +11,12 @@ use crate::scene::{Geometry, GeometryInstance, Node, Scene, Shape, TriMesh};
 
 /// A closed box mesh with the given full side lengths, centred on the origin.
 pub fn box_mesh(size: DVec3) -> TriMesh {
-    let h = 0.5 * size;
-    // Corner i has x = bit 0, y = bit 1, z = bit 2 of i.
-    let positions = (0..8)
-        .map(|i| {
-            DVec3::new(
-                if i & 1 == 0 { -h.x } else { h.x },
-                if i & 2 == 0 { -h.y } else { h.y },
-                if i & 4 == 0 { -h.z } else { h.z },
-            )
-        })
-        .collect();
-    // Each face as a quad, counter-clockwise seen from outside.
-    let quads: [[u32; 4]; 6] = [
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-    ];
-    let triangles: Vec<[u32; 3]> = quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
-    TriMesh {
-        triangle_group: vec![0; triangles.len()],
-        positions,
-        triangles,
-        groups: vec![String::new()],
-    }
+    crate::scene::box_mesh(-0.5 * size, 0.5 * size)
 }
 
 /// A scene of boxes: `(name, centre, full size)` each, no camera, lights or materials.
 pub fn boxes(file: &str, pieces: &[(String, DVec3, DVec3)]) -> Scene {
-    let mut scene = Scene {
-        file: file.to_string(),
-        up_axis: "Z_UP".into(),
-        meter: 1.0,
-        geometries: Vec::new(),
-        nodes: Vec::new(),
-        materials: Vec::new(),
-        lights: Vec::new(),
-        camera: None,
-    };
+    let mut scene = Scene::empty(file);
     for (name, centre, size) in pieces {
         let world = DMat4::from_translation(*centre);
         scene.nodes.push(Node {

@@ -43,6 +43,35 @@ impl TriMesh {
     }
 }
 
+/// An axis-aligned box from `lo` to `hi`: 8 vertices, 12 outward-facing triangles, one group.
+pub fn box_mesh(lo: DVec3, hi: DVec3) -> TriMesh {
+    let corner = |i: u32| {
+        DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    };
+    let quads = [
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+    ];
+    let triangles: Vec<[u32; 3]> = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    TriMesh {
+        positions: (0..8).map(corner).collect(),
+        triangle_group: vec![0; triangles.len()],
+        triangles,
+        groups: vec![String::new()],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@ pub mod collada_write;
 pub mod error;
 mod icosphere;
 mod mesh;
+pub use mesh::box_mesh;
 pub mod overrides;
 mod types;
 

@@ -183,6 +183,20 @@ impl Camera {
 }
 
 impl Scene {
+    /// A scene with nothing in it, in Z-up metres, named after `file` in messages.
+    pub fn empty(file: &str) -> Scene {
+        Scene {
+            file: file.to_string(),
+            up_axis: "Z_UP".into(),
+            meter: 1.0,
+            geometries: Vec::new(),
+            nodes: Vec::new(),
+            materials: Vec::new(),
+            lights: Vec::new(),
+            camera: None,
+        }
+    }
+
     /// World transforms of every node after some nodes were moved: `moved` pairs a node index with
     /// a delta transform (loaded world space → current world space). A moved node carries its
     /// descendants along (bubbles are children of their piece).
