@@ -288,3 +288,131 @@ fn cli_writes_default_outputs_under_anim() {
     assert!(csv.starts_with(HEADER));
     assert!(dir.path().join("anim/cube_cracked/summary.json").is_file());
 }
+
+#[test]
+fn cli_refuses_outputs_that_would_overwrite_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("in.dae");
+    std::fs::copy("fractures/cube_cracked.dae", &scene).unwrap();
+    let materials = dir.path().join("m.toml");
+    std::fs::write(&materials, "").unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let (s, m) = (scene.to_str().unwrap(), materials.to_str().unwrap());
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let frame = sub.join("frame_0001.dae");
+    std::fs::copy(&scene, &frame).unwrap();
+    let f = frame.to_str().unwrap();
+    for (extra, flag) in [
+        (&["--trajectory", "in.dae"][..], "--trajectory"),
+        (&["--summary", "./in.dae"], "--summary"),
+        (&["--summary", "sub/../in.dae"], "--summary"),
+        (
+            &["--trajectory", "m.toml", "--materials", "m.toml"],
+            "--trajectory",
+        ),
+    ] {
+        let mut args = vec!["sim", s, "--no-render", "--frames", "2"];
+        args.extend_from_slice(extra);
+        let (code, err) = icefall(&args, dir.path());
+        assert_eq!((code, err.lines().count()), (1, 1), "{extra:?}: {err}");
+        assert!(err.contains(flag) && err.contains("overwritten"), "{err}");
+    }
+    // --gif only counts when rendering; the check comes before any rendering starts.
+    let (code, err) = icefall(&["sim", s, "--frames", "2", "--gif", s], dir.path());
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--gif"), "{err}");
+    // A per-frame scene of --export-dae that is the input.
+    let (code, err) = icefall(
+        &["sim", f, "--no-render", "--frames", "2", "--export-dae", "sub"],
+        dir.path(),
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--export-dae"), "{err}");
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+    assert_eq!(std::fs::read(&frame).unwrap(), before);
+    assert!(std::fs::read_to_string(&materials).unwrap().is_empty());
+    // Frame 1 is not written by a 0-frame run: that one is fine.
+    let (code, err) = icefall(
+        &[
+            "sim",
+            f,
+            "--no-render",
+            "--frames",
+            "0",
+            "--export-dae",
+            "sub",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+}
+
+/// Mean height of the pieces' centres of mass.
+fn mean_z(world: &World) -> f64 {
+    world.bodies().iter().map(|b| b.position().z).sum::<f64>() / world.bodies().len() as f64
+}
+
+#[test]
+fn pieces_below_the_floor_are_lifted_before_frame_0() {
+    for (file, floor) in [
+        ("tests/fixtures/handwritten/decomposed.dae", None),
+        ("fractures/cube_cracked.dae", Some(100.0)),
+    ] {
+        let scene = scene::load(Path::new(file), None).unwrap();
+        let params = SimParams {
+            floor,
+            ..SimParams::default()
+        };
+        let mut world = World::from_scene(&scene, &params).unwrap();
+        assert!(
+            world
+                .warnings()
+                .iter()
+                .any(|w| w.contains("below the floor") && w.contains("lifted")),
+            "{file}: {:?}",
+            world.warnings()
+        );
+        let lowest = world
+            .bodies()
+            .iter()
+            .map(|b| b.lowest_z())
+            .fold(f64::INFINITY, f64::min);
+        assert!((lowest - world.floor_z()).abs() < 1e-9, "{file}: lowest {lowest}");
+        // Frame 0 as exported is the lifted pose; one frame later the pieces have moved by no
+        // more than a frame of the burst allows (1.5 m/s / 24 ≈ 0.06 m), not a jump (it was 0.5 m
+        // and 98 m before the lift moved to frame 0).
+        let z0 = mean_z(&world);
+        world.step_frame();
+        assert!(
+            (mean_z(&world) - z0).abs() < 0.1,
+            "{file}: {} → {}",
+            z0,
+            mean_z(&world)
+        );
+    }
+}
+
+#[test]
+fn duplicate_node_names_are_made_unique() {
+    let scene = scene::load(Path::new("tests/fixtures/handwritten/cgl_course.dae"), None).unwrap();
+    let world = World::from_scene(&scene, &SimParams::default()).unwrap();
+    let names: Vec<&str> = world.bodies().iter().map(|b| b.name.as_str()).collect();
+    let scene_names: Vec<&str> = world
+        .piece_nodes()
+        .iter()
+        .map(|&n| scene.nodes[n].name.as_str())
+        .collect();
+    let distinct = |v: &[&str]| v.iter().collect::<std::collections::HashSet<_>>().len();
+    assert!(
+        distinct(&scene_names) < scene_names.len(),
+        "fixture has duplicate names: {scene_names:?}"
+    );
+    assert_eq!(distinct(&names), names.len(), "{names:?}");
+    assert!(names.iter().any(|n| n.ends_with("#2")), "{names:?}");
+    // Deterministic: the same scene gives the same names.
+    let again = World::from_scene(&scene, &SimParams::default()).unwrap();
+    assert!(again.bodies().iter().zip(&names).all(|(b, n)| b.name == *n));
+}

@@ -95,7 +95,23 @@ impl PhysicsArgs {
             statics: self.statics.clone(),
         };
         params.validate()?;
+        if let Some(warning) = self.dt_rounding(&params) {
+            eprintln!("warning: {warning}");
+        }
         Ok(params)
+    }
+
+    /// A warning when `--dt` was rounded (by more than 1e-9 relative) to the step length of
+    /// `params`.
+    fn dt_rounding(&self, params: &SimParams) -> Option<String> {
+        let asked = self.dt?;
+        let dt = params.dt();
+        ((dt - asked).abs() > 1e-9 * asked).then(|| {
+            format!(
+                "--dt {asked} rounded to {dt} s ({} step(s) per frame at --fps {})",
+                params.substeps, params.fps
+            )
+        })
     }
 }
 
@@ -125,6 +141,19 @@ mod tests {
     fn dt_sets_the_substeps() {
         let p = parse(&["--dt", "0.001", "--fps", "25"]).unwrap();
         assert_eq!(p.substeps, 40);
+    }
+
+    #[test]
+    fn a_rounded_dt_is_warned_about() {
+        let cli = Cli::try_parse_from(["t", "--dt", "10"]).unwrap();
+        let params = cli.physics.to_params().unwrap();
+        let warning = cli.physics.dt_rounding(&params).unwrap();
+        assert!(warning.starts_with("--dt 10 rounded to 0.041666"), "{warning}");
+        let exact = Cli::try_parse_from(["t", "--dt", "0.001", "--fps", "25"]).unwrap();
+        assert_eq!(
+            exact.physics.dt_rounding(&exact.physics.to_params().unwrap()),
+            None
+        );
     }
 
     #[test]

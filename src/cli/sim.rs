@@ -1,7 +1,7 @@
 //! `icefall sim SCENE.dae --frames 60`: simulate the pieces falling and bursting, path trace every
 //! frame and write the GIF (or, with `--no-render`, only the trajectory and summary).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
@@ -11,6 +11,7 @@ use crate::anim::frame_loop::{self, AnimJob};
 use crate::anim::resume::FrameRange;
 use crate::anim::shipped::{self, SceneSource};
 use crate::render::RenderSettings;
+use crate::scene::overrides;
 use crate::sim::run::{Outputs, simulate};
 
 #[derive(Debug, clap::Args)]
@@ -93,11 +94,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from("anim").join(source.name()));
     let trajectory = args.trajectory.unwrap_or_else(|| dir.join("trajectory.csv"));
     let summary_path = args.summary.unwrap_or_else(|| dir.join("summary.json"));
+    let gif = args
+        .gif
+        .unwrap_or_else(|| dir.join(format!("{}.gif", source.name())));
     let outputs = Outputs {
         trajectory: Some(trajectory.clone()),
         summary: Some(summary_path.clone()),
         export_dae: args.export_dae,
     };
+    if let SceneSource::File(path) = &source {
+        let materials = args.materials.clone().unwrap_or_else(|| overrides::beside(path));
+        let gif = (!args.no_render).then_some(gif.as_path());
+        spare_inputs(&[path, &materials], &outputs, gif, frames)?;
+    }
 
     let summary = if args.no_render {
         simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
@@ -111,9 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .unwrap_or_else(|| ((args.size.width as f64 / aspect).round() as u32).max(1));
         let job = AnimJob {
             frames_dir: dir.join("frames"),
-            gif: args
-                .gif
-                .unwrap_or_else(|| dir.join(format!("{}.gif", source.name()))),
+            gif,
             frames,
             range: args.frame_range,
             render: RenderSettings {
@@ -155,5 +162,53 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trajectory.display(),
         summary_path.display(),
     );
+    Ok(())
+}
+
+/// Refuses a run whose outputs would overwrite one of its `inputs` (the scene, the materials):
+/// the trajectory, the summary, the GIF (when rendering) and the per-frame scenes of
+/// `--export-dae` (`DIR/frame_0000.dae ..= DIR/frame_{frames}.dae`). Only an existing path can be an
+/// input, so paths are compared canonicalised.
+fn spare_inputs(inputs: &[&Path], outputs: &Outputs, gif: Option<&Path>, frames: u64) -> anyhow::Result<()> {
+    let inputs: Vec<(&Path, PathBuf)> = inputs
+        .iter()
+        .filter_map(|&p| Some((p, std::fs::canonicalize(p).ok()?)))
+        .collect();
+    let mut named: Vec<(&str, PathBuf)> = Vec::new();
+    named.extend(outputs.trajectory.clone().map(|p| ("--trajectory", p)));
+    named.extend(outputs.summary.clone().map(|p| ("--summary", p)));
+    named.extend(gif.map(|p| ("--gif", p.to_path_buf())));
+    for &(name, ref output) in &named {
+        let Ok(canonical) = std::fs::canonicalize(output) else {
+            continue;
+        };
+        if let Some((input, _)) = inputs.iter().find(|(_, c)| *c == canonical) {
+            anyhow::bail!(
+                "{name} {} is the input {}: it would be overwritten; choose another output path",
+                output.display(),
+                input.display()
+            );
+        }
+    }
+    if let Some(dir) = outputs
+        .export_dae
+        .as_ref()
+        .and_then(|d| std::fs::canonicalize(d).ok())
+    {
+        for (input, canonical) in &inputs {
+            let name = canonical.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            let frame = name
+                .strip_prefix("frame_")
+                .and_then(|n| n.strip_suffix(".dae")?.parse::<u64>().ok());
+            let written = frame.is_some_and(|k| k <= frames && format!("frame_{k:04}.dae") == name);
+            if written && canonical.parent() == Some(dir.as_path()) {
+                anyhow::bail!(
+                    "--export-dae {} would overwrite the input {}; choose another folder",
+                    dir.display(),
+                    input.display()
+                );
+            }
+        }
+    }
     Ok(())
 }

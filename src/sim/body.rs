@@ -145,6 +145,12 @@ impl Body {
             * DMat4::from_translation(-self.com0)
     }
 
+    /// Moves the body up by `dz` (its state and the sleep anchor), before the run starts.
+    pub(crate) fn lift_initial(&mut self, dz: f64) {
+        self.x.z += dz;
+        self.calm_anchor.0.z += dz;
+    }
+
     /// Vertex offsets from the centre of mass in the current pose (world axes).
     pub(crate) fn offsets(&self) -> impl Iterator<Item = DVec3> + '_ {
         let r = DMat3::from_quat(self.q);

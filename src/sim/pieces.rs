@@ -162,3 +162,35 @@ fn bubbles(scene: &Scene, node: usize) -> Vec<MassProperties> {
         })
         .collect()
 }
+
+/// Makes piece names unique, in order: the first piece of a name keeps it, the later ones get
+/// `name#2`, `name#3`, … (skipping any suffixed name already taken), so every trajectory row
+/// names one piece.
+pub fn make_names_unique<'a>(names: impl Iterator<Item = &'a mut String>) {
+    let mut names: Vec<&mut String> = names.collect();
+    let mut taken: std::collections::HashSet<String> = names.iter().map(|n| n.to_string()).collect();
+    let mut seen = std::collections::HashSet::new();
+    for name in &mut names {
+        if seen.insert(name.to_string()) {
+            continue;
+        }
+        let unique = (2..)
+            .map(|k| format!("{name}#{k}"))
+            .find(|n| !taken.contains(n))
+            .expect("some suffix is free");
+        taken.insert(unique.clone());
+        **name = unique;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn duplicate_names_get_numbered_suffixes() {
+        let mut names: Vec<String> = ["a", "b", "a", "a#2", "a", "b"].map(String::from).to_vec();
+        make_names_unique(names.iter_mut());
+        assert_eq!(names, ["a", "b", "a#3", "a#2", "a#4", "b#2"]);
+    }
+}

@@ -7,6 +7,9 @@
 //! piece went below the floor in that step, the whole object is first lifted back onto it). Then
 //! [`impact::apply`] gives each piece its rebound, burst and spin, and from then on each piece flies
 //! on its own and meets the floor through [`contact::advance`].
+//!
+//! Pieces that start below the floor are lifted together onto it before frame 0 (with a
+//! warning), and duplicate piece names get `#2`, `#3`, … so every output names one piece.
 
 use glam::{DMat4, DVec3};
 
@@ -61,6 +64,8 @@ impl World {
             bodies.push(body);
         }
         let floor_z = params.floor.unwrap_or_else(|| floor::find(scene, &nodes, lo, hi));
+        lift_onto_floor(&mut bodies, floor_z, &mut warnings);
+        pieces::make_names_unique(bodies.iter_mut().map(|b| &mut b.name));
         Ok(World {
             floor: Floor {
                 z: floor_z,
@@ -190,5 +195,25 @@ impl World {
             .zip(&self.bodies)
             .map(|(&n, b)| (n, b.delta()))
             .collect()
+    }
+}
+
+/// A scene whose pieces start below the floor is lifted as a whole, before frame 0, until its
+/// lowest vertex is on the floor (with a warning naming the lowest piece), so the trajectory
+/// starts where the object can be and has no jump.
+fn lift_onto_floor(bodies: &mut [Body], floor_z: f64, warnings: &mut Vec<String>) {
+    let Some(lowest) = bodies.iter().min_by(|a, b| a.lowest_z().total_cmp(&b.lowest_z())) else {
+        return;
+    };
+    let depth = floor_z - lowest.lowest_z();
+    if depth > 0.0 {
+        warnings.push(format!(
+            "piece {:?} starts {depth:.6} m below the floor (z = {floor_z}); the whole object is \
+             lifted by that much before frame 0",
+            lowest.name
+        ));
+        for body in bodies {
+            body.lift_initial(depth);
+        }
     }
 }
