@@ -25,6 +25,8 @@
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
 //! not moved again, so resting pieces do not jitter.
 
+use std::cell::RefCell;
+
 use glam::{DVec2, DVec3};
 
 use super::Integrator;
@@ -43,6 +45,12 @@ pub struct Floor {
     pub z: f64,
     pub restitution: f64,
     pub friction: f64,
+}
+
+thread_local! {
+    /// The contact list and solver rows, reused from step to step so that a step allocates
+    /// nothing (one pair per thread; a step of one piece never nests in another's).
+    static SCRATCH: RefCell<(Vec<Contact>, Vec<Row>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// One contact vertex: offset from the centre of mass (world axes) and the normal speed the
@@ -104,17 +112,19 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
 /// any of them approaches faster than `resting_speed`; returns whether it bounced.
 fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
     let tolerance = 1e-3 * body.radius();
-    let contacts = touching(body, floor.z, tolerance, |_, u| {
-        Some(if u < 0.0 { -floor.restitution * u } else { 0.0 })
-    });
-    let omega = body.angular_velocity();
-    let impact = contacts
-        .iter()
-        .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
-    if impact {
-        solve(body, &contacts, floor, false, tolerance_of(resting_speed));
-    }
-    impact
+    SCRATCH.with_borrow_mut(|(contacts, rows)| {
+        touching(body, floor.z, tolerance, contacts, |_, u| {
+            Some(if u < 0.0 { -floor.restitution * u } else { 0.0 })
+        });
+        let omega = body.angular_velocity();
+        let impact = contacts
+            .iter()
+            .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
+        if impact {
+            solve(body, contacts, rows, floor, false, tolerance_of(resting_speed));
+        }
+        impact
+    })
 }
 
 /// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,
@@ -123,18 +133,15 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     let energy = |b: &Body| b.kinetic_energy() - b.mass * gravity.dot(b.x);
     let before = energy(body);
     body.v += gravity * h;
-    let contacts = touching(body, floor.z, f64::INFINITY, |gap, u| {
-        // A vertex whose gap stays open over the step is not in contact; one that would close
-        // it may arrive at the floor, not pass it.
-        (gap + h * u < slop).then(|| -gap.max(0.0) / h)
+    SCRATCH.with_borrow_mut(|(contacts, rows)| {
+        touching(body, floor.z, f64::INFINITY, contacts, |gap, u| {
+            // A vertex whose gap stays open over the step is not in contact; one that would
+            // close it may arrive at the floor, not pass it.
+            (gap + h * u < slop).then(|| -gap.max(0.0) / h)
+        });
+        let tolerance = tolerance_of(2.0 * gravity.length() * h);
+        solve(body, contacts, rows, floor, true, tolerance);
     });
-    solve(
-        body,
-        &contacts,
-        floor,
-        true,
-        tolerance_of(2.0 * gravity.length() * h),
-    );
     body.x += body.v * h;
     body.rotate(h);
     lift(body, floor.z);
@@ -152,48 +159,50 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
-/// target normal speed.
+/// target normal speed, into `contacts`.
 fn touching(
     body: &Body,
     floor_z: f64,
     tolerance: f64,
+    contacts: &mut Vec<Contact>,
     target: impl Fn(f64, f64) -> Option<f64>,
-) -> Vec<Contact> {
+) {
     let omega = body.angular_velocity();
-    body.offsets()
-        .zip(0u32..)
-        .filter_map(|(r, vertex)| {
-            let gap = body.x.z + r.z - floor_z;
-            if gap > tolerance {
-                return None;
-            }
-            let u = body.v.z + omega.cross(r).z;
-            target(gap, u).map(|target| Contact { vertex, r, target })
-        })
-        .collect()
+    contacts.clear();
+    contacts.extend(body.offsets().zip(0u32..).filter_map(|(r, vertex)| {
+        let gap = body.x.z + r.z - floor_z;
+        if gap > tolerance {
+            return None;
+        }
+        let u = body.v.z + omega.cross(r).z;
+        target(gap, u).map(|target| Contact { vertex, r, target })
+    }));
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
 /// restitution solve would add kinetic energy. `warm` starts from the impulses the same vertices
 /// took in the previous step (resting contact then converges in a sweep or two) and keeps the new
-/// ones for the next step.
-fn solve(body: &mut Body, contacts: &[Contact], floor: &Floor, warm: bool, tolerance: f64) {
+/// ones for the next step. `rows` is scratch space.
+fn solve(
+    body: &mut Body,
+    contacts: &mut [Contact],
+    rows: &mut Vec<Row>,
+    floor: &Floor,
+    warm: bool,
+    tolerance: f64,
+) {
     if contacts.is_empty() {
         body.warm.clear();
         return;
     }
     let before = (body.v, body.l, body.kinetic_energy());
-    sweep(body, contacts, floor.friction, warm, tolerance);
+    sweep(body, contacts, rows, floor.friction, warm, tolerance);
     if body.kinetic_energy() > before.2 * (1.0 + 1e-12) {
         (body.v, body.l) = (before.0, before.1);
-        let inelastic: Vec<Contact> = contacts
-            .iter()
-            .map(|c| Contact {
-                target: c.target.min(0.0),
-                ..*c
-            })
-            .collect();
-        sweep(body, &inelastic, floor.friction, false, tolerance);
+        for c in contacts.iter_mut() {
+            c.target = c.target.min(0.0);
+        }
+        sweep(body, contacts, rows, floor.friction, false, tolerance);
     }
 }
 
@@ -206,31 +215,36 @@ struct Row {
     tangent: DVec2,
 }
 
-fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool, tolerance: f64) {
+fn sweep(
+    body: &mut Body,
+    contacts: &[Contact],
+    rows: &mut Vec<Row>,
+    friction: f64,
+    warm: bool,
+    tolerance: f64,
+) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
     let mut omega = inv_i * body.l;
-    let mut rows: Vec<Row> = contacts
-        .iter()
-        .map(|c| {
-            let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
-            // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
-            let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
-            Row {
-                k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)),
-                response,
-                normal: 0.0,
-                tangent: DVec2::ZERO,
-            }
-        })
-        .collect();
+    rows.clear();
+    rows.extend(contacts.iter().map(|c| {
+        let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
+        // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
+        let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
+        Row {
+            k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)),
+            response,
+            normal: 0.0,
+            tangent: DVec2::ZERO,
+        }
+    }));
     let apply = |body: &mut Body, omega: &mut DVec3, c: &Contact, row: &Row, j: DVec3| {
         body.v += j * inv_m;
         body.l += c.r.cross(j);
         *omega += row.response[0] * j.x + row.response[1] * j.y + row.response[2] * j.z;
     };
     if warm {
-        for (c, row) in contacts.iter().zip(&mut rows) {
+        for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
                 (row.normal, row.tangent) = (n, t);
                 apply(body, &mut omega, c, row, DVec3::new(t.x, t.y, n));
@@ -241,14 +255,18 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool, toler
         // Largest velocity error met in this sweep: a normal speed off its target (or below it,
         // for a contact not pushing), or a sticking contact still sliding.
         let mut residual: f64 = 0.0;
-        for (c, row) in contacts.iter().zip(&mut rows) {
+        for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
             residual = residual.max(if row.normal > 0.0 { error.abs() } else { error });
             let total = (row.normal + (c.target - u.z) / row.k.z).max(0.0);
             let dn = total - row.normal;
             row.normal = total;
-            apply(body, &mut omega, c, row, DVec3::new(0.0, 0.0, dn));
+            // apply(.., (0, 0, dn)) written out without its zero terms (the same numbers).
+            body.v.z += dn * inv_m;
+            body.l.x += c.r.y * dn;
+            body.l.y -= c.r.x * dn;
+            omega += row.response[2] * dn;
             let u = body.v + omega.cross(c.r);
             let wanted = row.tangent - DVec2::new(u.x / row.k.x, u.y / row.k.y);
             let limit = friction * row.normal;
@@ -262,7 +280,11 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool, toler
             };
             let dt = clamped - row.tangent;
             row.tangent = clamped;
-            apply(body, &mut omega, c, row, DVec3::new(dt.x, dt.y, 0.0));
+            // apply(.., (dt.x, dt.y, 0)) likewise.
+            body.v.x += dt.x * inv_m;
+            body.v.y += dt.y * inv_m;
+            body.l += DVec3::new(-(dt.y * c.r.z), c.r.z * dt.x, c.r.x * dt.y - dt.x * c.r.y);
+            omega += row.response[0] * dt.x + row.response[1] * dt.y;
         }
         if residual <= tolerance {
             break;
@@ -270,7 +292,7 @@ fn sweep(body: &mut Body, contacts: &[Contact], friction: f64, warm: bool, toler
     }
     body.warm.clear();
     if warm {
-        let kept = contacts.iter().zip(&rows).filter(|(_, r)| r.normal > 0.0);
+        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.normal > 0.0);
         body.warm
             .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
     }
