@@ -206,10 +206,11 @@ fn solve(
     }
 }
 
-/// One contact's solver data: effective inverse masses along x, y, z, the angular-velocity
+/// One contact's solver data: reciprocals of the effective inverse masses along x, y, z (the
+/// effective masses, so the sweep multiplies instead of dividing), the angular-velocity
 /// response I⁻¹(r × e) to a unit impulse along each axis, and the accumulated impulses.
 struct Row {
-    k: DVec3,
+    inv_k: DVec3,
     response: [DVec3; 3],
     normal: f64,
     tangent: DVec2,
@@ -232,7 +233,7 @@ fn sweep(
         // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
         let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
         Row {
-            k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)),
+            inv_k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)).recip(),
             response,
             normal: 0.0,
             tangent: DVec2::ZERO,
@@ -259,7 +260,7 @@ fn sweep(
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
             residual = residual.max(if row.normal > 0.0 { error.abs() } else { error });
-            let total = (row.normal + (c.target - u.z) / row.k.z).max(0.0);
+            let total = (row.normal + (c.target - u.z) * row.inv_k.z).max(0.0);
             let dn = total - row.normal;
             row.normal = total;
             // apply(.., (0, 0, dn)) written out without its zero terms (the same numbers).
@@ -268,13 +269,20 @@ fn sweep(
             body.l.y -= c.r.x * dn;
             omega += row.response[2] * dn;
             let u = body.v + omega.cross(c.r);
-            let wanted = row.tangent - DVec2::new(u.x / row.k.x, u.y / row.k.y);
+            let wanted = row.tangent - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
             let limit = friction * row.normal;
             if row.tangent.length() < limit {
                 residual = residual.max(u.truncate().length());
             }
-            let clamped = if wanted.length() > limit {
-                wanted.normalize_or_zero() * limit
+            let length = wanted.length();
+            let clamped = if length > limit {
+                // normalize_or_zero() · limit, with the length computed once.
+                let recip = 1.0 / length;
+                if recip.is_finite() {
+                    wanted * recip * limit
+                } else {
+                    DVec2::ZERO
+                }
             } else {
                 wanted
             };
