@@ -307,10 +307,7 @@ fn cli_refuses_outputs_that_would_overwrite_an_input() {
         (&["--trajectory", "in.dae"][..], "--trajectory"),
         (&["--summary", "./in.dae"], "--summary"),
         (&["--summary", "sub/../in.dae"], "--summary"),
-        (
-            &["--trajectory", "m.toml", "--materials", "m.toml"],
-            "--trajectory",
-        ),
+        (&["--trajectory", "m.toml", "--materials", m], "--trajectory"),
     ] {
         let mut args = vec!["sim", s, "--no-render", "--frames", "2"];
         args.extend_from_slice(extra);
