@@ -80,3 +80,28 @@ fn bad_input_is_one_error_line_with_exit_code_1() {
     let res = icefall(&["render", &fixture("cornell_ice.dae"), "-o", &png, "--size", "0x5"]);
     assert_eq!(res.status.code(), Some(2), "bad usage is clap's exit code");
 }
+
+/// An error that wraps an I/O error says it once: `main` prints the whole chain (`{:#}`), so no
+/// error may repeat its source in its own message.
+#[test]
+fn a_write_error_says_its_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // The output's folder is a file, so it cannot be created.
+    std::fs::write(dir.path().join("blocker"), b"").unwrap();
+    let out = dir.path().join("blocker/out.png").display().to_string();
+    let res = icefall(&[
+        "render",
+        &fixture("cornell_ice.dae"),
+        "-o",
+        &out,
+        "--spp",
+        "1",
+        "--size",
+        "4x4",
+    ]);
+    assert_eq!(res.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8(res.stderr).unwrap(),
+        format!("error: {out}: cannot write: File exists (os error 17)\n")
+    );
+}

@@ -4,14 +4,14 @@ use std::path::PathBuf;
 /// or the value that is wrong, so the CLI can print it on one line.
 #[derive(Debug, thiserror::Error)]
 pub enum AnimError {
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("{}: cannot read the image: {source}", path.display())]
+    #[error("{}: cannot read the image", path.display())]
     Image {
         path: PathBuf,
         source: image::ImageError,
     },
-    #[error("{}: cannot read the PNG: {source}", path.display())]
+    #[error("{}: cannot read the PNG", path.display())]
     Png {
         path: PathBuf,
         source: png::DecodingError,

@@ -188,7 +188,7 @@ pub fn run(
             fps: params.fps,
             dither: job.dither,
         };
-        write_gif(&paths, &job.gif, &options).with_context(|| format!("writing {}", job.gif.display()))?;
+        write_gif(&paths, &job.gif, &options)?;
         Some(job.gif.clone())
     } else {
         eprintln!(

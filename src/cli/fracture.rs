@@ -64,8 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let node = pick_node(&scene, args.node.as_deref()).with_context(|| source.clone())?;
     let name = scene.nodes[node].name.clone();
-    let out =
-        fracture_node(&scene, node, pieces, args.seed).with_context(|| format!("{source}: node `{name}`"))?;
+    let out = fracture_node(&scene, node, pieces, args.seed).with_context(|| source.clone())?;
     collada_write::write_file(&out, &args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
     println!("wrote {}: `{name}` in {pieces} pieces", args.output.display());

@@ -3,8 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-
 use crate::anim::frames::numbered_frames;
 use crate::anim::gif::{GifOptions, write_gif};
 use crate::anim::resume::frames_from_other_jobs;
@@ -56,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         fps: args.fps,
         dither: args.dither,
     };
-    write_gif(&frames, &out, &options).with_context(|| format!("writing {}", out.display()))?;
+    write_gif(&frames, &out, &options)?;
     eprintln!("wrote {} ({} frames)", out.display(), frames.len());
     Ok(())
 }

@@ -115,8 +115,8 @@ pub fn fracture_node(scene: &Scene, node: usize, pieces: usize, seed: u64) -> Re
     let world_mesh = transformed(mesh, &target.world);
     let solid = Solid::new(&world_mesh, &DMat4::IDENTITY);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let seeds = seeds_inside(&solid, pieces, &mut rng)?;
-    let cells = voronoi_cells(&world_mesh, &seeds)?;
+    let seeds = seeds_inside(&solid, pieces, &mut rng).map_err(|e| e.in_node(&target.name))?;
+    let cells = voronoi_cells(&world_mesh, &seeds).map_err(|e| e.in_node(&target.name))?;
 
     let mut out = scene.clone();
     out.nodes = remove_node(&scene.nodes, node);

@@ -37,3 +37,15 @@ pub enum IceError {
     #[error("clipping failed: {0}")]
     Clip(String),
 }
+
+impl IceError {
+    /// The error with its message prefixed by the node it concerns, for the helpers that work on a
+    /// bare mesh and cannot name it themselves.
+    pub(crate) fn in_node(self, node: &str) -> IceError {
+        match self {
+            IceError::BadArgument(m) => IceError::BadArgument(format!("node `{node}`: {m}")),
+            IceError::Clip(m) => IceError::Clip(format!("node `{node}`: {m}")),
+            other => other,
+        }
+    }
+}

@@ -54,8 +54,8 @@ pub struct RenderSettings {
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    #[error("{0}: the scene has no camera")]
-    NoCamera(String),
+    #[error("the scene has no camera")]
+    NoCamera,
     #[error("light '{0}': {1}")]
     Light(String, String),
     #[error("{0}")]
@@ -64,6 +64,6 @@ pub enum RenderError {
     OutputFormat(String),
     #[error("{0}: cannot encode the image: {1}")]
     Encode(String, String),
-    #[error("{0}: cannot write: {1}")]
+    #[error("{0}: cannot write")]
     Write(String, #[source] std::io::Error),
 }

@@ -131,10 +131,7 @@ fn convert_light(light: &scene::Light) -> Result<Light, RenderError> {
 impl Renderer {
     /// Builds one BLAS per mesh geometry (once) and the TLAS from the nodes' world transforms.
     pub fn new(scene: &Scene) -> Result<Renderer, RenderError> {
-        let camera = scene
-            .camera
-            .clone()
-            .ok_or_else(|| RenderError::NoCamera(scene.file.clone()))?;
+        let camera = scene.camera.clone().ok_or(RenderError::NoCamera)?;
         let mut blases = Vec::new();
         let mut blas_of_geometry = Vec::new();
         for g in &scene.geometries {
