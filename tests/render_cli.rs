@@ -105,3 +105,45 @@ fn a_write_error_says_its_cause_once() {
         format!("error: {out}: cannot write: File exists (os error 17)\n")
     );
 }
+
+#[test]
+fn max_depth_zero_is_bad_usage() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png").display().to_string();
+    let res = icefall(&[
+        "render",
+        &fixture("cornell_ice.dae"),
+        "-o",
+        &png,
+        "--max-depth",
+        "0",
+    ]);
+    assert_eq!(res.status.code(), Some(2), "as `icefall sim` rejects it");
+    assert!(!Path::new(&png).exists());
+}
+
+/// A scene of nothing but pieces gets the camera and stage `icefall sim` would give it.
+#[test]
+fn a_bare_scene_renders_with_the_sim_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let res = icefall(&[
+        "render",
+        &fixture("blender/cube12_origin_world.dae"),
+        "-o",
+        &png.display().to_string(),
+        "--spp",
+        "4",
+        "--size",
+        "32x24",
+        "--max-depth",
+        "4",
+    ]);
+    let err = String::from_utf8(res.stderr).unwrap();
+    assert_eq!(res.status.code(), Some(0), "{err}");
+    assert!(err.contains("no camera"), "{err}");
+    let img = image::open(&png).unwrap().to_rgb8();
+    let mean = img.as_raw().iter().map(|&v| v as f64).sum::<f64>() / img.as_raw().len() as f64;
+    // A lit Cornell stage fills most of the frame: far from black (0) and from white (255).
+    assert!((20.0..230.0).contains(&mean), "mean sRGB value {mean}");
+}

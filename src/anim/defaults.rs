@@ -2,7 +2,8 @@
 //! scenery) is staged in a Cornell box standing on the simulation's floor ([`cornell_stage`]:
 //! coloured walls give the clear ice something to refract). Otherwise a scene without lights gets
 //! a studio key and fill light, and one without scenery a floor. A scene without a camera gets one
-//! that frames the whole motion.
+//! that frames the whole motion. `icefall render` completes a still scene the same way
+//! ([`complete_still`]).
 //!
 //! The camera needs the motion, so the simulation runs first (it is cheap next to rendering): the
 //! bounds of every piece over every frame decide where the camera stands.
@@ -14,6 +15,7 @@ use crate::scene::{
     AreaShape, Camera, Geometry, GeometryInstance, Light, LightKind, Material, MaterialKind, Node, Scene,
     Shape, TriMesh,
 };
+use crate::sim::{SimError, SimParams, World};
 
 /// Horizontal field of view of the default camera: Blender's default 50 mm lens on its 36 mm
 /// sensor, 2·atan(18/50).
@@ -41,6 +43,48 @@ pub struct Added {
     pub stage: bool,
     pub lights: bool,
     pub floor: bool,
+}
+
+impl Added {
+    /// One line per addition, for stderr, each naming the scene `file`.
+    pub fn lines(&self, file: &str, floor_z: f64) -> Vec<String> {
+        let mut lines = Vec::new();
+        if self.camera {
+            lines.push(format!(
+                "{file}: no camera; using one that frames all the geometry"
+            ));
+        }
+        if self.stage {
+            lines.push(format!(
+                "{file}: no lights and no scenery; staging it in a Cornell box"
+            ));
+        }
+        if self.lights {
+            lines.push(format!("{file}: no lights; using a studio key and fill light"));
+        }
+        if self.floor {
+            lines.push(format!(
+                "{file}: nothing but pieces; adding a grey floor at z = {floor_z}"
+            ));
+        }
+        lines
+    }
+}
+
+/// Completes a still scene for `icefall render` as `icefall sim` completes an animation: the
+/// pieces and the floor are the ones the simulation (with default parameters) would pick, and the
+/// "motion" is the geometry where it was loaded. Returns what was added and the floor height.
+pub fn complete_still(scene: &mut Scene, aspect: f64) -> Result<(Added, f64), SimError> {
+    let world = World::from_scene(scene, &SimParams::default())?;
+    let (pieces, floor_z) = (world.piece_nodes().to_vec(), world.floor_z());
+    let rest: Vec<DMat4> = scene.nodes.iter().map(|n| n.world).collect();
+    let Some(bounds) = motion_bounds(scene, [rest.as_slice()]) else {
+        return Ok((Added::default(), floor_z));
+    };
+    Ok((
+        complete_for_render(scene, &pieces, bounds, floor_z, aspect),
+        floor_z,
+    ))
 }
 
 /// Axis-aligned bounds of every geometry node over a sequence of poses (one world transform per

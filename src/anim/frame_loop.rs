@@ -110,26 +110,8 @@ pub fn run(
         .with_context(|| format!("{}: the scene has no geometry to render", scene.file))?;
     let aspect = job.render.width as f64 / job.render.height as f64;
     let added = complete_for_render(&mut scene, &pieces, motion, floor_z, aspect);
-    if added.camera {
-        eprintln!(
-            "{}: no camera; using one that frames the whole motion",
-            scene.file
-        );
-    }
-    if added.stage {
-        eprintln!(
-            "{}: no lights and no scenery; staging it in a Cornell box",
-            scene.file
-        );
-    }
-    if added.lights {
-        eprintln!("{}: no lights; using a studio key and fill light", scene.file);
-    }
-    if added.floor {
-        eprintln!(
-            "{}: nothing but pieces; adding a grey floor at z = {floor_z}",
-            scene.file
-        );
+    for line in added.lines(&scene.file, floor_z) {
+        eprintln!("{line}");
     }
     // The added nodes (the floor) come last and never move: pad every pose with their transform.
     let poses: Vec<Vec<DMat4>> = poses

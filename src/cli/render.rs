@@ -1,5 +1,6 @@
 //! `icefall render SCENE.dae -o OUT.png|OUT.exr --spp 64 --size 320x180 [--max-depth 16]
-//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame.
+//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame. A scene without a camera
+//! or lights gets the defaults `icefall sim` gives it (src/anim/defaults.rs).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -7,6 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::anim::defaults::complete_still;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene;
 
@@ -24,7 +26,7 @@ pub struct Args {
     #[arg(long, default_value = "320x180", value_parser = parse_size)]
     pub size: Size,
     /// Longest path in vertices, as Mitsuba counts: 1 = emitters only, 2 = direct light
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: u32,
     /// Material overrides (TOML); default: SCENE.materials.toml beside the scene, when present
     #[arg(long, value_name = "FILE")]
@@ -73,7 +75,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let mut scene = scene::load(&args.scene, args.materials.as_deref())?;
+    // A bare scene (no camera or no lights) gets the defaults `icefall sim` gives it.
+    if scene.camera.is_none() || scene.lights.is_empty() {
+        let aspect = match args.size.height {
+            Some(h) => args.size.width as f64 / h as f64,
+            None => 16.0 / 9.0,
+        };
+        let (added, floor_z) = complete_still(&mut scene, aspect)
+            .with_context(|| format!("{}: cannot add a default camera and lights", scene.file))?;
+        for line in added.lines(&scene.file, floor_z) {
+            eprintln!("{line}");
+        }
+    }
     let renderer =
         Renderer::new(&scene).with_context(|| format!("cannot render {}", args.scene.display()))?;
     let aspect = scene.camera.as_ref().map_or(16.0 / 9.0, |c| c.aspect_ratio);
