@@ -26,6 +26,7 @@ fn settings(spp: u32) -> RenderSettings {
         height: 180,
         spp,
         max_depth: 16,
+        clamp_indirect: None,
         seed: 0,
         threads: None,
     }

@@ -18,6 +18,7 @@ fn settings(size: u32, spp: u32, max_depth: u32) -> RenderSettings {
         height: size,
         spp,
         max_depth,
+        clamp_indirect: None,
         seed: 7,
         threads: None,
     }
@@ -231,6 +232,7 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             height: 27,
             spp: 8,
             max_depth: 16,
+            clamp_indirect: None,
             seed: 3,
             threads: Some(1),
         };
@@ -260,6 +262,7 @@ fn progress_counts_every_sample() {
         height: 20,
         spp: 2,
         max_depth: 4,
+        clamp_indirect: None,
         seed: 0,
         threads: Some(2),
     };
@@ -319,4 +322,68 @@ fn a_crack_transmits_like_four_interfaces() {
     // at the crack's second face that heads back to the first is traced with the first face
     // stepped over, a second-order (R²) effect: 1e-3 allowed for both.
     assert_converges(&film, [expected; 3], 1e-3, "crack");
+}
+
+/// The firefly clamp (`clamp_indirect`) on a diffuse-only Cornell box, where light after the first
+/// bounce is small and smooth: each pixel stays within its direct light plus the clamp, the mean
+/// hardly moves, and a clamp no sample reaches changes nothing but the order of the sums.
+/// (`None` adds every contribution in the order the renderer always did: the same bytes as before
+/// the clamp existed, checked by hand with `cmp` on a rendered PNG.)
+#[test]
+fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
+    let mut scene = cornell_ice(false);
+    for m in scene.materials.iter_mut().filter(|m| m.name == "ice") {
+        m.kind = MaterialKind::Lambert {
+            reflectance: [0.8; 3],
+        };
+    }
+    let renderer = Renderer::new(&scene).unwrap();
+    let s = RenderSettings {
+        width: 48,
+        height: 27,
+        spp: 16,
+        max_depth: 8,
+        clamp_indirect: None,
+        seed: 5,
+        threads: None,
+    };
+    let run = |s: RenderSettings| renderer.render(&s, &|_| {});
+    let mean =
+        |f: &Film| f.pixels.iter().flatten().map(|&v| v as f64).sum::<f64>() / (3 * f.pixels.len()) as f64;
+    let free = run(s);
+    // Depth 2 is exactly the unclamped part of each sample (same sample sequence up to there).
+    let direct = run(RenderSettings { max_depth: 2, ..s });
+    let limit = 0.5;
+    let clamped = run(RenderSettings {
+        clamp_indirect: Some(limit),
+        ..s
+    });
+    for ((c, d), f) in clamped.pixels.iter().zip(&direct.pixels).zip(&free.pixels) {
+        for k in 0..3 {
+            assert!(
+                c[k] <= d[k] + limit + 1e-4,
+                "pixel {c:?} above direct {d:?} + {limit}"
+            );
+            assert!(
+                c[k] <= f[k] * (1.0 + 1e-5) + 1e-6,
+                "clamping added light: {c:?} vs {f:?}"
+            );
+        }
+    }
+    let (m_free, m_clamped) = (mean(&free), mean(&clamped));
+    // Measured: 0.2402 → 0.2377 (−1.1 %): the clamp bites, but only the indirect tail.
+    assert!(m_clamped < m_free, "a clamp of {limit} should cut some samples");
+    assert!(
+        (m_free - m_clamped).abs() <= 0.02 * m_free,
+        "the clamp moved the mean from {m_free} to {m_clamped}"
+    );
+    let huge = run(RenderSettings {
+        clamp_indirect: Some(1e30),
+        ..s
+    });
+    for (h, f) in huge.pixels.iter().zip(&free.pixels) {
+        for k in 0..3 {
+            assert!((h[k] - f[k]).abs() <= 1e-5 * f[k].max(1.0), "{h:?} vs {f:?}");
+        }
+    }
 }

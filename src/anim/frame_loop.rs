@@ -64,8 +64,8 @@ pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSetting
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {}",
-                render.width, render.height, render.spp, render.max_depth, render.seed
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?}",
+                render.width, render.height, render.spp, render.max_depth, render.seed, render.clamp_indirect
             )
             .as_bytes(),
         )

@@ -34,9 +34,21 @@ pub struct Args {
     /// Seed of the sample sequence
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Firefly clamp: the largest channel value (linear radiance) of the light one sample gathers
+    /// after its first bounce. Biased: the energy above it is lost (default: no clamp, unbiased)
+    #[arg(long, value_name = "X", value_parser = parse_clamp)]
+    pub clamp_indirect: Option<f32>,
     /// Worker threads (default: all cores)
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
+}
+
+/// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
+pub fn parse_clamp(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number (or inf)")),
+    }
 }
 
 /// `--size`: a width and optionally a height.
@@ -101,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         spp: args.spp,
         max_depth: args.max_depth,
         seed: args.seed,
+        clamp_indirect: args.clamp_indirect.filter(|c| c.is_finite()),
         threads: args.threads.map(|t| t as usize),
     };
     let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;

@@ -58,6 +58,13 @@ pub struct Args {
     /// Longest path in vertices (1 = emitters only, 2 = direct light); ice needs a few bounces
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: u32,
+    /// Firefly clamp: the largest channel value (linear radiance) of the light one sample gathers
+    /// after its first bounce; `inf` turns it off. Biased: the energy above it is lost, but the
+    /// default (10 x the median radiance, 0.7, of the lit walls in the shipped scenes) mostly cuts
+    /// the rare caustic paths through the rough ice that show as white speckles (fractures/
+    /// cube_cracked.dae, 16 spp: mean −3.6 %, 99.9th percentile pixel 8.0 → 1.5)
+    #[arg(long, value_name = "X", default_value = "7", value_parser = crate::cli::render::parse_clamp)]
+    pub clamp_indirect: f32,
     /// Worker threads (default: all cores); the frames do not depend on it
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
@@ -122,6 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 spp: args.spp,
                 max_depth: args.max_depth,
                 seed: params.seed,
+                clamp_indirect: Some(args.clamp_indirect).filter(|c| c.is_finite()),
                 threads: args.threads.map(|t| t as usize),
             },
             dither: args.dither,

@@ -6,6 +6,11 @@
 //!   emitter hit by the BSDF direction is weighted against the light-sampling pdf of that point.
 //!   Delta BSDF lobes and delta lights have no competing strategy and get weight 1.
 //! - Russian roulette from the fifth bounce on, surviving with min(max β, 0.95).
+//! - Optionally (`clamp_indirect`, as Cycles' "clamp indirect"), the light a sample gathers after
+//!   its first bounce is scaled down so that no channel exceeds the clamp. That removes fireflies
+//!   (rare caustic paths through rough ice onto diffuse walls) at the price of bias: the energy
+//!   above the clamp is lost. Direct light (emitters seen, and light reaching the first surface by
+//!   either strategy) is never clamped. `None` adds every contribution as before, bit for bit.
 
 use glam::{Vec2, Vec3A};
 
@@ -27,6 +32,39 @@ pub struct PathTracer<'a> {
     pub lights: &'a Lights,
     pub instances: &'a [InstanceSurfaces],
     pub max_depth: u32,
+    /// Largest channel value of the light a sample gathers after its first bounce; `None`: no
+    /// clamp (unbiased).
+    pub clamp_indirect: Option<f32>,
+}
+
+/// A sample's radiance, its indirect part kept apart when it is to be clamped.
+struct SampleRadiance {
+    total: Vec3A,
+    indirect: Vec3A,
+    clamp: Option<f32>,
+}
+
+impl SampleRadiance {
+    /// Adds `c`, light that reaches the path's vertex `vertex` (0 = the first surface seen).
+    fn add(&mut self, c: Vec3A, vertex: u32) {
+        if vertex > 0 && self.clamp.is_some() {
+            self.indirect += c;
+        } else {
+            self.total += c;
+        }
+    }
+
+    fn finish(self) -> Vec3A {
+        match self.clamp {
+            None => self.total,
+            Some(limit) => {
+                let peak = self.indirect.max_element();
+                // Scaling (not per-channel min) keeps the colour of the clamped light.
+                let scale = if peak > limit { limit / peak } else { 1.0 };
+                self.total + self.indirect * scale
+            }
+        }
+    }
 }
 
 /// The power heuristic with β = 2 for two strategies of one sample each.
@@ -95,15 +133,19 @@ impl PathTracer<'_> {
 
     /// Radiance arriving at `origin` from direction `dir` (unit).
     pub fn radiance(&self, mut origin: Vec3A, mut dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
-        let mut radiance = Vec3A::ZERO;
+        let mut radiance = SampleRadiance {
+            total: Vec3A::ZERO,
+            indirect: Vec3A::ZERO,
+            clamp: self.clamp_indirect,
+        };
         let mut beta = Vec3A::ONE;
         // The previous vertex, for weighting emitters hit by a BSDF sample.
         let mut prev_specular = true;
         let mut prev_pdf = 0.0f32;
         let mut prev_p = origin;
-        let mut depth = 0;
+        let mut depth = 0u32;
         if self.max_depth == 0 {
-            return radiance;
+            return Vec3A::ZERO;
         }
         let mut skip = Skip::NONE;
         // How many dielectric surfaces the path has entered and not left (camera in the air).
@@ -126,7 +168,8 @@ impl PathTracer<'_> {
                             }
                             _ => 1.0,
                         };
-                        radiance += beta * le * weight;
+                        // Emission seen directly (depth 0) or lighting vertex depth − 1.
+                        radiance.add(beta * le * weight, depth.saturating_sub(1));
                     }
                     break;
                 }
@@ -169,7 +212,7 @@ impl PathTracer<'_> {
                                 } else {
                                     power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local))
                                 };
-                                radiance += beta * f * ls.weight * w;
+                                radiance.add(beta * f * ls.weight * w, depth);
                             }
                         }
                     }
@@ -204,7 +247,7 @@ impl PathTracer<'_> {
                 beta /= survive;
             }
         }
-        radiance
+        radiance.finish()
     }
 }
 

@@ -38,7 +38,7 @@ pub use film::Film;
 pub use renderer::Renderer;
 
 /// How to render one frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
@@ -48,6 +48,10 @@ pub struct RenderSettings {
     /// 2 = direct lighting, ...
     pub max_depth: u32,
     pub seed: u64,
+    /// Firefly clamp: the largest channel value of the light one sample gathers after its first
+    /// bounce (Cycles' "clamp indirect"). Biased (energy above it is lost); `None` (no clamp) for
+    /// reference renders and comparisons with Mitsuba.
+    pub clamp_indirect: Option<f32>,
     /// Worker threads; `None` uses rayon's default pool.
     pub threads: Option<usize>,
 }

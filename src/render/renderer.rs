@@ -298,6 +298,7 @@ impl Renderer {
             lights: &self.lights,
             instances: &self.instances,
             max_depth: settings.max_depth,
+            clamp_indirect: settings.clamp_indirect,
         };
         let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
             .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))

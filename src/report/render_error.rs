@@ -60,6 +60,7 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         height: sweep.height,
         spp,
         max_depth: sweep.max_depth,
+        clamp_indirect: None,
         seed,
         threads: None,
     };
