@@ -80,3 +80,70 @@ fn bad_input_is_one_error_line_with_exit_code_1() {
     let res = icefall(&["render", &fixture("cornell_ice.dae"), "-o", &png, "--size", "0x5"]);
     assert_eq!(res.status.code(), Some(2), "bad usage is clap's exit code");
 }
+
+/// An error that wraps an I/O error says it once: `main` prints the whole chain (`{:#}`), so no
+/// error may repeat its source in its own message.
+#[test]
+fn a_write_error_says_its_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // The output's folder is a file, so it cannot be created.
+    std::fs::write(dir.path().join("blocker"), b"").unwrap();
+    let out = dir.path().join("blocker/out.png").display().to_string();
+    let res = icefall(&[
+        "render",
+        &fixture("cornell_ice.dae"),
+        "-o",
+        &out,
+        "--spp",
+        "1",
+        "--size",
+        "4x4",
+    ]);
+    assert_eq!(res.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8(res.stderr).unwrap(),
+        format!("error: {out}: cannot write: File exists (os error 17)\n")
+    );
+}
+
+#[test]
+fn max_depth_zero_is_bad_usage() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png").display().to_string();
+    let res = icefall(&[
+        "render",
+        &fixture("cornell_ice.dae"),
+        "-o",
+        &png,
+        "--max-depth",
+        "0",
+    ]);
+    assert_eq!(res.status.code(), Some(2), "as `icefall sim` rejects it");
+    assert!(!Path::new(&png).exists());
+}
+
+/// A scene of nothing but pieces gets the camera and stage `icefall sim` would give it.
+#[test]
+fn a_bare_scene_renders_with_the_sim_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let res = icefall(&[
+        "render",
+        &fixture("blender/cube12_origin_world.dae"),
+        "-o",
+        &png.display().to_string(),
+        "--spp",
+        "4",
+        "--size",
+        "32x24",
+        "--max-depth",
+        "4",
+    ]);
+    let err = String::from_utf8(res.stderr).unwrap();
+    assert_eq!(res.status.code(), Some(0), "{err}");
+    assert!(err.contains("no camera"), "{err}");
+    let img = image::open(&png).unwrap().to_rgb8();
+    let mean = img.as_raw().iter().map(|&v| v as f64).sum::<f64>() / img.as_raw().len() as f64;
+    // A lit Cornell stage fills most of the frame: far from black (0) and from white (255).
+    assert!((20.0..230.0).contains(&mean), "mean sRGB value {mean}");
+}

@@ -1,5 +1,6 @@
 //! `icefall render SCENE.dae -o OUT.png|OUT.exr --spp 64 --size 320x180 [--max-depth 16]
-//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame.
+//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame. A scene without a camera
+//! or lights gets the defaults `icefall sim` gives it (src/anim/defaults.rs).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -7,6 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::anim::defaults::complete_still;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene;
 
@@ -24,7 +26,7 @@ pub struct Args {
     #[arg(long, default_value = "320x180", value_parser = parse_size)]
     pub size: Size,
     /// Longest path in vertices, as Mitsuba counts: 1 = emitters only, 2 = direct light
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: u32,
     /// Material overrides (TOML); default: SCENE.materials.toml beside the scene, when present
     #[arg(long, value_name = "FILE")]
@@ -32,9 +34,21 @@ pub struct Args {
     /// Seed of the sample sequence
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Firefly clamp: the largest channel value (linear radiance) of the light one sample gathers
+    /// after its first bounce. Biased: the energy above it is lost (default: no clamp, unbiased)
+    #[arg(long, value_name = "X", value_parser = parse_clamp)]
+    pub clamp_indirect: Option<f32>,
     /// Worker threads (default: all cores)
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
+}
+
+/// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
+pub fn parse_clamp(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number (or inf)")),
+    }
 }
 
 /// `--size`: a width and optionally a height.
@@ -73,7 +87,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let mut scene = scene::load(&args.scene, args.materials.as_deref())?;
+    // A bare scene (no camera or no lights) gets the defaults `icefall sim` gives it.
+    if scene.camera.is_none() || scene.lights.is_empty() {
+        let aspect = match args.size.height {
+            Some(h) => args.size.width as f64 / h as f64,
+            None => 16.0 / 9.0,
+        };
+        let (added, floor_z) = complete_still(&mut scene, aspect)
+            .with_context(|| format!("{}: cannot add a default camera and lights", scene.file))?;
+        for line in added.lines(&scene.file, floor_z) {
+            eprintln!("{line}");
+        }
+    }
     let renderer =
         Renderer::new(&scene).with_context(|| format!("cannot render {}", args.scene.display()))?;
     let aspect = scene.camera.as_ref().map_or(16.0 / 9.0, |c| c.aspect_ratio);
@@ -87,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         spp: args.spp,
         max_depth: args.max_depth,
         seed: args.seed,
+        clamp_indirect: args.clamp_indirect.filter(|c| c.is_finite()),
         threads: args.threads.map(|t| t as usize),
     };
     let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;

@@ -38,7 +38,7 @@ pub use film::Film;
 pub use renderer::Renderer;
 
 /// How to render one frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
@@ -48,14 +48,18 @@ pub struct RenderSettings {
     /// 2 = direct lighting, ...
     pub max_depth: u32,
     pub seed: u64,
+    /// Firefly clamp: the largest channel value of the light one sample gathers after its first
+    /// bounce (Cycles' "clamp indirect"). Biased (energy above it is lost); `None` (no clamp) for
+    /// reference renders and comparisons with Mitsuba.
+    pub clamp_indirect: Option<f32>,
     /// Worker threads; `None` uses rayon's default pool.
     pub threads: Option<usize>,
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    #[error("{0}: the scene has no camera")]
-    NoCamera(String),
+    #[error("the scene has no camera")]
+    NoCamera,
     #[error("light '{0}': {1}")]
     Light(String, String),
     #[error("{0}")]
@@ -64,6 +68,6 @@ pub enum RenderError {
     OutputFormat(String),
     #[error("{0}: cannot encode the image: {1}")]
     Encode(String, String),
-    #[error("{0}: cannot write: {1}")]
+    #[error("{0}: cannot write")]
     Write(String, #[source] std::io::Error),
 }

@@ -131,10 +131,7 @@ fn convert_light(light: &scene::Light) -> Result<Light, RenderError> {
 impl Renderer {
     /// Builds one BLAS per mesh geometry (once) and the TLAS from the nodes' world transforms.
     pub fn new(scene: &Scene) -> Result<Renderer, RenderError> {
-        let camera = scene
-            .camera
-            .clone()
-            .ok_or_else(|| RenderError::NoCamera(scene.file.clone()))?;
+        let camera = scene.camera.clone().ok_or(RenderError::NoCamera)?;
         let mut blases = Vec::new();
         let mut blas_of_geometry = Vec::new();
         for g in &scene.geometries {
@@ -301,6 +298,7 @@ impl Renderer {
             lights: &self.lights,
             instances: &self.instances,
             max_depth: settings.max_depth,
+            clamp_indirect: settings.clamp_indirect,
         };
         let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
             .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
