@@ -10,12 +10,13 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use icefall::render::{RenderSettings, Renderer};
 use icefall::scene::{self, Scene};
 
-/// The benchmark scene with its ice as smooth glass (tests/fixtures/cornell_ice_glass.toml).
+/// The benchmark scene named by the performance goal (a Blender 4.5 export of a Cornell box with
+/// a cracked ice cube, kept in benches/scenes/ for the benchmark only) with its ice as smooth glass.
 fn cornell_ice() -> Scene {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenes");
     scene::load(
-        &dir.join("cornell_ice.dae"),
-        Some(&dir.join("cornell_ice_glass.toml")),
+        &dir.join("bench_cornell_ice.dae"),
+        Some(&dir.join("bench_cornell_ice_glass.toml")),
     )
     .expect("fixture loads")
 }

@@ -27,7 +27,7 @@ fn renders_png_and_exr_and_prints_the_summary_line() {
         let o = out.display().to_string();
         let res = icefall(&[
             "render",
-            &fixture("cornell_ice.dae"),
+            &fixture("blender/cornell_ice.dae"),
             "-o",
             &o,
             "--spp",
@@ -58,7 +58,7 @@ fn renders_png_and_exr_and_prints_the_summary_line() {
 fn bad_input_is_one_error_line_with_exit_code_1() {
     let dir = tempfile::tempdir().unwrap();
     let jpg = dir.path().join("out.jpg").display().to_string();
-    let res = icefall(&["render", &fixture("cornell_ice.dae"), "-o", &jpg]);
+    let res = icefall(&["render", &fixture("blender/cornell_ice.dae"), "-o", &jpg]);
     assert_eq!(res.status.code(), Some(1));
     let err = String::from_utf8(res.stderr).unwrap();
     assert!(
@@ -77,7 +77,14 @@ fn bad_input_is_one_error_line_with_exit_code_1() {
     );
     assert!(!Path::new(&png).exists());
 
-    let res = icefall(&["render", &fixture("cornell_ice.dae"), "-o", &png, "--size", "0x5"]);
+    let res = icefall(&[
+        "render",
+        &fixture("blender/cornell_ice.dae"),
+        "-o",
+        &png,
+        "--size",
+        "0x5",
+    ]);
     assert_eq!(res.status.code(), Some(2), "bad usage is clap's exit code");
 }
 
@@ -91,7 +98,7 @@ fn a_write_error_says_its_cause_once() {
     let out = dir.path().join("blocker/out.png").display().to_string();
     let res = icefall(&[
         "render",
-        &fixture("cornell_ice.dae"),
+        &fixture("blender/cornell_ice.dae"),
         "-o",
         &out,
         "--spp",
@@ -112,7 +119,7 @@ fn max_depth_zero_is_bad_usage() {
     let png = dir.path().join("out.png").display().to_string();
     let res = icefall(&[
         "render",
-        &fixture("cornell_ice.dae"),
+        &fixture("blender/cornell_ice.dae"),
         "-o",
         &png,
         "--max-depth",

@@ -201,7 +201,8 @@ fn diffuse_patch_under_known_lights_matches_closed_form_irradiance() {
 }
 
 fn cornell_ice(rough: bool) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cornell_ice.dae");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/blender/cornell_ice.dae");
     let mut scene = icefall::scene::collada_read::read_file(&path).expect("fixture loads");
     for m in scene.materials.iter_mut().filter(|m| m.name == "ice") {
         m.kind = if rough {
@@ -353,7 +354,9 @@ fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
     let free = run(s);
     // Depth 2 is exactly the unclamped part of each sample (same sample sequence up to there).
     let direct = run(RenderSettings { max_depth: 2, ..s });
-    let limit = 0.5;
+    // A clamp at four times the image's mean radiance: low enough to bite on this scene's indirect
+    // tail, high enough that only the tail is cut.
+    let limit = (4.0 * mean(&free)) as f32;
     let clamped = run(RenderSettings {
         clamp_indirect: Some(limit),
         ..s
@@ -371,7 +374,7 @@ fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
         }
     }
     let (m_free, m_clamped) = (mean(&free), mean(&clamped));
-    // Measured: 0.2402 → 0.2377 (−1.1 %): the clamp bites, but only the indirect tail.
+    // The clamp must bite (the mean drops) but cut only the indirect tail (at most 2 %).
     assert!(m_clamped < m_free, "a clamp of {limit} should cut some samples");
     assert!(
         (m_free - m_clamped).abs() <= 0.02 * m_free,

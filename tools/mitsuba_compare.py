@@ -1,8 +1,8 @@
 """Compare icefall's renderer with Mitsuba 3 on a Blender COLLADA scene (development check, not a test).
 
     export DRJIT_LIBLLVM_PATH=$(dpkg -L libllvm19 | grep 'libLLVM.so' | head -1)
-    python3 tools/mitsuba_compare.py tests/fixtures/cornell_ice.dae \
-        --materials tests/fixtures/cornell_ice_glass.toml --spp 256 --ref-spp 1024 [--time-spp 64]
+    python3 tools/mitsuba_compare.py benches/scenes/bench_cornell_ice.dae \
+        --materials benches/scenes/bench_cornell_ice_glass.toml --spp 256 --ref-spp 1024 [--time-spp 64]
 
 Builds the same scene for Mitsuba (`path` integrator, same max depth; meshes in world space with face
 normals, opaque BSDFs two-sided, Blender area lights as one-sided rectangles/disks of radiance
