@@ -13,37 +13,11 @@ pub fn icosphere(subdiv: u32) -> TriMesh {
 
 /// An axis-aligned box from `lo` to `hi`, normals pointing out (or in, when `inward`).
 pub fn cuboid(lo: DVec3, hi: DVec3, inward: bool) -> TriMesh {
-    let corner = |i: u32| {
-        DVec3::new(
-            if i & 1 == 0 { lo.x } else { hi.x },
-            if i & 2 == 0 { lo.y } else { hi.y },
-            if i & 4 == 0 { lo.z } else { hi.z },
-        )
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut triangles = Vec::new();
-    for q in quads {
-        let (a, b) = ([q[0], q[1], q[2]], [q[0], q[2], q[3]]);
-        for mut t in [a, b] {
-            if inward {
-                t.swap(1, 2);
-            }
-            triangles.push(t);
-        }
+    let mut mesh = icefall::scene::box_mesh(lo, hi);
+    if inward {
+        mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
-    TriMesh {
-        positions: (0..8).map(corner).collect(),
-        triangle_group: vec![0; 12],
-        triangles,
-        groups: vec![String::new()],
-    }
+    mesh
 }
 
 /// A camera at `eye` looking at `target`, Blender-style (camera-to-world, looking down −Z).
