@@ -58,6 +58,14 @@ pub struct Size {
     pub height: Option<u32>,
 }
 
+impl Size {
+    /// The film height: the one given, else the width over the camera's aspect ratio.
+    pub fn height_for(&self, aspect: f64) -> u32 {
+        self.height
+            .unwrap_or_else(|| ((self.width as f64 / aspect).round() as u32).max(1))
+    }
+}
+
 pub fn parse_size(s: &str) -> Result<Size, String> {
     let dim = |t: &str| match t.trim().parse::<u32>() {
         Ok(v) if (1..=16384).contains(&v) => Ok(v),
@@ -103,10 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let renderer =
         Renderer::new(&scene).with_context(|| format!("cannot render {}", args.scene.display()))?;
     let aspect = scene.camera.as_ref().map_or(16.0 / 9.0, |c| c.aspect_ratio);
-    let height = args
-        .size
-        .height
-        .unwrap_or_else(|| ((args.size.width as f64 / aspect).round() as u32).max(1));
+    let height = args.size.height_for(aspect);
     let settings = RenderSettings {
         width: args.size.width,
         height,

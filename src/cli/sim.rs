@@ -121,10 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         // A default camera is 4:3; the scene's own camera says its aspect.
         let aspect = scene.camera.as_ref().map_or(4.0 / 3.0, |c| c.aspect_ratio);
-        let height = args
-            .size
-            .height
-            .unwrap_or_else(|| ((args.size.width as f64 / aspect).round() as u32).max(1));
+        let height = args.size.height_for(aspect);
         let job = AnimJob {
             frames_dir: dir.join("frames"),
             gif,
