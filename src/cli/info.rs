@@ -150,7 +150,12 @@ impl Info {
     /// A table for people.
     pub fn table(&self) -> String {
         use std::fmt::Write;
-        let v = |a: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
+        // `+ 0.0` turns -0.0 into 0.0, so a component that rounds to zero prints without a sign.
+        let c = |x: f64| {
+            let r = (x * 1e4).round() / 1e4 + 0.0;
+            format!("{r:.4}")
+        };
+        let v = |a: [f64; 3]| format!("({}, {}, {})", c(a[0]), c(a[1]), c(a[2]));
         let mut s = String::new();
         let _ = writeln!(
             s,
