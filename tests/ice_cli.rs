@@ -260,6 +260,23 @@ fn bad_arguments_exit_1_with_a_clear_message() {
         "got -3",
     );
     refused(
+        &["fracture", "--cube", "0.1", "--pieces", "100000", "-o", o],
+        "--pieces 100000 is more than 2000",
+    );
+    refused(
+        &[
+            "bubbles",
+            c,
+            "-o",
+            o,
+            "--cloud",
+            "1000000000,center,0.01",
+            "--radius",
+            "0.001..0.002",
+        ],
+        "COUNT 1000000000 is more than 100000 bubbles",
+    );
+    refused(
         &["fracture", "--cube", "-1", "--pieces", "3", "-o", o],
         "SIZE must be a positive length",
     );

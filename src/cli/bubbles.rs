@@ -105,6 +105,10 @@ pub(crate) fn refuse_to_overwrite(input: &Path, output: &Path) -> anyhow::Result
     Ok(())
 }
 
+/// Most bubbles one cloud may ask for. Each bubble is written with a 20-triangle proxy mesh for
+/// Blender (about 4 KB of COLLADA), so 100,000 bubbles already make a file of about 400 MB.
+const MAX_CLOUD_COUNT: usize = 100_000;
+
 fn parse_cloud(spec: &str) -> anyhow::Result<Cloud> {
     let context = || format!("--cloud `{spec}` (expected COUNT,MX,MY,MZ,SIGMA or COUNT,center,SIGMA)");
     let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
@@ -121,6 +125,12 @@ fn parse_cloud(spec: &str) -> anyhow::Result<Cloud> {
         .and_then(|c| usize::try_from(c).ok())
         .with_context(|| format!("COUNT `{}` must be a non-negative integer", parts[0]))
         .with_context(context)?;
+    if count > MAX_CLOUD_COUNT {
+        return Err(anyhow::anyhow!(
+            "COUNT {count} is more than {MAX_CLOUD_COUNT} bubbles (each is written as a node with a proxy mesh)"
+        ))
+        .with_context(context);
+    }
     let (mean, sigma) = match parts.as_slice() {
         [_, c, s] if c.eq_ignore_ascii_case("center") || c.eq_ignore_ascii_case("centre") => {
             (CloudMean::CentreOfMass, number(s, "SIGMA")?)

@@ -37,11 +37,20 @@ pub struct Args {
     pub materials: Option<PathBuf>,
 }
 
+/// Most cells one fracture may make: every cell is clipped by every other seed's bisector, so the
+/// time grows with the square of the count (1,000 pieces take seconds, 3,000 about a minute).
+const MAX_PIECES: usize = 2_000;
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let pieces = usize::try_from(args.pieces)
         .ok()
         .filter(|&n| n > 0)
         .with_context(|| format!("--pieces must be a positive integer, got {}", args.pieces))?;
+    if pieces > MAX_PIECES {
+        anyhow::bail!(
+            "--pieces {pieces} is more than {MAX_PIECES} (the fracture time grows with the square of the count)"
+        );
+    }
     let (scene, source) = match (&args.input, args.cube) {
         (Some(input), _) => {
             super::bubbles::refuse_to_overwrite(input, &args.output)?;
