@@ -49,19 +49,14 @@ fn box_scene(lo: DVec3, hi: DVec3, world: DMat4) -> Scene {
 
 /// World centre and radius of every bubble node, with its parent.
 fn bubbles(scene: &Scene) -> Vec<(DVec3, f64, usize)> {
-    scene
-        .nodes
-        .iter()
-        .filter_map(|n| {
-            let inst = n.instance.as_ref()?;
-            match scene.geometries[inst.geometry].shape {
-                Shape::Sphere { radius, .. } => Some((
-                    n.world.transform_point3(DVec3::ZERO),
-                    radius * n.world.determinant().abs().cbrt(),
-                    n.parent.expect("a bubble has a parent piece"),
-                )),
-                Shape::Mesh(_) => None,
-            }
+    (0..scene.nodes.len())
+        .filter_map(|i| {
+            let (centre, radius) = scene.world_sphere(i)?;
+            Some((
+                centre,
+                radius,
+                scene.nodes[i].parent.expect("a bubble has a parent piece"),
+            ))
         })
         .collect()
 }

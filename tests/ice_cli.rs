@@ -346,14 +346,12 @@ fn bubbles_in_a_blender_cracked_cube_stay_in_their_scaled_parented_pieces() {
     ]);
     let s = scene::load(&out, None).unwrap();
     let mut count = 0;
-    for n in &s.nodes {
-        let Some(inst) = n.instance.as_ref() else { continue };
-        let Shape::Sphere { radius, .. } = s.geometries[inst.geometry].shape else {
+    for (i, n) in s.nodes.iter().enumerate() {
+        let Some((_, world_radius)) = s.world_sphere(i) else {
             continue;
         };
         count += 1;
         // The world radius is in the requested range although the piece is scaled by 1.5.
-        let world_radius = radius * n.world.determinant().abs().cbrt();
         assert!(
             (0.005 * (1.0 - 1e-9)..=0.02 * (1.0 + 1e-9)).contains(&world_radius),
             "{world_radius}"

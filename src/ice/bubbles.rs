@@ -282,19 +282,9 @@ pub fn add_bubbles(
 
 /// World-space spheres already in the scene (earlier bubbles), so new ones can avoid them.
 fn existing_spheres(scene: &Scene) -> Vec<Bubble> {
-    scene
-        .nodes
-        .iter()
-        .filter_map(|n| {
-            let inst = n.instance.as_ref()?;
-            match scene.geometries[inst.geometry].shape {
-                Shape::Sphere { radius, .. } => Some(Bubble {
-                    centre: n.world.transform_point3(DVec3::ZERO),
-                    radius: radius * n.world.determinant().abs().cbrt(),
-                }),
-                Shape::Mesh(_) => None,
-            }
-        })
+    (0..scene.nodes.len())
+        .filter_map(|i| scene.world_sphere(i))
+        .map(|(centre, radius)| Bubble { centre, radius })
         .collect()
 }
 

@@ -197,6 +197,20 @@ impl Scene {
         }
     }
 
+    /// The world centre and radius of node `node` when it instances an analytic sphere (a bubble).
+    /// The radius is scaled by the cube root of the transform's volume scale: exact for a uniform
+    /// scale, the equal-volume sphere otherwise.
+    pub fn world_sphere(&self, node: usize) -> Option<(DVec3, f64)> {
+        let n = &self.nodes[node];
+        match self.geometries[n.instance.as_ref()?.geometry].shape {
+            Shape::Sphere { radius, .. } => Some((
+                n.world.transform_point3(DVec3::ZERO),
+                radius * n.world.determinant().abs().cbrt(),
+            )),
+            Shape::Mesh(_) => None,
+        }
+    }
+
     /// World transforms of every node after some nodes were moved: `moved` pairs a node index with
     /// a delta transform (loaded world space → current world space). A moved node carries its
     /// descendants along (bubbles are children of their piece).
