@@ -38,6 +38,16 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    // Ctrl-C: delete the temporaries of files not yet finished (finished ones are kept, and a
+    // rerun of `sim` resumes from them), then exit as a shell expects of an interrupt.
+    let interrupted = ctrlc::set_handler(|| {
+        let _unfinished = icefall::output::remove_unfinished();
+        eprintln!("\ninterrupted: finished files are kept, unfinished ones removed");
+        std::process::exit(130);
+    });
+    if let Err(err) = interrupted {
+        eprintln!("warning: Ctrl-C will not clean up temporary files ({err})");
+    }
     let result = match cli.command {
         Command::Info(a) => cli::info::run(a),
         Command::Sim(a) => cli::sim::run(a),

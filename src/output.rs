@@ -1,8 +1,32 @@
 //! Crash-safe output: every file is written to a temporary name beside its destination and renamed
 //! into place, so a killed run never leaves a half-written file that looks whole.
+//!
+//! The temporaries being written are listed, so that an interrupt (Ctrl-C) can remove them on its
+//! way out ([`remove_unfinished`]): an interrupted run leaves its finished files and nothing else.
+//! Only a hard kill (SIGKILL, power loss) can leave a `*.partial-PID` behind, which is never
+//! mistaken for a whole file.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// The temporary files being written right now.
+static UNFINISHED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
+    // A writer that panicked leaves a usable list (a path at most), so poisoning is ignored.
+    UNFINISHED.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Deletes every temporary file still being written and returns the lock on the (now empty) list,
+/// so that no writer can start another one while the caller exits (hold it until `exit`).
+pub fn remove_unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
+    let mut list = unfinished();
+    for tmp in list.drain(..) {
+        let _ = std::fs::remove_file(tmp);
+    }
+    list
+}
 
 /// The temporary name used while `path` is being written.
 pub fn temp_path(path: &Path) -> PathBuf {
@@ -26,6 +50,7 @@ where
         std::fs::create_dir_all(dir)?;
     }
     let tmp = temp_path(path);
+    unfinished().push(tmp.clone());
     let result = (|| {
         let mut w = io::BufWriter::new(std::fs::File::create(&tmp)?);
         fill(&mut w)?;
@@ -35,6 +60,10 @@ where
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
+    }
+    let mut list = unfinished();
+    if let Some(i) = list.iter().position(|p| *p == tmp) {
+        list.swap_remove(i);
     }
     result
 }

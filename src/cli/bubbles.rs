@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long)]
     pub no_overlap: bool,
     /// Seed of every random draw
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Draws per bubble before it is given up (a rejected candidate is redrawn)
     #[arg(long, default_value_t = 100, allow_negative_numbers = true)]

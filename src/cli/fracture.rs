@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Seed of the cell centres
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The node to fracture (default: the only node with a closed mesh)
     #[arg(long, value_name = "NAME")]

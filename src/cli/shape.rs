@@ -62,7 +62,7 @@ pub struct CubeArgs {
     #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
     pub resolution: i64,
     /// Seed of the irregularity (and of the placement of several cubes)
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
 }
 
