@@ -251,62 +251,56 @@ fn tlas_matches_brute_force_on_random_instances() {
 
 /// A crack: two boxes sharing a face, the exact same coordinates. A ray leaving the first box
 /// through the shared face, started as the integrator starts crossing rays, meets the second box's
-/// face at t ≈ 0⁺ (not skipped over), then the second box's far side.
+/// face at t ≈ 0⁺ (not skipped over), then the second box's far side. Three placements: axis
+/// aligned; both under the same rigid instance transform (still axis aligned in mesh space); and
+/// tilted in mesh space, where the triangle test's error bound on t is largest (started 4 error
+/// bounds behind instead of `BEHIND`, rays there step over the second face and this test fails).
 #[test]
 fn a_ray_crossing_a_crack_meets_the_coincident_face() {
-    use glam::DVec3;
-    use icefall::render::ray::offset_behind;
-    let a = Blas::new(&cuboid(
-        DVec3::new(-0.5, -0.5, -0.5),
-        DVec3::new(0.0, 0.5, 0.5),
-        false,
-    ))
-    .unwrap();
-    let b = Blas::new(&cuboid(
-        DVec3::new(0.0, -0.5, -0.5),
-        DVec3::new(0.5, 0.5, 0.5),
-        false,
-    ))
-    .unwrap();
-    let id = Affine3A::IDENTITY;
+    use glam::{DMat3, DVec3};
+    use icefall::render::ray::{BEHIND, offset_behind};
+    let piece = |lo: DVec3, hi: DVec3, tilt: DMat3| {
+        let mut mesh = cuboid(lo, hi, false);
+        // The same f64 maths for both pieces: the shared face stays bit-identical.
+        mesh.positions
+            .iter_mut()
+            .for_each(|p| *p = tilt * *p + DVec3::new(0.3, -0.2, 1.5));
+        Blas::new(&mesh).unwrap()
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(8);
-    for moved in [false, true] {
-        let mut accel = Accel::new(
-            vec![a.clone(), b.clone()],
+    let tilted = DMat3::from_euler(glam::EulerRot::XYZ, 0.4, -0.7, 0.3);
+    for (placement, tilt) in [
+        ("axis aligned", DMat3::IDENTITY),
+        ("moved", DMat3::IDENTITY),
+        ("tilted", tilted),
+    ] {
+        let a = piece(DVec3::new(-0.5, -0.5, -0.5), DVec3::new(0.0, 0.5, 0.5), tilt);
+        let b = piece(DVec3::new(0.0, -0.5, -0.5), DVec3::new(0.5, 0.5, 0.5), tilt);
+        // Both pieces under the same rigid motion: still exactly coincident in mesh space.
+        let to_world = if placement == "moved" {
+            Affine3A::from_rotation_translation(Quat::from_rotation_y(0.3), glam::Vec3::new(2.0, 0.1, -1.0))
+        } else {
+            Affine3A::IDENTITY
+        };
+        let accel = Accel::new(
+            vec![a, b],
             vec![
-                Shape::Mesh {
-                    blas: 0,
-                    to_world: id,
-                },
-                Shape::Mesh {
-                    blas: 1,
-                    to_world: id,
-                },
+                Shape::Mesh { blas: 0, to_world },
+                Shape::Mesh { blas: 1, to_world },
             ],
         );
-        if moved {
-            // Both pieces under the same rigid motion: still exactly coincident in mesh space.
-            let m = Affine3A::from_rotation_translation(
-                Quat::from_rotation_y(0.3),
-                glam::Vec3::new(2.0, 0.1, -1.0),
-            );
-            accel.set_shapes(vec![
-                Shape::Mesh { blas: 0, to_world: m },
-                Shape::Mesh { blas: 1, to_world: m },
-            ]);
-        }
+        let frame =
+            to_world * Affine3A::from_mat3_translation(tilt.as_mat3(), glam::Vec3::new(0.3, -0.2, 1.5));
         for _ in 0..500 {
             let origin = Vec3A::new(-0.25, rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
-            let origin = match accel.shapes()[0] {
-                Shape::Mesh { to_world, .. } => to_world.transform_point3a(origin),
-                _ => unreachable!(),
-            };
-            let dir = match accel.shapes()[0] {
-                Shape::Mesh { to_world, .. } => to_world.transform_vector3a(
-                    Vec3A::new(1.0, rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)).normalize(),
-                ),
-                _ => unreachable!(),
-            };
+            let origin = frame.transform_point3a(origin);
+            let dir = frame
+                .transform_vector3a(Vec3A::new(
+                    1.0,
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                ))
+                .normalize();
             // The closest hit is one of the two coincident faces (the integrator puts the leaving
             // one first); leave the first box through its own face.
             let exit = accel
@@ -318,18 +312,18 @@ fn a_ray_crossing_a_crack_meets_the_coincident_face() {
                 (either.t - exit.t).abs() <= 1e-5 * exit.t,
                 "the crack faces coincide"
             );
-            let (o, t) = offset_behind(exit.p, exit.p_error, exit.n, dir, 4.0);
+            let (o, t) = offset_behind(exit.p, exit.p_error, exit.n, dir, BEHIND);
             let entry = accel
                 .intersect(o, dir, f32::INFINITY, &Skip::NONE.with(0, t))
                 .unwrap();
-            assert_eq!(entry.instance, 1, "the crack's second face");
+            assert_eq!(entry.instance, 1, "{placement}: the crack's second face");
             assert!(
                 entry.t < 1e-4,
-                "at the crack, not beyond: t = {} (moved {moved}, exit {:?}, o {o}, skip t {t})",
+                "{placement}: at the crack, not beyond: t = {} (exit {:?}, o {o}, skip t {t})",
                 entry.t,
                 exit
             );
-            let (o, t) = offset_behind(entry.p, entry.p_error, entry.n, dir, 4.0);
+            let (o, t) = offset_behind(entry.p, entry.p_error, entry.n, dir, BEHIND);
             let far = accel
                 .intersect(o, dir, f32::INFINITY, &Skip::NONE.with(1, t).with(0, t))
                 .unwrap();

@@ -319,10 +319,10 @@ fn a_crack_transmits_like_four_interfaces() {
     b.node(Shape::Mesh(emitter), DMat4::IDENTITY, wall, None);
     let scene = b.build(camera(DVec3::new(-4.0, 0.0, 0.0), DVec3::ZERO, 2.0));
     let film = render(&scene, &settings(24, 64, 16));
-    // Within the 1° half-angle, Fresnel reflectance changes by < 1e-5 relative; the reflection
-    // at the crack's second face that heads back to the first is traced with the first face
-    // stepped over, a second-order (R²) effect: 1e-3 allowed for both.
-    assert_converges(&film, [expected; 3], 1e-3, "crack");
+    // Within the 1° half-angle, Fresnel reflectance changes by < 1e-5 relative. Every
+    // inter-reflection is traced, including the one off the crack's second face that heads back
+    // to the first (it starts behind the face it leaves, as crossing rays do).
+    assert_converges(&film, [expected; 3], 1e-4, "crack");
 }
 
 /// The firefly clamp (`clamp_indirect`) on a diffuse-only Cornell box, where light after the first

@@ -20,7 +20,7 @@ use super::{
     frame::Frame,
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
-    ray::{SHADOW_EPSILON, offset_behind, offset_ray_origin},
+    ray::{BEHIND, SHADOW_EPSILON, offset_behind, offset_ray_origin},
     sampler::PixelSampler,
 };
 
@@ -79,22 +79,27 @@ fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
     }
 }
 
-/// How far behind a surface a crossing ray starts, in units of the hit point's error bound.
-const BEHIND: f32 = 4.0;
-
 /// The start of a ray leaving `hit` in unit direction `w`, and what it must not see.
 ///
-/// A reflected ray starts beyond the error bound on its own side. A ray crossing the surface
-/// starts just behind it and ignores that surface for the first few ulps, so a coincident face of
-/// another piece (a crack: ice | air | ice with zero gap) is met next, at t ≈ 0⁺. When the surface
-/// itself was met within the previous skip window (it coincides with the one before), that one is
-/// ignored too, so the ray does not bounce between the two faces of the crack.
-fn spawn(hit: &Hit, w: Vec3A, wo: Vec3A, prev: &Skip) -> (Vec3A, Skip) {
-    if w.dot(hit.n) * wo.dot(hit.n) > 0.0 {
+/// A ray reflected off an opaque surface, or inside a piece of glass, starts beyond the error
+/// bound on its own side: nothing on that side may coincide with the surface. Every other ray
+/// starts just behind the surface and ignores it for the first few ulps, so a coincident face of
+/// another piece is met next, at t ≈ 0⁺. That is a crack (ice | air | ice with zero gap): a ray
+/// crossing the first face meets the second; a ray in the (empty) gap, reflected off one face,
+/// meets the other, as it would across a real gap. When a crossed surface was met within the
+/// previous skip window (it coincides with the one before), that one is ignored too, so the ray
+/// does not bounce between the two faces of the crack.
+fn spawn(hit: &Hit, w: Vec3A, wo: Vec3A, prev: &Skip, dielectric: bool) -> (Vec3A, Skip) {
+    let reflected = w.dot(hit.n) * wo.dot(hit.n) > 0.0;
+    // For a dielectric, hit.n points out of the piece: wo on its side means the ray is outside.
+    if reflected && !(dielectric && wo.dot(hit.n) > 0.0) {
         return (offset_ray_origin(hit.p, hit.p_error, hit.n, w), Skip::NONE);
     }
     let (origin, t) = offset_behind(hit.p, hit.p_error, hit.n, w, BEHIND);
     let mut skip = Skip::NONE.with(hit.instance, t);
+    if reflected {
+        return (origin, skip);
+    }
     if let Some(&(coincident, _)) = prev
         .entries
         .iter()
@@ -196,7 +201,7 @@ impl PathTracer<'_> {
                     if !opaque || wi_local.z > 0.0 {
                         let f = bsdf.eval(wo_local, wi_local) * wi_local.z.abs();
                         if f != Vec3A::ZERO {
-                            let (o, mut shadow_skip) = spawn(&hit, ls.wi, wo, &skip);
+                            let (o, mut shadow_skip) = spawn(&hit, ls.wi, wo, &skip, !opaque);
                             let to_light = ls.target - o;
                             // The shadow ray's parameter runs to 1 at the light, not in metres.
                             let scale = to_light.length().recip();
@@ -227,7 +232,7 @@ impl PathTracer<'_> {
                 break;
             }
             dir = frame.to_world(bs.wi).normalize();
-            (origin, skip) = spawn(&hit, dir, wo, &skip);
+            (origin, skip) = spawn(&hit, dir, wo, &skip, !opaque);
             if !opaque && bs.wi.z * wo_local.z < 0.0 {
                 nesting = if wo_local.z > 0.0 {
                     nesting + 1

@@ -66,6 +66,14 @@ pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A 
     )
 }
 
+/// How far behind a surface a crossing ray starts, in units of the hit point's error bound
+/// (γ₇·Σ|bᵢpᵢ|, about 4e-7·|p|). A coincident face ahead is met at t ≈ that distance, and the
+/// triangle test keeps a hit only beyond its own error bound on t, which grows with the
+/// triangle's size around the ray: 3.4e-6 m for a tilted 0.8 m crack face at |p| ≈ 1.7 m, where
+/// 4 error bounds (3.6e-6 m) were too few and rays stepped over the crack's second face. 32 gives
+/// a margin of about 8 there and stays far below any real feature (0.1 mm at 10 m from the origin).
+pub const BEHIND: f32 = 32.0;
+
 /// How a ray that crosses a surface starts: just behind the surface on the side it comes from
 /// (`factor` times the error bound away), with the distance along `w` (unit) within which it
 /// must ignore the surface it crosses. Starting behind rather than beyond lets it see a second
