@@ -15,10 +15,12 @@ Always written (the scenes of tests/fixtures/reference, see the README there):
   side walls and an area light, and four icospheres of radius 0.45 (1280 flat triangles each): `glass`,
   `mirror`, `roughglass` and `copper`.
 
-With --crack-study, also the scenes of the crack study (docs/mitsuba-agreement.md):
-`slab_{whole,coincident,gap1e-3,gap1e-2}.dae`: a 0.8 m ice cube in the Cornell box, whole or cut
-in two by a tilted plane, the upper piece left in place (the two cut faces coincide exactly) or
-moved along the cut's normal by 0.8 mm or 8 mm (1e-3 and 1e-2 of the cube's size).
+- `slab_coincident.dae`, `slab_gap1e-3.dae`: a 0.8 m ice cube in a Cornell box, cut in two by a
+  tilted plane, the upper piece left in place (the two cut faces coincide exactly) or moved along
+  the cut's normal by 0.8 mm (1e-3 of the cube's size).
+
+With --crack-study, also the other scenes of the crack study (docs/mitsuba-agreement.md):
+`slab_whole.dae` (the cube uncut) and `slab_gap1e-2.dae` (moved by 8 mm).
 """
 import math
 import sys
@@ -103,9 +105,11 @@ def main():
     out = Path(args[0])
     out.mkdir(parents=True, exist_ok=True)
     builds = {"cornell_cracked.dae": cornell_cracked, "course_spheres.dae": course_spheres}
+    slabs = [("coincident", 0.0), ("gap1e-3", 1e-3 * SLAB_SIZE)]
     if "--crack-study" in sys.argv:
-        for name, gap in [("whole", None), ("coincident", 0.0), ("gap1e-3", 1e-3 * SLAB_SIZE), ("gap1e-2", 1e-2 * SLAB_SIZE)]:
-            builds[f"slab_{name}.dae"] = lambda gap=gap: slab(gap)
+        slabs += [("whole", None), ("gap1e-2", 1e-2 * SLAB_SIZE)]
+    for name, gap in slabs:
+        builds[f"slab_{name}.dae"] = lambda gap=gap: slab(gap)
     for name, build in builds.items():
         build()
         bs.export(out / name)
