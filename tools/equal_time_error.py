@@ -2,7 +2,7 @@
 """Error at equal time: icefall against Mitsuba 3 (llvm variant) on the benchmark scene.
 
     export DRJIT_LIBLLVM_PATH=$(dpkg -L libllvm19 | grep 'libLLVM.so.19' | head -1)
-    python3 tools/equal_time_error.py [--ref-spp 4096] [--seconds 1 4] [--lock /path/to/lock]
+    python3 tools/equal_time_error.py [--ref-spp 4096] [--seconds 1 4] [--lock FILE] [--cache DIR]
 
 Scene: benches/scenes/bench_cornell_ice.dae at 320x180, max depth 16, ice as smooth glass of IOR
 1.31 (benches/scenes/bench_cornell_ice_glass.toml; Mitsuba gets the same through
@@ -23,7 +23,9 @@ at equal time T is v x (time per sample) / (T / pixels): the table prints both f
 result can be re-derived after a speed-up. Times are render times only: icefall's own printed
 render time (scene loading and BVH builds excluded) and Mitsuba's mi.render after a warm-up
 render that pays its JIT compilation. With --lock, the timed renders hold that file's lock
-(flock), so they never overlap other timed runs.
+(flock), so they never overlap other timed runs. With --cache, the references are kept in DIR
+(as .npy) and reused: re-timing after a speed-up then takes seconds, not minutes (a speed-up
+that changes what icefall converges to must not reuse them).
 """
 import argparse
 import contextlib
@@ -91,12 +93,20 @@ class Mitsuba:
         return img, time.perf_counter() - start
 
 
-def reference(renderer, spp):
+def reference(renderer, spp, cache):
+    path = cache and Path(cache) / f"{renderer.name.replace(' ', '_')}_{spp}.npy"
+    if path and path.exists():
+        ref, noise = np.load(path)
+        print(f"{renderer.name}: reference {spp} spp from {path}", flush=True)
+        return ref, noise
     a, ta = renderer.render(spp // 2, seed=1001)
     b, tb = renderer.render(spp // 2, seed=1002)
     ref = 0.5 * (a + b)
     noise = (a - b) ** 2 / 4.0  # per pixel: the variance of the mean of the two halves
     print(f"{renderer.name}: reference {spp} spp in {ta + tb:.1f} s", flush=True)
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.save(path, np.stack([ref, noise]))
     return ref, noise
 
 
@@ -114,11 +124,12 @@ def main():
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--icefall", default=str(ROOT / "target/release/icefall"))
     ap.add_argument("--lock", help="a file to flock while timing")
+    ap.add_argument("--cache", help="a folder to keep the references in and reuse them from")
     a = ap.parse_args()
     import mitsuba as mi
     mi.set_variant(a.variant)
     renderers = [Icefall(a.icefall), Mitsuba(a.variant)]
-    refs = {r.name: reference(r, a.ref_spp) for r in renderers}
+    refs = {r.name: reference(r, a.ref_spp, a.cache) for r in renderers}
     (ri, _), (rm, _) = refs.values()
     diff = np.abs(mc.block_means(ri) - mc.block_means(rm)).mean(axis=2) / np.maximum(mc.block_means(rm).mean(axis=2), 1e-6)
     print(f"the two references: image means {ri.mean():.4f} / {rm.mean():.4f}; 16x16 blocks differ by median "
