@@ -26,9 +26,8 @@ const BLOCK: usize = 16;
 const BATCHES: u32 = 4;
 /// Standard errors allowed between the two block means.
 const Z: f64 = 5.0;
-/// Relative difference allowed beyond the noise: the two renderers differ in float rounding,
-/// tessellation-free details such as where a ray hits a shared edge, and RGB versus Mitsuba's
-/// RGB mode; measured differences at high sample counts are a few 0.1 %.
+/// Relative difference allowed beyond the noise: the two renderers differ in float rounding and
+/// ray offsets; at high sample counts the measured block differences are a few 0.1 %.
 const REL: f64 = 0.01;
 /// Relative standard error under which a block counts as converged.
 const CONVERGED: f64 = 0.005;
