@@ -71,7 +71,8 @@ pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A 
 /// triangle test keeps a hit only beyond its own error bound on t, which grows with the
 /// triangle's size around the ray: 3.4e-6 m for a tilted 0.8 m crack face at |p| ≈ 1.7 m, where
 /// 4 error bounds (3.6e-6 m) were too few and rays stepped over the crack's second face. 32 gives
-/// a margin of about 8 there and stays far below any real feature (0.1 mm at 10 m from the origin).
+/// a margin of about 8 there (29 µm behind) and stays below any real feature (0.1-0.2 mm at 10 m
+/// from the origin).
 pub const BEHIND: f32 = 32.0;
 
 /// How a ray that crosses a surface starts: just behind the surface on the side it comes from
