@@ -1,44 +1,27 @@
-//! Bottom level: one obvhs CWBVH (compressed 8-wide BVH, Ylitie et al. 2017) per triangle mesh,
-//! built once in the mesh's own coordinates. Moving a piece never touches it.
-
-use std::time::Duration;
+//! Bottom level: one 4-wide BVH per triangle mesh, built once in the mesh's own coordinates, with
+//! the watertight triangle test in its leaves. Moving a piece never touches it.
 
 use glam::Vec3A;
-use obvhs::{
-    Boundable, BvhBuildParams, aabb::Aabb, cwbvh::CwBvh, cwbvh::builder::build_cwbvh, ray::Ray as BvhRay,
-    ray::RayHit,
-};
+use obvhs::aabb::Aabb;
 
-use super::triangle::{TriangleHit, WatertightRay};
+use super::bvh4::{BoxRay, Bvh4};
+use super::triangle::{Triangle4, TriangleHit, WatertightRay};
 use crate::scene::TriMesh;
 
-/// A triangle's bounding box, widened by a few ulps of its coordinates: obvhs's box test is
-/// not conservative under rounding, and a ray grazing a box that holds an edge must not cull it
-/// (the triangle test decides, watertightly).
-#[derive(Clone)]
-struct PaddedTriangle(Aabb);
-
-impl PaddedTriangle {
-    fn new(v: &[Vec3A; 3]) -> PaddedTriangle {
-        let (lo, hi) = (v[0].min(v[1].min(v[2])), v[0].max(v[1].max(v[2])));
-        let pad = 1e-6 * (lo.abs().max(hi.abs()) + (hi - lo)) + f32::MIN_POSITIVE;
-        PaddedTriangle(Aabb::new(lo - pad, hi + pad))
-    }
+/// A BVH leaf: its triangles packed for the 4-wide test, and their indices in the source mesh.
+#[derive(Debug, Clone)]
+struct Leaf {
+    triangles: Triangle4,
+    source: [u32; 4],
+    /// Bit `lane` set for the lanes that hold a triangle.
+    lanes: u32,
 }
 
-impl Boundable for PaddedTriangle {
-    fn aabb(&self) -> Aabb {
-        self.0
-    }
-}
-
-#[derive(Clone)]
+#[derive(Debug, Clone)]
 pub struct Blas {
-    bvh: CwBvh,
-    /// Triangle vertices in the BVH's primitive order (no indirection while traversing).
-    triangles: Vec<[Vec3A; 3]>,
-    /// For each entry of `triangles`, its index in the source mesh.
-    source_index: Vec<u32>,
+    bvh: Bvh4,
+    leaves: Vec<Leaf>,
+    triangle_count: usize,
     pub bounds: (Vec3A, Vec3A),
 }
 
@@ -66,36 +49,51 @@ impl Blas {
         if triangles.is_empty() {
             return None;
         }
-        let padded: Vec<PaddedTriangle> = triangles.iter().map(PaddedTriangle::new).collect();
-        let bvh = build_cwbvh(&padded, BvhBuildParams::medium_build(), &mut Duration::default());
-        let (lo, hi) = padded.iter().fold(
-            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-            |(lo, hi), t| (lo.min(t.0.min), hi.max(t.0.max)),
-        );
-        let triangles = bvh
-            .primitive_indices
+        let boxes: Vec<Aabb> = triangles
             .iter()
-            .map(|&i| triangles[i as usize])
+            .map(|v| Aabb::new(v[0].min(v[1].min(v[2])), v[0].max(v[1].max(v[2]))))
+            .collect();
+        let bounds = boxes.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), b| (lo.min(b.min), hi.max(b.max)),
+        );
+        let bvh = Bvh4::build(&boxes)?;
+        let leaves = bvh
+            .leaves
+            .iter()
+            .map(|prims| {
+                let mut source = [0; 4];
+                source[..prims.len()].copy_from_slice(prims);
+                let tris: Vec<[Vec3A; 3]> = prims.iter().map(|&i| triangles[i as usize]).collect();
+                Leaf {
+                    triangles: Triangle4::new(&tris),
+                    source,
+                    lanes: (1 << prims.len()) - 1,
+                }
+            })
             .collect();
         Some(Blas {
-            source_index: bvh.primitive_indices.clone(),
             bvh,
-            triangles,
-            bounds: (lo, hi),
+            leaves,
+            triangle_count: triangles.len(),
+            bounds,
         })
     }
 
     /// The triangles in their source order.
     pub fn source_triangles(&self) -> Vec<[Vec3A; 3]> {
-        let mut out = vec![[Vec3A::ZERO; 3]; self.triangles.len()];
-        for (t, &i) in self.triangles.iter().zip(&self.source_index) {
-            out[i as usize] = *t;
+        let mut out = vec![[Vec3A::ZERO; 3]; self.triangle_count];
+        for leaf in &self.leaves {
+            for lane in 0..leaf.lanes.count_ones() as usize {
+                out[leaf.source[lane] as usize] = leaf.triangles.triangle(lane);
+            }
         }
         out
     }
 
     /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)`, leaving out hits for which
     /// `ignore(source triangle, t)` is true.
+    #[inline]
     pub fn intersect(
         &self,
         origin: Vec3A,
@@ -104,35 +102,50 @@ impl Blas {
         ignore: impl Fn(u32, f32) -> bool,
     ) -> Option<BlasHit> {
         let wray = WatertightRay::new(origin, dir);
-        let mut best: Option<(TriangleHit, usize)> = None;
-        let mut hit = RayHit::none();
-        self.bvh.ray_traverse(
-            BvhRay::new(origin, dir, 0.0, t_max),
-            &mut hit,
-            |ray, id| match wray.intersect(&self.triangles[id], ray.tmax) {
-                Some(h) if !ignore(self.source_index[id], h.t) => {
-                    best = Some((h, id));
-                    h.t
+        let mut best: Option<(TriangleHit, u32, usize)> = None;
+        self.bvh
+            .closest(&BoxRay::new(origin, dir), t_max, |index, t_max| {
+                let leaf = &self.leaves[index as usize];
+                let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
+                let mut closer = None;
+                let mut mask = hits.mask;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize & 3;
+                    mask &= mask - 1;
+                    let t = hits.t(lane);
+                    if t <= closer.unwrap_or(t_max) && !ignore(leaf.source[lane], t) {
+                        best = Some((hits.get(lane), index, lane));
+                        closer = Some(t);
+                    }
                 }
-                _ => f32::INFINITY,
-            },
-        );
-        best.map(|(hit, id)| BlasHit {
-            hit,
-            triangle: self.source_index[id],
-            vertices: self.triangles[id],
+                closer
+            })?;
+        best.map(|(hit, index, lane)| {
+            let leaf = &self.leaves[index as usize];
+            BlasHit {
+                hit,
+                triangle: leaf.source[lane],
+                vertices: leaf.triangles.triangle(lane),
+            }
         })
     }
 
     /// True when anything not ignored lies on `origin + t·dir` for `t` in `(0, t_max)`.
+    #[inline]
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, ignore: impl Fn(u32, f32) -> bool) -> bool {
         let wray = WatertightRay::new(origin, dir);
-        !self
-            .bvh
-            .ray_traverse_miss(BvhRay::new(origin, dir, 0.0, t_max), |ray, id| {
-                wray.intersect(&self.triangles[id], ray.tmax)
-                    .filter(|h| !ignore(self.source_index[id], h.t))
-                    .map_or(f32::INFINITY, |h| h.t)
-            })
+        self.bvh.any(&BoxRay::new(origin, dir), t_max, |index| {
+            let leaf = &self.leaves[index as usize];
+            let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
+            let mut mask = hits.mask;
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize & 3;
+                mask &= mask - 1;
+                if !ignore(leaf.source[lane], hits.t(lane)) {
+                    return true;
+                }
+            }
+            false
+        })
     }
 }

@@ -2,6 +2,7 @@
 //! an affine transform), an analytic sphere or an area light's emitting shape.
 
 pub mod blas;
+pub mod bvh4;
 pub mod tlas;
 pub mod triangle;
 
@@ -230,10 +231,16 @@ impl Accel {
     }
 
     /// The ray in a mesh instance's own coordinates (same parameter t).
+    ///
+    /// The origin is moved to the instance's own origin before the linear part is undone:
+    /// `M⁻¹(o − T)` rather than `M⁻¹o − M⁻¹T`. For a ray leaving a surface of a small piece far
+    /// from the world origin, `o − T` is exact (Sterbenz) and small, so the rounding is of the
+    /// piece's size; the other form cancels two large terms and can lose more than the ray's
+    /// offset, which lets it re-hit the surface it left.
     fn to_local(&self, i: u32, origin: Vec3A, dir: Vec3A) -> (Vec3A, Vec3A) {
         let pl = self.placements[i as usize].as_ref().expect("mesh placement");
         (
-            pl.to_local.transform_point3a(origin),
+            pl.to_local.matrix3 * (origin - pl.to_world.translation),
             pl.to_local.transform_vector3a(dir),
         )
     }

@@ -6,19 +6,57 @@
 //! least one of the triangles, never slips between them. The hit distance is kept only when it is
 //! provably positive given the rounding error.
 
-use glam::{Mat3A, Vec3A};
+use glam::{BVec4A, Vec3A, Vec4};
 
 use crate::render::ray::gamma;
 
 /// The per-ray part of the test (axis permutation and shear), computed once per ray and BLAS.
 #[derive(Debug, Clone, Copy)]
 pub struct WatertightRay {
-    origin: Vec3A,
-    /// Permutes the ray's dominant axis to z and shears the ray onto +z: row x is
-    /// e_kx + sx·e_kz, row y is e_ky + sy·e_kz, row z is e_kz (each entry is 0, 1 or s, so the
-    /// product rounds exactly like the scalar formula).
-    shear: Mat3A,
+    origin: [f32; 3],
+    /// The ray's dominant axis is `k[2]`; `k[0]`, `k[1]` follow it cyclically.
+    k: [usize; 3],
+    /// The shear that maps the direction onto +z: x += sx·z, y += sy·z, then z *= sz.
+    sx: f32,
+    sy: f32,
     sz: f32,
+}
+
+/// Up to four triangles side by side, tested against one ray at once (Embree's "triangle4"):
+/// `v[vertex][axis]` holds that coordinate of the four triangles (lane = triangle). Unused lanes
+/// are left out by the lane mask the tests take.
+#[derive(Debug, Clone, Copy)]
+pub struct Triangle4 {
+    v: [[Vec4; 3]; 3],
+}
+
+impl Triangle4 {
+    /// Packs up to four triangles (lane = position in `triangles`).
+    pub fn new(triangles: &[[Vec3A; 3]]) -> Triangle4 {
+        debug_assert!(triangles.len() <= 4);
+        let mut v = [[[0.0; 4]; 3]; 3];
+        for (lane, t) in triangles.iter().enumerate() {
+            for (vertex, p) in t.iter().enumerate() {
+                for axis in 0..3 {
+                    v[vertex][axis][lane] = p[axis];
+                }
+            }
+        }
+        Triangle4 {
+            v: v.map(|vertex| vertex.map(Vec4::from_array)),
+        }
+    }
+
+    /// The vertices of triangle `lane`.
+    pub fn triangle(&self, lane: usize) -> [Vec3A; 3] {
+        self.v.map(|c| {
+            Vec3A::new(
+                c[0].to_array()[lane],
+                c[1].to_array()[lane],
+                c[2].to_array()[lane],
+            )
+        })
+    }
 }
 
 /// Where a ray hit a triangle: parameter `t` and barycentrics of the three vertices.
@@ -28,76 +66,131 @@ pub struct TriangleHit {
     pub b: [f32; 3],
 }
 
+/// The hits of one ray on a `Triangle4`: lane `l` hit when bit `l` of `mask` is set.
+#[derive(Debug, Clone, Copy)]
+pub struct Hits4 {
+    pub mask: u32,
+    t: [f32; 4],
+    b: [[f32; 4]; 3],
+}
+
+impl Hits4 {
+    pub fn get(&self, lane: usize) -> TriangleHit {
+        TriangleHit {
+            t: self.t[lane],
+            b: [self.b[0][lane], self.b[1][lane], self.b[2][lane]],
+        }
+    }
+
+    pub fn t(&self, lane: usize) -> f32 {
+        self.t[lane]
+    }
+}
+
 impl WatertightRay {
     pub fn new(origin: Vec3A, dir: Vec3A) -> WatertightRay {
         let kz = dir.abs().max_position();
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let (dx, dy, dz) = (dir[kx], dir[ky], dir[kz]);
-        let (sx, sy) = (-dx / dz, -dy / dz);
-        let unit = |k: usize| Vec3A::AXES[k];
-        let rows = Mat3A::from_cols(unit(kx) + sx * unit(kz), unit(ky) + sy * unit(kz), unit(kz));
         WatertightRay {
-            origin,
-            shear: rows.transpose(),
+            origin: origin.into(),
+            k: [kx, ky, kz],
+            sx: -dx / dz,
+            sy: -dy / dz,
             sz: 1.0 / dz,
         }
     }
 
-    /// The hit with `t` in `(0, t_max)`, if any.
-    #[inline]
+    /// The hit with `t` in `(0, t_max)` on one triangle, if any.
     pub fn intersect(&self, p: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
+        let hits = self.intersect4(&Triangle4::new(&[*p]), 1, t_max);
+        (hits.mask != 0).then(|| hits.get(0))
+    }
+
+    /// The hits with `t` in `(0, t_max)` on the lanes of `tris` set in `lanes`. Each lane is
+    /// computed with the same operations as a lone triangle would be (lane-wise IEEE
+    /// arithmetic), so watertightness holds across leaves.
+    #[inline(always)]
+    pub fn intersect4(&self, tris: &Triangle4, lanes: u32, t_max: f32) -> Hits4 {
+        let [kx, ky, kz] = [self.k[0] % 3, self.k[1] % 3, self.k[2] % 3];
+        let o = [
+            Vec4::splat(self.origin[kx]),
+            Vec4::splat(self.origin[ky]),
+            Vec4::splat(self.origin[kz]),
+        ];
+        let (sx, sy, sz) = (Vec4::splat(self.sx), Vec4::splat(self.sy), Vec4::splat(self.sz));
         // Translate to the ray origin, permute so the ray's dominant axis is z, shear onto +z.
-        let shear = |v: Vec3A| self.shear * (v - self.origin);
-        let q = [shear(p[0]), shear(p[1]), shear(p[2])];
+        let shear = |v: &[Vec4; 3]| {
+            let dz = v[kz] - o[2];
+            [(v[kx] - o[0]) + sx * dz, (v[ky] - o[1]) + sy * dz, dz * sz]
+        };
+        let q = [shear(&tris.v[0]), shear(&tris.v[1]), shear(&tris.v[2])];
         // In f32, a shared edge gives exactly opposite values in its two triangles (the same two
         // products, subtracted the other way round); only a zero is ambiguous, and then the exact
         // f64 products decide.
-        let edge = |a: Vec3A, b: Vec3A| a.x * b.y - a.y * b.x;
-        let edge_exact = |a: Vec3A, b: Vec3A| (a.x as f64 * b.y as f64 - a.y as f64 * b.x as f64) as f32;
-        let (mut e0, mut e1, mut e2) = (edge(q[1], q[2]), edge(q[2], q[0]), edge(q[0], q[1]));
-        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-            (e0, e1, e2) = (
-                edge_exact(q[1], q[2]),
-                edge_exact(q[2], q[0]),
-                edge_exact(q[0], q[1]),
-            );
+        let edge = |a: usize, b: usize| q[a][0] * q[b][1] - q[a][1] * q[b][0];
+        let mut e = [edge(1, 2), edge(2, 0), edge(0, 1)];
+        let zero = e[0].cmpeq(Vec4::ZERO) | e[1].cmpeq(Vec4::ZERO) | e[2].cmpeq(Vec4::ZERO);
+        let mut exact = zero.bitmask() & lanes;
+        if exact != 0 {
+            let q = q.map(|v| v.map(|c| c.to_array()));
+            let mut ea = e.map(|c| c.to_array());
+            while exact != 0 {
+                let lane = exact.trailing_zeros() as usize & 3;
+                exact &= exact - 1;
+                for (k, (a, b)) in [(1, 2), (2, 0), (0, 1)].into_iter().enumerate() {
+                    let (qa, qb) = (&q[a], &q[b]);
+                    ea[k][lane] = (qa[0][lane] as f64 * qb[1][lane] as f64
+                        - qa[1][lane] as f64 * qb[0][lane] as f64) as f32;
+                }
+            }
+            e = ea.map(Vec4::from_array);
         }
-        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-            return None;
-        }
+        let [e0, e1, e2] = e;
+        let negative = e0.cmplt(Vec4::ZERO) | e1.cmplt(Vec4::ZERO) | e2.cmplt(Vec4::ZERO);
+        let positive = e0.cmpgt(Vec4::ZERO) | e1.cmpgt(Vec4::ZERO) | e2.cmpgt(Vec4::ZERO);
         let det = e0 + e1 + e2;
-        if det == 0.0 {
-            return None;
+        let inside = !(negative & positive) & det.cmpne(Vec4::ZERO);
+        let mut hits = Hits4 {
+            mask: inside.bitmask() & lanes,
+            t: [0.0; 4],
+            b: [[0.0; 4]; 3],
+        };
+        // Most leaves are missed outright: no need for distances then.
+        if hits.mask == 0 {
+            return hits;
         }
-        let z = [q[0].z * self.sz, q[1].z * self.sz, q[2].z * self.sz];
+        let z = [q[0][2], q[1][2], q[2][2]];
         let t_scaled = e0 * z[0] + e1 * z[1] + e2 * z[2];
-        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
-            return None;
-        }
-        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
-            return None;
-        }
-        let inv_det = 1.0 / det;
+        let bound = Vec4::splat(t_max) * det;
+        let det_negative = det.cmplt(Vec4::ZERO);
+        let in_range = (det_negative & t_scaled.cmplt(Vec4::ZERO) & t_scaled.cmpge(bound))
+            | (!det_negative & t_scaled.cmpgt(Vec4::ZERO) & t_scaled.cmple(bound));
+        let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
 
         // Reject t unless it is positive beyond its error bound (pbrt-v4 §6.8.4).
+        let abs_max = |c: usize| q[0][c].abs().max(q[1][c].abs()).max(q[2][c].abs());
         let max_zt = z[0].abs().max(z[1].abs()).max(z[2].abs());
-        let max_xt = q[0].x.abs().max(q[1].x.abs()).max(q[2].x.abs());
-        let max_yt = q[0].y.abs().max(q[1].y.abs()).max(q[2].y.abs());
-        let delta_z = gamma(3) * max_zt;
-        let delta_x = gamma(5) * (max_xt + max_zt);
-        let delta_y = gamma(5) * (max_yt + max_zt);
-        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let (max_xt, max_yt) = (abs_max(0), abs_max(1));
+        let g = |n: i32| Vec4::splat(gamma(n));
+        let delta_z = g(3) * max_zt;
+        let delta_x = g(5) * (max_xt + max_zt);
+        let delta_y = g(5) * (max_yt + max_zt);
+        let delta_e = Vec4::splat(2.0) * (g(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
         let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-        if t <= delta_t {
-            return None;
-        }
-        Some(TriangleHit {
-            t,
-            b: [e0 * inv_det, e1 * inv_det, e2 * inv_det],
-        })
+        let delta_t =
+            Vec4::splat(3.0) * (g(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        let hit: BVec4A = in_range & t.cmpgt(delta_t);
+        hits.mask &= hit.bitmask();
+        hits.t = t.to_array();
+        hits.b = [
+            (e0 * inv_det).to_array(),
+            (e1 * inv_det).to_array(),
+            (e2 * inv_det).to_array(),
+        ];
+        hits
     }
 }
 

@@ -1,0 +1,306 @@
+//! A 4-wide BVH over boxes (Wald et al. 2008, "Getting rid of packets"; Embree's BVH4): each
+//! node holds the boxes of up to four children side by side, so one ray is tested against all
+//! four with the same few vector instructions.
+//!
+//! The tree shape comes from obvhs's binary builder (PLOC with SAH-driven reinsertion and leaf
+//! collapse); here it is only regrouped: each 4-wide node takes a binary node's two children and
+//! keeps opening the child with the largest surface area until it has four (Wald's collapse).
+//!
+//! The box test is the slab test of pbrt-v4 §6.8.2 made conservative: the exit distance is
+//! rounded up by 1 + 2γ(3), so a ray grazing a box that holds an edge never culls it (the
+//! watertight triangle test then decides). A NaN lane (a ray exactly in a box's face plane with a
+//! zero direction component: 0·∞) leaves its bound unconstrained, which again only keeps boxes.
+
+use std::time::Duration;
+
+use glam::{Vec3A, Vec4};
+use obvhs::{BvhBuildParams, aabb::Aabb, bvh2::Bvh2, bvh2::builder::build_bvh2};
+
+use crate::render::ray::gamma;
+
+/// Most primitives in one leaf.
+pub const MAX_LEAF: u32 = 4;
+
+/// Four children: their boxes (`bounds[axis][0]` the lows, `[1]` the highs; lane = child), and for
+/// each the index of a leaf (in `Bvh4::leaves`) or of an inner node. An unused lane has an empty
+/// box (lo = +∞, hi = −∞), which no ray enters. Two cache lines.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Node {
+    bounds: [[Vec4; 2]; 3],
+    child: [u32; 4],
+    /// Bit `lane` set when that child is a leaf.
+    leaf_lanes: u32,
+}
+
+const EMPTY: Node = Node {
+    bounds: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
+    child: [0; 4],
+    leaf_lanes: 0,
+};
+
+/// Writes the lanes set in `mask` into `order`, farthest entry first; returns how many.
+#[inline(always)]
+fn sorted_lanes(mut mask: u32, t: &[f32; 4], order: &mut [usize; 4]) -> usize {
+    let mut n = 0;
+    while mask != 0 {
+        // (`& 3` lets the compiler drop the bounds checks.)
+        let lane = mask.trailing_zeros() as usize & 3;
+        mask &= mask - 1;
+        let mut at = n;
+        while at > 0 && t[order[at - 1] & 3] < t[lane] {
+            order[at] = order[at - 1];
+            at -= 1;
+        }
+        order[at] = lane;
+        n += 1;
+    }
+    n
+}
+
+#[derive(Debug, Clone)]
+pub struct Bvh4 {
+    nodes: Vec<Node>,
+    /// Each leaf's input boxes (indices into the slice `build` was given), at most `MAX_LEAF`.
+    pub leaves: Vec<Vec<u32>>,
+    /// Stack entries a traversal may need (three per level plus one).
+    stack_size: usize,
+}
+
+/// The per-ray part of the box test.
+#[derive(Debug, Clone, Copy)]
+pub struct BoxRay {
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    /// Per axis, 1 when the ray runs towards −∞: it enters a box through its high side.
+    negative: [usize; 3],
+}
+
+impl BoxRay {
+    pub fn new(origin: Vec3A, dir: Vec3A) -> BoxRay {
+        let inv = dir.recip();
+        let negative = |k: usize| dir[k].is_sign_negative() as usize;
+        BoxRay {
+            origin: origin.into(),
+            inv_dir: inv.into(),
+            negative: [negative(0), negative(1), negative(2)],
+        }
+    }
+
+    /// Entry distances into the four boxes of `node` and which of them the ray enters before
+    /// `t_max` (as bits 0..4).
+    #[inline(always)]
+    fn enter(&self, node: &Node, t_max: f32) -> (Vec4, u32) {
+        // `a.max(b)` (maxps) keeps b when a is NaN, so a NaN distance leaves its bound open.
+        let mut near = Vec4::ZERO;
+        let mut far = Vec4::INFINITY;
+        for k in 0..3 {
+            let side = self.negative[k] & 1;
+            let (o, inv) = (Vec4::splat(self.origin[k]), Vec4::splat(self.inv_dir[k]));
+            near = ((node.bounds[k][side] - o) * inv).max(near);
+            far = ((node.bounds[k][side ^ 1] - o) * inv).min(far);
+        }
+        let far = (far * Vec4::splat(1.0 + 2.0 * gamma(3))).min(Vec4::splat(t_max));
+        (near, near.cmple(far).bitmask())
+    }
+}
+
+impl Bvh4 {
+    /// Builds over primitive boxes; `None` when there are none.
+    pub fn build(boxes: &[Aabb]) -> Option<Bvh4> {
+        if boxes.is_empty() {
+            return None;
+        }
+        let params = BvhBuildParams {
+            max_prims_per_leaf: MAX_LEAF,
+            ..BvhBuildParams::medium_build()
+        };
+        let bvh2 = build_bvh2(boxes, params, &mut Duration::default());
+        let mut bvh = Bvh4 {
+            nodes: vec![EMPTY],
+            leaves: Vec::new(),
+            stack_size: 0,
+        };
+        let root = &bvh2.nodes[0];
+        let depth = if root.is_leaf() {
+            bvh.set_child(0, 0, &bvh2, 0);
+            1
+        } else {
+            bvh.collapse(&bvh2, 0, 0)
+        };
+        bvh.stack_size = 3 * depth + 1;
+        Some(bvh)
+    }
+
+    /// Puts binary node `from`'s box in lane `lane` of `node`, and a leaf's primitives in a new
+    /// leaf.
+    fn set_child(&mut self, node: usize, lane: usize, bvh2: &Bvh2, from: usize) {
+        let from = &bvh2.nodes[from];
+        if from.is_leaf() {
+            // Leaves hold at most MAX_LEAF primitives (the builder's cap).
+            debug_assert!(from.prim_count <= MAX_LEAF);
+            let first = from.first_index as usize;
+            let prims = &bvh2.primitive_indices[first..first + from.prim_count as usize];
+            self.nodes[node].child[lane] = self.leaves.len() as u32;
+            self.nodes[node].leaf_lanes |= 1 << lane;
+            self.leaves.push(prims.to_vec());
+        }
+        let b = from.aabb();
+        let n = &mut self.nodes[node];
+        for k in 0..3 {
+            n.bounds[k][0][lane] = b.min[k];
+            n.bounds[k][1][lane] = b.max[k];
+        }
+    }
+
+    /// Fills 4-wide node `node` with the children of binary inner node `inner`; returns the
+    /// depth of the subtree (in 4-wide levels).
+    fn collapse(&mut self, bvh2: &Bvh2, inner: usize, node: usize) -> usize {
+        let first = bvh2.nodes[inner].first_index as usize;
+        let mut group = vec![first, first + 1];
+        while group.len() < 4 {
+            // Open the inner child with the largest surface area.
+            let Some((at, _)) = group
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| !bvh2.nodes[**c].is_leaf())
+                .map(|(at, c)| (at, bvh2.nodes[*c].aabb().half_area()))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+            else {
+                break;
+            };
+            let c = bvh2.nodes[group[at]].first_index as usize;
+            group[at] = c;
+            group.push(c + 1);
+        }
+        let mut depth = 1;
+        for (lane, &c) in group.iter().enumerate() {
+            self.set_child(node, lane, bvh2, c);
+            if !bvh2.nodes[c].is_leaf() {
+                let index = self.nodes.len();
+                self.nodes.push(EMPTY);
+                self.nodes[node].child[lane] = index as u32;
+                depth = depth.max(1 + self.collapse(bvh2, c, index));
+            }
+        }
+        depth
+    }
+
+    /// Visits the leaves the ray enters before its current `t_max`, nearer boxes first, skipping
+    /// boxes entered beyond it. `leaf(index, t_max)` tests the primitives of `leaves[index]` and
+    /// returns a closer hit's `t`, which then shortens the ray.
+    #[inline]
+    pub fn closest(
+        &self,
+        ray: &BoxRay,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> Option<f32> {
+        let mut local = [(0u32, 0.0f32); 32];
+        let mut heap = Vec::new();
+        let stack: &mut [(u32, f32)] = if self.stack_size <= local.len() {
+            &mut local
+        } else {
+            heap.resize(self.stack_size, (0, 0.0));
+            &mut heap
+        };
+        let mut top = 0;
+        let mut found = None;
+        let mut current = 0u32;
+        loop {
+            let node = &self.nodes[current as usize];
+            let (t_near_v, mask) = ray.enter(node, t_max);
+            let t_near = t_near_v.to_array();
+            // Leaves first: a hit shortens the ray before the inner children are entered.
+            let mut leaves = mask & node.leaf_lanes;
+            let mut inner = mask & !node.leaf_lanes;
+            if leaves != 0 {
+                while leaves != 0 {
+                    let lane = leaves.trailing_zeros() as usize & 3;
+                    leaves &= leaves - 1;
+                    if t_near[lane] > t_max {
+                        continue;
+                    }
+                    if let Some(t) = leaf(node.child[lane], t_max) {
+                        t_max = t;
+                        found = Some(t);
+                    }
+                }
+                // Children entered beyond the closest hit need no visit.
+                inner &= t_near_v.cmple(Vec4::splat(t_max)).bitmask();
+            }
+            // Then into the nearest inner child; the others wait on the stack, nearest on top.
+            if inner != 0 {
+                let first = inner.trailing_zeros() as usize & 3;
+                let rest = inner & (inner - 1);
+                if rest == 0 {
+                    current = node.child[first];
+                    continue;
+                }
+                if rest & (rest - 1) == 0 {
+                    let second = rest.trailing_zeros() as usize & 3;
+                    let (near, far) = if t_near[second] < t_near[first] {
+                        (second, first)
+                    } else {
+                        (first, second)
+                    };
+                    stack[top] = (node.child[far], t_near[far]);
+                    top += 1;
+                    current = node.child[near];
+                    continue;
+                }
+                let mut order = [0usize; 4];
+                let n = sorted_lanes(inner, &t_near, &mut order);
+                for &lane in &order[..n - 1] {
+                    let lane = lane & 3;
+                    stack[top] = (node.child[lane], t_near[lane]);
+                    top += 1;
+                }
+                current = node.child[order[n - 1] & 3];
+                continue;
+            }
+            // Pop the nearest pending node that the ray still enters before `t_max`.
+            loop {
+                if top == 0 {
+                    return found;
+                }
+                top -= 1;
+                let (index, t_enter) = stack[top];
+                if t_enter <= t_max {
+                    current = index;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// True as soon as `leaf(index)` reports a hit in a leaf the ray enters before `t_max`.
+    #[inline]
+    pub fn any(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32) -> bool) -> bool {
+        let mut local = [0u32; 32];
+        let mut heap = Vec::new();
+        let stack: &mut [u32] = if self.stack_size <= local.len() {
+            &mut local
+        } else {
+            heap.resize(self.stack_size, 0);
+            &mut heap
+        };
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            let (_, mut mask) = ray.enter(node, t_max);
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize & 3;
+                mask &= mask - 1;
+                if node.leaf_lanes & (1 << lane) == 0 {
+                    stack[top] = node.child[lane];
+                    top += 1;
+                } else if leaf(node.child[lane]) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
