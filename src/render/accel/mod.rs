@@ -90,9 +90,6 @@ impl Skip {
     }
 }
 
-/// A TLAS leaf entry standing for the merged static meshes.
-const STATIC_ITEM: u32 = u32::MAX;
-
 pub struct Accel {
     blases: Vec<Blas>,
     /// Each BLAS's triangles in source order, for merging static instances.
@@ -100,7 +97,9 @@ pub struct Accel {
     shapes: Vec<Shape>,
     placements: Vec<Option<Placement>>,
     statics: Option<StaticPart>,
-    /// The TLAS's leaves: shape indices, or `STATIC_ITEM`.
+    /// The TLAS's leaves: indices of the shapes not in the static part. The static part is
+    /// tested before the TLAS, outside it: a static scene then needs no TLAS at all, and in a
+    /// moving one the static hit (walls, floor) shortens the ray before the pieces are visited.
     items: Vec<u32>,
     tlas: Tlas,
 }
@@ -134,9 +133,12 @@ impl Accel {
 
     /// Half the diagonal of the world bounds of everything (0 for an empty scene).
     pub fn radius(&self) -> f32 {
-        self.tlas
-            .bounds()
-            .map_or(0.0, |(lo, hi)| 0.5 * (hi - lo).length())
+        let statics = self.statics.as_ref().map(|s| s.blas.bounds);
+        let bounds = match (self.tlas.bounds(), statics) {
+            (Some(a), Some(b)) => Some((a.0.min(b.0), a.1.max(b.1))),
+            (a, b) => a.or(b),
+        };
+        bounds.map_or(0.0, |(lo, hi)| 0.5 * (hi - lo).length())
     }
 
     /// Replaces the instances (new poses) and rebuilds the top level. Meshes whose transform did
@@ -181,15 +183,11 @@ impl Accel {
         self.items = (0..shapes.len() as u32)
             .filter(|&i| !static_set[i as usize])
             .collect();
-        let mut bounds: Vec<(Vec3A, Vec3A)> = self
+        let bounds: Vec<(Vec3A, Vec3A)> = self
             .items
             .iter()
             .map(|&i| self.world_bounds(&shapes[i as usize]))
             .collect();
-        if let Some(s) = &self.statics {
-            self.items.push(STATIC_ITEM);
-            bounds.push(s.blas.bounds);
-        }
         self.tlas = Tlas::build(&bounds);
         self.shapes = shapes;
     }
@@ -248,30 +246,40 @@ impl Accel {
     /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
         let mut best: Option<Candidate> = None;
-        let t = self.tlas.closest(origin, dir, t_max, |item, t_max| {
-            let item = self.items[item as usize];
-            if item == STATIC_ITEM {
-                let statics = self.statics.as_ref()?;
-                let h = statics.blas.intersect(origin, dir, t_max, |tri, t| {
-                    skip.ignores(statics.owner[tri as usize].0, t)
-                })?;
-                best = Some(Candidate::Static(h));
-                return Some(h.hit.t);
-            }
-            let t = match &self.shapes[item as usize] {
-                Shape::Mesh { blas, .. } => {
-                    let (o, d) = self.to_local(item, origin, dir);
-                    let h =
-                        self.blases[*blas as usize].intersect(o, d, t_max, |_, t| skip.ignores(item, t))?;
-                    best = Some(Candidate::Mesh(item, h));
-                    return Some(h.hit.t);
-                }
-                Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max)?,
-                Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
+        let mut t_max = t_max;
+        let mut t_best = None;
+        if let Some(statics) = &self.statics {
+            let ignore = |tri: u32, t: f32| skip.ignores(statics.owner[tri as usize].0, t);
+            let h = if *skip == Skip::NONE {
+                statics.blas.intersect(origin, dir, t_max, |_, _| false)
+            } else {
+                statics.blas.intersect(origin, dir, t_max, ignore)
             };
-            best = Some(Candidate::Analytic(item));
-            Some(t)
-        })?;
+            if let Some(h) = h {
+                t_max = h.hit.t;
+                t_best = Some(h.hit.t);
+                best = Some(Candidate::Static(h));
+            }
+        }
+        let t = self
+            .tlas
+            .closest(origin, dir, t_max, |item, t_max| {
+                let item = self.items[item as usize];
+                let t = match &self.shapes[item as usize] {
+                    Shape::Mesh { blas, .. } => {
+                        let (o, d) = self.to_local(item, origin, dir);
+                        let h = self.blases[*blas as usize]
+                            .intersect(o, d, t_max, |_, t| skip.ignores(item, t))?;
+                        best = Some(Candidate::Mesh(item, h));
+                        return Some(h.hit.t);
+                    }
+                    Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max)?,
+                    Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
+                };
+                best = Some(Candidate::Analytic(item));
+                Some(t)
+            })
+            .or(t_best)?;
         Some(match best? {
             Candidate::Static(h) => {
                 let (instance, triangle) =
@@ -335,24 +343,27 @@ impl Accel {
 
     /// True when any surface that `skip` does not leave out lies on the ray for `t` in `(0, t_max)`.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> bool {
-        self.tlas.any(origin, dir, t_max, |item| {
-            let item = self.items[item as usize];
-            if item == STATIC_ITEM {
-                return self.statics.as_ref().is_some_and(|s| {
-                    s.blas.occluded(origin, dir, t_max, |tri, t| {
-                        skip.ignores(s.owner[tri as usize].0, t)
-                    })
-                });
+        let static_hit = self.statics.as_ref().is_some_and(|s| {
+            if *skip == Skip::NONE {
+                s.blas.occluded(origin, dir, t_max, |_, _| false)
+            } else {
+                s.blas.occluded(origin, dir, t_max, |tri, t| {
+                    skip.ignores(s.owner[tri as usize].0, t)
+                })
             }
-            match &self.shapes[item as usize] {
-                Shape::Mesh { blas, .. } => {
-                    let (o, d) = self.to_local(item, origin, dir);
-                    self.blases[*blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
+        });
+        static_hit
+            || self.tlas.any(origin, dir, t_max, |item| {
+                let item = self.items[item as usize];
+                match &self.shapes[item as usize] {
+                    Shape::Mesh { blas, .. } => {
+                        let (o, d) = self.to_local(item, origin, dir);
+                        self.blases[*blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
+                    }
+                    Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
+                    Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
                 }
-                Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
-                Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
-            }
-        })
+            })
     }
 }
 
