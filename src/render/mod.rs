@@ -17,8 +17,8 @@
 //! ```
 //!
 //! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
-//! (robust offsets), `accel` (obvhs BLAS per mesh, our TLAS over instances, watertight
-//! triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
+//! (robust offsets), `accel` (a 4-wide BVH per mesh built with obvhs, our TLAS over instances,
+//! watertight triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
 //! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `renderer` (tiles on rayon).
 
 pub mod accel;

@@ -57,9 +57,8 @@ impl Blas {
             (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
             |(lo, hi), b| (lo.min(b.min), hi.max(b.max)),
         );
-        let bvh = Bvh4::build(&boxes)?;
-        let leaves = bvh
-            .leaves
+        let (bvh, leaf_triangles) = Bvh4::build(&boxes)?;
+        let leaves = leaf_triangles
             .iter()
             .map(|prims| {
                 let mut source = [0; 4];

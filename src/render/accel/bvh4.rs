@@ -61,8 +61,6 @@ fn sorted_lanes(mut mask: u32, t: &[f32; 4], order: &mut [usize; 4]) -> usize {
 #[derive(Debug, Clone)]
 pub struct Bvh4 {
     nodes: Vec<Node>,
-    /// Each leaf's input boxes (indices into the slice `build` was given), at most `MAX_LEAF`.
-    pub leaves: Vec<Vec<u32>>,
     /// Stack entries a traversal may need (three per level plus one).
     stack_size: usize,
 }
@@ -106,44 +104,46 @@ impl BoxRay {
 }
 
 impl Bvh4 {
-    /// Builds over primitive boxes; `None` when there are none.
-    pub fn build(boxes: &[Aabb]) -> Option<Bvh4> {
+    /// Builds over primitive boxes; `None` when there are none. Also returns each leaf's boxes
+    /// (indices into `boxes`, at most `MAX_LEAF`): traversal names a leaf by its index there.
+    pub fn build(boxes: &[Aabb]) -> Option<(Bvh4, Vec<Vec<u32>>)> {
         if boxes.is_empty() {
             return None;
         }
         let params = BvhBuildParams {
             max_prims_per_leaf: MAX_LEAF,
+            collapse_traversal_cost: 1.0,
             ..BvhBuildParams::medium_build()
         };
         let bvh2 = build_bvh2(boxes, params, &mut Duration::default());
         let mut bvh = Bvh4 {
             nodes: vec![EMPTY],
-            leaves: Vec::new(),
             stack_size: 0,
         };
+        let mut leaves = Vec::new();
         let root = &bvh2.nodes[0];
         let depth = if root.is_leaf() {
-            bvh.set_child(0, 0, &bvh2, 0);
+            bvh.set_child(0, 0, &bvh2, 0, &mut leaves);
             1
         } else {
-            bvh.collapse(&bvh2, 0, 0)
+            bvh.collapse(&bvh2, 0, 0, &mut leaves)
         };
         bvh.stack_size = 3 * depth + 1;
-        Some(bvh)
+        Some((bvh, leaves))
     }
 
     /// Puts binary node `from`'s box in lane `lane` of `node`, and a leaf's primitives in a new
     /// leaf.
-    fn set_child(&mut self, node: usize, lane: usize, bvh2: &Bvh2, from: usize) {
+    fn set_child(&mut self, node: usize, lane: usize, bvh2: &Bvh2, from: usize, leaves: &mut Vec<Vec<u32>>) {
         let from = &bvh2.nodes[from];
         if from.is_leaf() {
             // Leaves hold at most MAX_LEAF primitives (the builder's cap).
             debug_assert!(from.prim_count <= MAX_LEAF);
             let first = from.first_index as usize;
             let prims = &bvh2.primitive_indices[first..first + from.prim_count as usize];
-            self.nodes[node].child[lane] = self.leaves.len() as u32;
+            self.nodes[node].child[lane] = leaves.len() as u32;
             self.nodes[node].leaf_lanes |= 1 << lane;
-            self.leaves.push(prims.to_vec());
+            leaves.push(prims.to_vec());
         }
         let b = from.aabb();
         let n = &mut self.nodes[node];
@@ -155,7 +155,7 @@ impl Bvh4 {
 
     /// Fills 4-wide node `node` with the children of binary inner node `inner`; returns the
     /// depth of the subtree (in 4-wide levels).
-    fn collapse(&mut self, bvh2: &Bvh2, inner: usize, node: usize) -> usize {
+    fn collapse(&mut self, bvh2: &Bvh2, inner: usize, node: usize, leaves: &mut Vec<Vec<u32>>) -> usize {
         let first = bvh2.nodes[inner].first_index as usize;
         let mut group = vec![first, first + 1];
         while group.len() < 4 {
@@ -175,19 +175,19 @@ impl Bvh4 {
         }
         let mut depth = 1;
         for (lane, &c) in group.iter().enumerate() {
-            self.set_child(node, lane, bvh2, c);
+            self.set_child(node, lane, bvh2, c, leaves);
             if !bvh2.nodes[c].is_leaf() {
                 let index = self.nodes.len();
                 self.nodes.push(EMPTY);
                 self.nodes[node].child[lane] = index as u32;
-                depth = depth.max(1 + self.collapse(bvh2, c, index));
+                depth = depth.max(1 + self.collapse(bvh2, c, index, leaves));
             }
         }
         depth
     }
 
     /// Visits the leaves the ray enters before its current `t_max`, nearer boxes first, skipping
-    /// boxes entered beyond it. `leaf(index, t_max)` tests the primitives of `leaves[index]` and
+    /// boxes entered beyond it. `leaf(index, t_max)` tests the primitives of leaf `index` and
     /// returns a closer hit's `t`, which then shortens the ray.
     #[inline]
     pub fn closest(
@@ -302,5 +302,111 @@ impl Bvh4 {
             }
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_boxes(rng: &mut ChaCha8Rng, n: usize) -> Vec<Aabb> {
+        (0..n)
+            .map(|_| {
+                let c = Vec3A::new(
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                );
+                let h = Vec3A::new(
+                    rng.random_range(0.01..0.5),
+                    rng.random_range(0.01..0.5),
+                    rng.random_range(0.01..0.5),
+                );
+                Aabb::new(c - h, c + h)
+            })
+            .collect()
+    }
+
+    /// Entry distance into a box by the plain slab test, if the ray meets it.
+    fn slab(b: &Aabb, o: Vec3A, d: Vec3A) -> Option<f32> {
+        let inv = d.recip();
+        let (t0, t1) = ((b.min - o) * inv, (b.max - o) * inv);
+        let near = t0.min(t1).max_element().max(0.0);
+        let far = t0.max(t1).min_element();
+        (near <= far).then_some(near)
+    }
+
+    /// Every leaf holds every box once; traversal reaches every box the plain slab test meets
+    /// (`any` with a leaf that never reports a hit visits all such leaves), and `closest`, with
+    /// each box's entry distance as its hit, finds the nearest of them.
+    #[test]
+    fn traversal_finds_every_box_the_ray_meets_and_the_nearest() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let boxes = random_boxes(&mut rng, 500);
+        let (bvh, leaves) = Bvh4::build(&boxes).unwrap();
+        let mut all: Vec<u32> = leaves.iter().flatten().copied().collect();
+        all.sort();
+        assert_eq!(all, (0..500).collect::<Vec<u32>>());
+        assert!(
+            leaves
+                .iter()
+                .all(|l| !l.is_empty() && l.len() <= MAX_LEAF as usize)
+        );
+        let mut visited = 0;
+        for _ in 0..300 {
+            let o = Vec3A::new(
+                rng.random_range(-6.0..6.0),
+                rng.random_range(-6.0..6.0),
+                rng.random_range(-6.0..6.0),
+            );
+            let d = Vec3A::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let ray = BoxRay::new(o, d);
+            let mut seen = Vec::new();
+            bvh.any(&ray, f32::INFINITY, |leaf| {
+                seen.extend(&leaves[leaf as usize]);
+                false
+            });
+            let met: Vec<(u32, f32)> = (0..500u32)
+                .filter_map(|i| slab(&boxes[i as usize], o, d).map(|t| (i, t)))
+                .collect();
+            assert!(
+                met.iter().all(|(i, _)| seen.contains(i)),
+                "{met:?} not in {seen:?}"
+            );
+            visited += seen.len();
+
+            let nearest = met.iter().map(|m| m.1).fold(f32::INFINITY, f32::min);
+            let found = bvh.closest(&ray, f32::INFINITY, |leaf, t_max| {
+                leaves[leaf as usize]
+                    .iter()
+                    .filter_map(|&i| slab(&boxes[i as usize], o, d))
+                    .filter(|&t| t <= t_max)
+                    .fold(None, |a: Option<f32>, t| Some(a.map_or(t, |a| a.min(t))))
+            });
+            assert_eq!(found.unwrap_or(f32::INFINITY), nearest);
+        }
+        // Without pruning it would be 500 per ray.
+        assert!(visited < 300 * 60, "{visited} boxes visited by 300 rays");
+    }
+
+    /// A ray along a box face, with zero direction components (0·∞ = NaN in the slab test),
+    /// still enters the box.
+    #[test]
+    fn rays_in_a_face_plane_enter_the_box() {
+        let (bvh, _) = Bvh4::build(&[Aabb::new(Vec3A::ZERO, Vec3A::ONE)]).unwrap();
+        for (o, d) in [
+            (Vec3A::new(0.0, 0.5, -1.0), Vec3A::Z),
+            (Vec3A::new(1.0, 1.0, -1.0), Vec3A::Z),
+            (Vec3A::new(-1.0, 0.0, 0.0), Vec3A::X),
+            (Vec3A::new(0.5, 2.0, 1.0), -Vec3A::Y),
+        ] {
+            assert!(bvh.any(&BoxRay::new(o, d), f32::INFINITY, |_| true), "{o} {d}");
+        }
     }
 }

@@ -242,4 +242,39 @@ mod tests {
                 .is_none()
         );
     }
+
+    /// The four lanes of a packed test give exactly what each triangle gives alone (so leaves
+    /// of any size keep shared edges watertight), rays through shared vertices included.
+    #[test]
+    fn four_lanes_match_lone_triangles() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let mut p = || {
+            Vec3A::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+        };
+        let mut hits = 0;
+        for i in 0..2000 {
+            // A fan around a shared vertex, and a ray through that vertex or near it.
+            let c = p();
+            let ring = [p(), p(), p(), p()];
+            let tris: Vec<[Vec3A; 3]> = (0..4).map(|k| [c, ring[k], ring[(k + 1) % 4]]).collect();
+            let origin = p() * 3.0;
+            let target = if i % 2 == 0 { c } else { c + 0.1 * p() };
+            let ray = WatertightRay::new(origin, target - origin);
+            let packed = ray.intersect4(&Triangle4::new(&tris), 0b1111, f32::INFINITY);
+            for (lane, t) in tris.iter().enumerate() {
+                let alone = ray.intersect4(&Triangle4::new(&[*t]), 1, f32::INFINITY);
+                assert_eq!(packed.mask >> lane & 1, alone.mask, "lane {lane}");
+                if alone.mask != 0 {
+                    assert_eq!(packed.get(lane), alone.get(0));
+                    hits += 1;
+                }
+            }
+        }
+        assert!(hits > 500, "{hits} hits");
+    }
 }
