@@ -308,26 +308,9 @@ impl Bvh4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, SeedableRng};
+    use crate::render::accel::test_util::{random_box, random_point};
+    use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    fn random_boxes(rng: &mut ChaCha8Rng, n: usize) -> Vec<Aabb> {
-        (0..n)
-            .map(|_| {
-                let c = Vec3A::new(
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                );
-                let h = Vec3A::new(
-                    rng.random_range(0.01..0.5),
-                    rng.random_range(0.01..0.5),
-                    rng.random_range(0.01..0.5),
-                );
-                Aabb::new(c - h, c + h)
-            })
-            .collect()
-    }
 
     /// Entry distance into a box by the plain slab test, if the ray meets it.
     fn slab(b: &Aabb, o: Vec3A, d: Vec3A) -> Option<f32> {
@@ -344,7 +327,12 @@ mod tests {
     #[test]
     fn traversal_finds_every_box_the_ray_meets_and_the_nearest() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let boxes = random_boxes(&mut rng, 500);
+        let boxes: Vec<Aabb> = (0..500)
+            .map(|_| {
+                let (lo, hi) = random_box(&mut rng);
+                Aabb::new(lo, hi)
+            })
+            .collect();
         let (bvh, leaves) = Bvh4::build(&boxes).unwrap();
         let mut all: Vec<u32> = leaves.iter().flatten().copied().collect();
         all.sort();
@@ -356,16 +344,8 @@ mod tests {
         );
         let mut visited = 0;
         for _ in 0..300 {
-            let o = Vec3A::new(
-                rng.random_range(-6.0..6.0),
-                rng.random_range(-6.0..6.0),
-                rng.random_range(-6.0..6.0),
-            );
-            let d = Vec3A::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
+            let o = random_point(&mut rng, 6.0);
+            let d = random_point(&mut rng, 1.0);
             let ray = BoxRay::new(o, d);
             let mut seen = Vec::new();
             bvh.any(&ray, f32::INFINITY, |leaf| {

@@ -6,6 +6,9 @@ pub mod bvh4;
 pub mod tlas;
 pub mod triangle;
 
+#[cfg(test)]
+mod test_util;
+
 use glam::{Affine3A, Mat3A, Vec3A};
 
 use self::{blas::Blas, tlas::Tlas, triangle::hit_point};

@@ -211,7 +211,8 @@ fn slab(node: &Node, origin: Vec3A, inv: Vec3A, t_max: f32) -> Option<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, SeedableRng};
+    use crate::render::accel::test_util::{random_box, random_point};
+    use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
     /// Random boxes: the BVH visits every box a brute-force slab test finds (leaves may add a
@@ -219,34 +220,12 @@ mod tests {
     #[test]
     fn traversal_visits_every_box_the_ray_enters() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let bounds: Vec<(Vec3A, Vec3A)> = (0..300)
-            .map(|_| {
-                let c = Vec3A::new(
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                );
-                let h = Vec3A::new(
-                    rng.random_range(0.01..0.5),
-                    rng.random_range(0.01..0.5),
-                    rng.random_range(0.01..0.5),
-                );
-                (c - h, c + h)
-            })
-            .collect();
+        let bounds: Vec<(Vec3A, Vec3A)> = (0..300).map(|_| random_box(&mut rng)).collect();
         let tlas = Tlas::build(&bounds);
         let mut visited = 0;
         for _ in 0..200 {
-            let o = Vec3A::new(
-                rng.random_range(-6.0..6.0),
-                rng.random_range(-6.0..6.0),
-                rng.random_range(-6.0..6.0),
-            );
-            let d = Vec3A::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
+            let o = random_point(&mut rng, 6.0);
+            let d = random_point(&mut rng, 1.0);
             let mut seen = Vec::new();
             tlas.any(o, d, f32::INFINITY, |i| {
                 seen.push(i);
