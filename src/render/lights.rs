@@ -155,17 +155,25 @@ impl Light {
     fn power(&self, scene_radius: f32) -> f32 {
         use std::f32::consts::PI;
         match *self {
-            Light::Area(a) => PI * a.area() * luminance(a.radiance),
-            Light::Triangle { p, radiance } => {
-                PI * 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() * luminance(radiance)
-            }
+            Light::Area(a) => PI * self.area() * luminance(a.radiance),
+            Light::Triangle { radiance, .. } => PI * self.area() * luminance(radiance),
             Light::Point { intensity, .. } | Light::Spot { intensity, .. } => 4.0 * PI * luminance(intensity),
             Light::Sun { irradiance, .. } => PI * scene_radius * scene_radius * luminance(irradiance),
         }
     }
 
-    /// Samples incident light at `p` from this light (without the choice probability).
-    fn sample(&self, p: Vec3A, u: Vec2, scene_radius: f32) -> Option<(LightSample, bool)> {
+    /// The emitting area of an area light or emissive triangle (0 for the others).
+    fn area(&self) -> f32 {
+        match *self {
+            Light::Area(a) => a.area(),
+            Light::Triangle { p, .. } => 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length(),
+            _ => 0.0,
+        }
+    }
+
+    /// Samples incident light at `p` from this light (without the choice probability); `area`
+    /// is `self.area()`, computed once per light.
+    fn sample(&self, p: Vec3A, u: Vec2, scene_radius: f32, area: f32) -> Option<(LightSample, bool)> {
         let area_sample = |q: Vec3A, n: Vec3A, area: f32, radiance: Vec3A| {
             let d = q - p;
             let dist2 = d.length_squared();
@@ -186,13 +194,13 @@ impl Light {
             ))
         };
         match *self {
-            Light::Area(a) => area_sample(a.sample_point(u), a.normal, a.area(), a.radiance),
+            Light::Area(a) => area_sample(a.sample_point(u), a.normal, area, a.radiance),
             Light::Triangle { p: v, radiance } => {
                 let su = u.x.sqrt();
                 let (b0, b1) = (1.0 - su, u.y * su);
                 let q = b0 * v[0] + b1 * v[1] + (1.0 - b0 - b1) * v[2];
-                let c = (v[1] - v[0]).cross(v[2] - v[0]);
-                area_sample(q, c.normalize(), 0.5 * c.length(), radiance)
+                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                area_sample(q, n, area, radiance)
             }
             Light::Point { position, intensity } => {
                 let d = position - p;
@@ -251,6 +259,8 @@ pub struct Lights {
     /// Running sums of the choice probabilities (last = 1).
     cdf: Vec<f32>,
     pmf: Vec<f32>,
+    /// Each light's `Light::area`.
+    area: Vec<f32>,
     scene_radius: f32,
 }
 
@@ -273,6 +283,7 @@ impl Lights {
             })
             .collect();
         Lights {
+            area: lights.iter().map(Light::area).collect(),
             lights,
             cdf,
             pmf,
@@ -303,7 +314,7 @@ impl Lights {
         if pmf == 0.0 {
             return None;
         }
-        let (mut s, delta) = self.lights[i].sample(p, u, self.scene_radius)?;
+        let (mut s, delta) = self.lights[i].sample(p, u, self.scene_radius, self.area[i])?;
         s.weight /= pmf;
         s.pdf *= pmf;
         Some((s, delta))
@@ -312,11 +323,10 @@ impl Lights {
     /// Solid-angle pdf (including the choice) with which `sample` reaches the point `q` on area
     /// light `index`, whose front normal is `n`, from `p`.
     pub fn pdf(&self, index: u32, p: Vec3A, q: Vec3A, n: Vec3A) -> f32 {
-        let area = match &self.lights[index as usize] {
-            Light::Area(a) => a.area(),
-            Light::Triangle { p: v, .. } => 0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length(),
-            _ => return 0.0,
-        };
+        let area = self.area[index as usize];
+        if area == 0.0 {
+            return 0.0;
+        }
         let d = q - p;
         let dist2 = d.length_squared();
         let cos = (-d.dot(n) / dist2.sqrt()).abs();
