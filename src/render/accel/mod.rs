@@ -246,6 +246,38 @@ impl Accel {
         )
     }
 
+    /// The closest hit on mesh instance `item` (of BLAS `blas`), in its own coordinates. Kept out
+    /// of line so the TLAS visit stays small for the other shapes (an area light, a bubble).
+    #[inline(never)]
+    fn intersect_instance(
+        &self,
+        item: u32,
+        blas: u32,
+        origin: Vec3A,
+        dir: Vec3A,
+        t_max: f32,
+        skip: &Skip,
+    ) -> Option<blas::BlasHit> {
+        let (o, d) = self.to_local(item, origin, dir);
+        self.blases[blas as usize].intersect(o, d, t_max, |_, t| skip.ignores(item, t))
+    }
+
+    /// Whether mesh instance `item` (of BLAS `blas`) occludes the ray; out of line like
+    /// `intersect_instance`.
+    #[inline(never)]
+    fn occluded_instance(
+        &self,
+        item: u32,
+        blas: u32,
+        origin: Vec3A,
+        dir: Vec3A,
+        t_max: f32,
+        skip: &Skip,
+    ) -> bool {
+        let (o, d) = self.to_local(item, origin, dir);
+        self.blases[blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
+    }
+
     /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
         let mut best: Option<Candidate> = None;
@@ -270,9 +302,7 @@ impl Accel {
                 let item = self.items[item as usize];
                 let t = match &self.shapes[item as usize] {
                     Shape::Mesh { blas, .. } => {
-                        let (o, d) = self.to_local(item, origin, dir);
-                        let h = self.blases[*blas as usize]
-                            .intersect(o, d, t_max, |_, t| skip.ignores(item, t))?;
+                        let h = self.intersect_instance(item, *blas, origin, dir, t_max, skip)?;
                         best = Some(Candidate::Mesh(item, h));
                         return Some(h.hit.t);
                     }
@@ -359,10 +389,7 @@ impl Accel {
             || self.tlas.any(origin, dir, t_max, |item| {
                 let item = self.items[item as usize];
                 match &self.shapes[item as usize] {
-                    Shape::Mesh { blas, .. } => {
-                        let (o, d) = self.to_local(item, origin, dir);
-                        self.blases[*blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
-                    }
+                    Shape::Mesh { blas, .. } => self.occluded_instance(item, *blas, origin, dir, t_max, skip),
                     Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
                     Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
                 }
