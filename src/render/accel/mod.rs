@@ -107,6 +107,9 @@ pub struct Accel {
     tlas: Tlas,
 }
 
+/// A ray in an instance's coordinates: origin, direction, `t_max`.
+type LocalRay = (Vec3A, Vec3A, f32);
+
 /// The hit of a closest-hit query before the surface point is worked out.
 enum Candidate {
     Mesh(u32, blas::BlasHit),
@@ -231,51 +234,34 @@ impl Accel {
         }
     }
 
-    /// The ray in a mesh instance's own coordinates (same parameter t).
+    /// The ray in a mesh instance's own coordinates (same parameter t, so the same `t_max`).
     ///
     /// The origin is moved to the instance's own origin before the linear part is undone:
     /// `M⁻¹(o − T)` rather than `M⁻¹o − M⁻¹T`. For a ray leaving a surface of a small piece far
     /// from the world origin, `o − T` is exact (Sterbenz) and small, so the rounding is of the
     /// piece's size; the other form cancels two large terms and can lose more than the ray's
     /// offset, which lets it re-hit the surface it left.
-    fn to_local(&self, i: u32, origin: Vec3A, dir: Vec3A) -> (Vec3A, Vec3A) {
+    fn to_local(&self, i: u32, origin: Vec3A, dir: Vec3A, t_max: f32) -> LocalRay {
         let pl = self.placements[i as usize].as_ref().expect("mesh placement");
         (
             pl.to_local.matrix3 * (origin - pl.to_world.translation),
             pl.to_local.transform_vector3a(dir),
+            t_max,
         )
     }
 
-    /// The closest hit on mesh instance `item` (of BLAS `blas`), in its own coordinates. Kept out
-    /// of line so the TLAS visit stays small for the other shapes (an area light, a bubble).
+    /// The closest hit on mesh instance `item` (of BLAS `blas`) of `ray` (origin, direction and
+    /// `t_max` in the instance's own coordinates). Kept out of line so the TLAS visit stays small
+    /// for the other shapes (an area light, a bubble).
     #[inline(never)]
-    fn intersect_instance(
-        &self,
-        item: u32,
-        blas: u32,
-        origin: Vec3A,
-        dir: Vec3A,
-        t_max: f32,
-        skip: &Skip,
-    ) -> Option<blas::BlasHit> {
-        let (o, d) = self.to_local(item, origin, dir);
-        self.blases[blas as usize].intersect(o, d, t_max, |_, t| skip.ignores(item, t))
+    fn intersect_instance(&self, item: u32, blas: u32, ray: LocalRay, skip: &Skip) -> Option<blas::BlasHit> {
+        self.blases[blas as usize].intersect(ray.0, ray.1, ray.2, |_, t| skip.ignores(item, t))
     }
 
-    /// Whether mesh instance `item` (of BLAS `blas`) occludes the ray; out of line like
-    /// `intersect_instance`.
+    /// Whether mesh instance `item` occludes `ray`; out of line like `intersect_instance`.
     #[inline(never)]
-    fn occluded_instance(
-        &self,
-        item: u32,
-        blas: u32,
-        origin: Vec3A,
-        dir: Vec3A,
-        t_max: f32,
-        skip: &Skip,
-    ) -> bool {
-        let (o, d) = self.to_local(item, origin, dir);
-        self.blases[blas as usize].occluded(o, d, t_max, |_, t| skip.ignores(item, t))
+    fn occluded_instance(&self, item: u32, blas: u32, ray: LocalRay, skip: &Skip) -> bool {
+        self.blases[blas as usize].occluded(ray.0, ray.1, ray.2, |_, t| skip.ignores(item, t))
     }
 
     /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
@@ -302,7 +288,8 @@ impl Accel {
                 let item = self.items[item as usize];
                 let t = match &self.shapes[item as usize] {
                     Shape::Mesh { blas, .. } => {
-                        let h = self.intersect_instance(item, *blas, origin, dir, t_max, skip)?;
+                        let ray = self.to_local(item, origin, dir, t_max);
+                        let h = self.intersect_instance(item, *blas, ray, skip)?;
                         best = Some(Candidate::Mesh(item, h));
                         return Some(h.hit.t);
                     }
@@ -389,7 +376,9 @@ impl Accel {
             || self.tlas.any(origin, dir, t_max, |item| {
                 let item = self.items[item as usize];
                 match &self.shapes[item as usize] {
-                    Shape::Mesh { blas, .. } => self.occluded_instance(item, *blas, origin, dir, t_max, skip),
+                    Shape::Mesh { blas, .. } => {
+                        self.occluded_instance(item, *blas, self.to_local(item, origin, dir, t_max), skip)
+                    }
                     Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
                     Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
                 }
