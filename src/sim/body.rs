@@ -19,6 +19,7 @@ pub(crate) struct State {
     x: DVec3,
     v: DVec3,
     q: DQuat,
+    rot: DMat3,
     l: DVec3,
 }
 
@@ -46,6 +47,8 @@ pub struct Body {
     pub(crate) x: DVec3,
     pub(crate) v: DVec3,
     pub(crate) q: DQuat,
+    /// R(q), kept with q: the contact code turns vertices and inertia with it many times a step.
+    rot: DMat3,
     pub(crate) l: DVec3,
     /// At rest on the floor: no longer integrated.
     pub(crate) asleep: bool,
@@ -81,6 +84,7 @@ impl Body {
             x: com,
             v: DVec3::ZERO,
             q: DQuat::IDENTITY,
+            rot: DMat3::IDENTITY,
             l: DVec3::ZERO,
             asleep: false,
             calm: 0.0,
@@ -107,7 +111,7 @@ impl Body {
     }
     /// Angular velocity (world): ω = R I₀⁻¹ Rᵀ L.
     pub fn angular_velocity(&self) -> DVec3 {
-        self.q * (self.inv_inertia0 * (self.q.inverse() * self.l))
+        self.rot * (self.inv_inertia0 * (self.rot.transpose() * self.l))
     }
     /// Kinetic energy, translational plus rotational (J).
     pub fn kinetic_energy(&self) -> f64 {
@@ -115,8 +119,7 @@ impl Body {
     }
     /// Inertia tensor about the centre of mass in the current pose (world axes).
     pub fn inertia(&self) -> DMat3 {
-        let r = DMat3::from_quat(self.q);
-        r * self.inertia0 * r.transpose()
+        self.rot * self.inertia0 * self.rot.transpose()
     }
     /// Principal moments of inertia (kg·m²).
     pub fn principal_moments(&self) -> DVec3 {
@@ -153,13 +156,13 @@ impl Body {
 
     /// Vertex offsets from the centre of mass in the current pose (world axes).
     pub(crate) fn offsets(&self) -> impl Iterator<Item = DVec3> + '_ {
-        let r = DMat3::from_quat(self.q);
+        let r = self.rot;
         self.vertices.iter().map(move |&b| r * b)
     }
 
     /// Height of the lowest vertex.
     pub fn lowest_z(&self) -> f64 {
-        let r = DMat3::from_quat(self.q);
+        let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
         self.x.z
             + self
@@ -180,7 +183,9 @@ impl Body {
         if self.l != DVec3::ZERO {
             let body = self.q * self.q_principal;
             let body = rotation::free_rotation(body, self.l, self.inv_principal, h);
-            self.q = (body * self.q_principal.inverse()).normalize();
+            // Both factors are unit quaternions (free_rotation normalises its result).
+            self.q = body * self.q_principal.inverse();
+            self.rot = DMat3::from_quat(self.q);
         }
     }
 
@@ -189,17 +194,17 @@ impl Body {
             x: self.x,
             v: self.v,
             q: self.q,
+            rot: self.rot,
             l: self.l,
         }
     }
 
     pub(crate) fn set_state(&mut self, s: State) {
-        (self.x, self.v, self.q, self.l) = (s.x, s.v, s.q, s.l);
+        (self.x, self.v, self.q, self.rot, self.l) = (s.x, s.v, s.q, s.rot, s.l);
     }
 
     /// Inverse inertia tensor in the current pose (world axes).
     pub(crate) fn inv_inertia(&self) -> DMat3 {
-        let r = DMat3::from_quat(self.q);
-        r * self.inv_inertia0 * r.transpose()
+        self.rot * self.inv_inertia0 * self.rot.transpose()
     }
 }

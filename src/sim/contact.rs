@@ -27,7 +27,7 @@
 
 use std::cell::RefCell;
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 
 use super::Integrator;
 use super::body::Body;
@@ -206,14 +206,16 @@ fn solve(
     }
 }
 
-/// One contact's solver data: reciprocals of the effective inverse masses along x, y, z (the
-/// effective masses, so the sweep multiplies instead of dividing), the angular-velocity
-/// response I⁻¹(r × e) to a unit impulse along each axis, and the accumulated impulses.
+/// One contact's solver data: the effective mass matrix K (the vertex's velocity change per unit
+/// impulse, 1/m − [r]× I⁻¹ [r]×) and its inverse, the reciprocals of K's diagonal (the scalar
+/// effective masses along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the
+/// accumulated impulse (x, y tangential, z normal).
 struct Row {
+    k: DMat3,
+    k_inv: DMat3,
     inv_k: DVec3,
-    response: [DVec3; 3],
-    normal: f64,
-    tangent: DVec2,
+    response: DMat3,
+    j: DVec3,
 }
 
 fn sweep(
@@ -229,80 +231,89 @@ fn sweep(
     let mut omega = inv_i * body.l;
     rows.clear();
     rows.extend(contacts.iter().map(|c| {
-        let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
-        // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
-        let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
+        let cross = DMat3::from_cols(c.r.cross(DVec3::X), c.r.cross(DVec3::Y), c.r.cross(DVec3::Z));
+        let response = inv_i * cross;
+        // K = 1/m + (r×)ᵀ I⁻¹ (r×): symmetric positive definite.
+        let k = DMat3::from_diagonal(DVec3::splat(inv_m)) + cross.transpose() * response;
         Row {
-            inv_k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)).recip(),
+            k,
+            k_inv: k.inverse(),
+            inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
             response,
-            normal: 0.0,
-            tangent: DVec2::ZERO,
+            j: DVec3::ZERO,
         }
     }));
-    let apply = |body: &mut Body, omega: &mut DVec3, c: &Contact, row: &Row, j: DVec3| {
+    // An impulse j at r changes v by j/m and ω by I⁻¹(r × j); L (changed by r × j) is not needed
+    // during the sweeps and is updated once at the end from the total impulses.
+    let apply = |body: &mut Body, omega: &mut DVec3, row: &Row, j: DVec3| {
         body.v += j * inv_m;
-        body.l += c.r.cross(j);
-        *omega += row.response[0] * j.x + row.response[1] * j.y + row.response[2] * j.z;
+        *omega += row.response * j;
     };
     if warm {
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
-                (row.normal, row.tangent) = (n, t);
-                apply(body, &mut omega, c, row, DVec3::new(t.x, t.y, n));
+                row.j = DVec3::new(t.x, t.y, n);
+                apply(body, &mut omega, row, row.j);
             }
         }
     }
+    let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
     for _ in 0..ITERATIONS {
-        // Largest velocity error met in this sweep: a normal speed off its target (or below it,
-        // for a contact not pushing), or a sticking contact still sliding.
-        let mut residual: f64 = 0.0;
+        // Largest squared velocity error met in this sweep: a normal speed off its target (or
+        // below it, for a contact not pushing), or a sticking contact still sliding.
+        let mut residual2: f64 = 0.0;
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
-            residual = residual.max(if row.normal > 0.0 { error.abs() } else { error });
-            let total = (row.normal + (c.target - u.z) * row.inv_k.z).max(0.0);
-            let dn = total - row.normal;
-            row.normal = total;
-            // apply(.., (0, 0, dn)) written out without its zero terms (the same numbers).
-            body.v.z += dn * inv_m;
-            body.l.x += c.r.y * dn;
-            body.l.y -= c.r.x * dn;
-            omega += row.response[2] * dn;
-            let u = body.v + omega.cross(c.r);
-            let wanted = row.tangent - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
-            let limit = friction * row.normal;
-            if row.tangent.length() < limit {
-                residual = residual.max(u.truncate().length());
+            if row.j.z > 0.0 || error > 0.0 {
+                residual2 = residual2.max(error * error);
             }
-            let length = wanted.length();
-            let clamped = if length > limit {
-                // normalize_or_zero() · limit, with the length computed once.
-                let recip = 1.0 / length;
-                if recip.is_finite() {
-                    wanted * recip * limit
-                } else {
-                    DVec2::ZERO
-                }
+            let limit2 = friction2 * row.j.z * row.j.z;
+            if row.j.truncate().length_squared() < limit2 {
+                residual2 = residual2.max(u.truncate().length_squared());
+            }
+            // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
+            let stick = row.j + row.k_inv * DVec3::new(-u.x, -u.y, error);
+            let j = if stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z {
+                stick
             } else {
-                wanted
+                // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
+                // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
+                let normal = (row.j.z + error * row.inv_k.z).max(0.0);
+                let u = u + row.k.z_axis * (normal - row.j.z);
+                let wanted = row.j.truncate() - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
+                let limit = friction * normal;
+                let length = wanted.length();
+                let tangent = if length > limit {
+                    // normalize_or_zero() · limit, with the length computed once.
+                    let recip = 1.0 / length;
+                    if recip.is_finite() {
+                        wanted * recip * limit
+                    } else {
+                        DVec2::ZERO
+                    }
+                } else {
+                    wanted
+                };
+                tangent.extend(normal)
             };
-            let dt = clamped - row.tangent;
-            row.tangent = clamped;
-            // apply(.., (dt.x, dt.y, 0)) likewise.
-            body.v.x += dt.x * inv_m;
-            body.v.y += dt.y * inv_m;
-            body.l += DVec3::new(-(dt.y * c.r.z), c.r.z * dt.x, c.r.x * dt.y - dt.x * c.r.y);
-            omega += row.response[0] * dt.x + row.response[1] * dt.y;
+            apply(body, &mut omega, row, j - row.j);
+            row.j = j;
         }
-        if residual <= tolerance {
+        if residual2 <= tolerance2 {
             break;
         }
     }
+    body.l += contacts
+        .iter()
+        .zip(rows.iter())
+        .map(|(c, row)| c.r.cross(row.j))
+        .sum::<DVec3>();
     body.warm.clear();
     if warm {
-        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.normal > 0.0);
+        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.j.z > 0.0);
         body.warm
-            .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
+            .extend(kept.map(|(c, r)| (c.vertex, r.j.z, r.j.truncate())));
     }
 }
 

@@ -26,17 +26,24 @@ pub const MAX_ANGLE: f64 = 0.1;
 /// `inv_inertia` and world angular momentum `l` (unchanged: no torque) over time `h`.
 pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
     let l_body = q.inverse() * l;
-    let omega = (inv_inertia * l_body).length();
-    if omega == 0.0 {
+    let omega2 = (inv_inertia * l_body).length_squared();
+    if omega2 == 0.0 {
         return q;
     }
-    let n = (h * omega / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32;
+    // The usual step turns by less than MAX_ANGLE and needs no split (nor a square root).
+    let n = if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
+        1
+    } else {
+        (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32
+    };
     let h = h / f64::from(n);
     let (mut q, mut l_body) = (q, l_body);
-    for _ in 0..n {
-        let (rot, l1) = midpoint_step(l_body, inv_inertia, h);
+    for i in 0..n {
+        let rot = midpoint_rotation(l_body, inv_inertia, h);
         q = (q * rot).normalize();
-        l_body = l1;
+        if i + 1 < n {
+            l_body = rot.inverse() * l_body;
+        }
     }
     q
 }
@@ -44,17 +51,33 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
 /// One implicit-midpoint step of Euler's equations in the body frame: the body-frame rotation C
 /// (as a quaternion) and the new body-frame angular momentum Cᵀ L₀.
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
+    let rot = midpoint_rotation(l0, j, h);
+    (rot, rot.inverse() * l0)
+}
+
+/// The rotation C of [`midpoint_step`].
+fn midpoint_rotation(l0: DVec3, j: DVec3, h: f64) -> DQuat {
     let half = 0.5 * h;
-    let residual = |lm: DVec3| lm - l0 - half * lm.cross(j * lm);
+    // L × J L does not change when a multiple of the identity is added to J (L × L = 0), so the
+    // iteration uses J − c·I with c the mean of the extreme moments: only the body's anisotropy
+    // enters, and a nearly round piece converges in a few passes even when it spins fast.
+    let c = 0.5 * (j.max_element() + j.min_element());
+    let jd = j - DVec3::splat(c);
+    let residual = |lm: DVec3| lm - l0 - half * lm.cross(jd * lm);
     let tol = 4.0 * f64::EPSILON * l0.length();
     // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. The map's Lipschitz
-    // constant is at most h·|L|·max(J); below 0.05 plain fixed-point iteration converges fast
-    // (each pass gains more than a digit) and is cheaper than Newton.
-    let mut lm = l0 + half * l0.cross(j * l0);
-    if h * l0.length() * j.max_element() < 0.05 {
+    // constant is at most k = h·|L|·max|J − c|; below 0.05 plain fixed-point iteration converges
+    // fast (each pass gains more than a digit) and is cheaper than Newton. After a pass that moved
+    // L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is below the
+    // tolerance, without a last pass that would only confirm it.
+    let mut lm = l0 + half * l0.cross(jd * l0);
+    let k = h * l0.length() * (j.max_element() - c);
+    if k < 0.05 {
+        // (δ·k/(1 − k))² ≤ tol², without square roots.
+        let bound = (tol * (1.0 - k) / k).powi(2);
         for _ in 0..40 {
-            let next = l0 + half * lm.cross(j * lm);
-            let done = (next - lm).length() <= tol;
+            let next = l0 + half * lm.cross(jd * lm);
+            let done = (next - lm).length_squared() <= bound;
             lm = next;
             if done {
                 break;
@@ -67,14 +90,13 @@ pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
             if r.length() <= tol {
                 break;
             }
-            let jl = j * lm;
-            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(j) - skew(jl)) * half;
+            let jl = jd * lm;
+            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(jd) - skew(jl)) * half;
             lm -= jac.inverse() * r;
         }
     }
     let a = h * (j * lm);
-    let rot = DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0).normalize();
-    (rot, rot.inverse() * l0)
+    DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0).normalize()
 }
 
 /// The matrix [a]× with [a]× b = a × b.
