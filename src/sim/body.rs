@@ -154,10 +154,15 @@ impl Body {
         self.calm_anchor.0.z += dz;
     }
 
-    /// Vertex offsets from the centre of mass in the current pose (world axes).
-    pub(crate) fn offsets(&self) -> impl Iterator<Item = DVec3> + '_ {
+    /// Index and offset from the centre of mass (current pose, world axes) of each vertex at most
+    /// `dz` above the centre of mass: only the vertical component is computed for the others.
+    pub(crate) fn offsets_below(&self, dz: f64) -> impl Iterator<Item = (u32, DVec3)> + '_ {
         let r = self.rot;
-        self.vertices.iter().map(move |&b| r * b)
+        let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
+        (0u32..)
+            .zip(&self.vertices)
+            .filter(move |&(_, &b)| row.dot(b) <= dz)
+            .map(move |(i, &b)| (i, r * b))
     }
 
     /// Height of the lowest vertex.
@@ -169,7 +174,9 @@ impl Body {
                 .vertices
                 .iter()
                 .map(|&b| row.dot(b))
-                .fold(f64::INFINITY, f64::min)
+                // A plain comparison (vertex heights are finite), not f64::min's NaN handling:
+                // this scan runs several times a step for every piece near the floor.
+                .fold(f64::INFINITY, |lo, z| if z < lo { z } else { lo })
     }
 
     /// Free flight over `h`: gravity on the centre of mass by `integrator`, torque-free rotation.

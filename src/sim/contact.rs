@@ -134,7 +134,10 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     let before = energy(body);
     body.v += gravity * h;
     SCRATCH.with_borrow_mut(|(contacts, rows)| {
-        touching(body, floor.z, f64::INFINITY, contacts, |gap, u| {
+        // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
+        // are not looked at (1e-9 of margin against rounding).
+        let reach = slop + h * (body.v.z.abs() + body.angular_velocity().length() * body.radius());
+        touching(body, floor.z, reach * (1.0 + 1e-9), contacts, |gap, u| {
             // A vertex whose gap stays open over the step is not in contact; one that would
             // close it may arrive at the floor, not pass it.
             (gap + h * u < slop).then(|| -gap.max(0.0) / h)
@@ -144,7 +147,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     });
     body.x += body.v * h;
     body.rotate(h);
-    lift(body, floor.z);
+    let gap = lift(body, floor.z);
     // The first-order position update and the lift may raise the piece by a hair more than its
     // velocity paid for; take any such excess out of the kinetic energy, so contact never adds
     // energy.
@@ -155,7 +158,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         body.v *= scale;
         body.l *= scale;
     }
-    update_calm(body, h, body.lowest_z() - floor.z, floor.z);
+    update_calm(body, h, gap, floor.z);
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
@@ -169,14 +172,17 @@ fn touching(
 ) {
     let omega = body.angular_velocity();
     contacts.clear();
-    contacts.extend(body.offsets().zip(0u32..).filter_map(|(r, vertex)| {
-        let gap = body.x.z + r.z - floor_z;
-        if gap > tolerance {
-            return None;
-        }
-        let u = body.v.z + omega.cross(r).z;
-        target(gap, u).map(|target| Contact { vertex, r, target })
-    }));
+    contacts.extend(
+        body.offsets_below(floor_z + tolerance - body.x.z)
+            .filter_map(|(vertex, r)| {
+                let gap = body.x.z + r.z - floor_z;
+                if gap > tolerance {
+                    return None;
+                }
+                let u = body.v.z + omega.cross(r).z;
+                target(gap, u).map(|target| Contact { vertex, r, target })
+            }),
+    );
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
@@ -323,12 +329,14 @@ fn tolerance_of(resting_speed: f64) -> f64 {
     (1e-6 * resting_speed).max(1e-12)
 }
 
-/// Moves the piece up so that no vertex is below the floor.
-fn lift(body: &mut Body, floor_z: f64) {
+/// Moves the piece up so that no vertex is below the floor; returns the lowest vertex's height
+/// above the floor after that.
+fn lift(body: &mut Body, floor_z: f64) -> f64 {
     let depth = floor_z - body.lowest_z();
     if depth > 0.0 {
         body.x.z += depth;
     }
+    (-depth).max(0.0)
 }
 
 /// Counts how long the piece has stayed within 1e-3 r of the floor without moving more than
