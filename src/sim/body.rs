@@ -7,6 +7,8 @@
 //! motion from it is p ↦ x + R(q)(p − c₀): the seed's "translate by the displacement, rotate about
 //! the piece's own centre". Euler's equations are solved in the principal frame, q·q_p.
 
+use std::cell::Cell;
+
 use glam::{DMat3, DMat4, DQuat, DVec3};
 
 use super::mass_properties::MassProperties;
@@ -57,6 +59,9 @@ pub struct Body {
     pub(crate) calm_anchor: (DVec3, DQuat),
     /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
     pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
+    /// The last orientation [`Body::lowest_z`] scanned the vertices for, and the lowest vertex's
+    /// height relative to the centre of mass there.
+    lowest_memo: Cell<(DQuat, f64)>,
 }
 
 impl Body {
@@ -90,6 +95,8 @@ impl Body {
             calm: 0.0,
             calm_anchor: (com, DQuat::IDENTITY),
             warm: Vec::new(),
+            // NaN never equals an orientation: the first call scans.
+            lowest_memo: Cell::new((DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 0.0), 0.0)),
         }
     }
 
@@ -167,16 +174,22 @@ impl Body {
 
     /// Height of the lowest vertex.
     pub fn lowest_z(&self) -> f64 {
+        // The lowest vertex's depth below the centre depends on the orientation only; the
+        // contact code asks again at the same orientation (end of a step, start of the next).
+        let (q, depth) = self.lowest_memo.get();
+        if q == self.q {
+            return self.x.z + depth;
+        }
         let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
-        self.x.z
-            + self
-                .vertices
-                .iter()
-                .map(|&b| row.dot(b))
-                // A plain comparison (vertex heights are finite), not f64::min's NaN handling:
-                // this scan runs several times a step for every piece near the floor.
-                .fold(f64::INFINITY, |lo, z| if z < lo { z } else { lo })
+        let depth = self
+            .vertices
+            .iter()
+            .map(|&b| row.dot(b))
+            // A plain comparison (vertex heights are finite), not f64::min's NaN handling.
+            .fold(f64::INFINITY, |lo, z| if z < lo { z } else { lo });
+        self.lowest_memo.set((self.q, depth));
+        self.x.z + depth
     }
 
     /// Free flight over `h`: gravity on the centre of mass by `integrator`, torque-free rotation.
