@@ -161,15 +161,15 @@ impl Body {
         self.calm_anchor.0.z += dz;
     }
 
-    /// Index and offset from the centre of mass (current pose, world axes) of each vertex at most
-    /// `dz` above the centre of mass: only the vertical component is computed for the others.
-    pub(crate) fn offsets_below(&self, dz: f64) -> impl Iterator<Item = (u32, DVec3)> + '_ {
-        let r = self.rot;
-        let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
-        (0u32..)
-            .zip(&self.vertices)
-            .filter(move |&(_, &b)| row.dot(b) <= dz)
-            .map(move |(i, &b)| (i, r * b))
+    /// Vertex offsets from the centre of mass in the loaded pose; [`Body::rotation`] turns them
+    /// into the current pose.
+    pub(crate) fn loaded_offsets(&self) -> &[DVec3] {
+        &self.vertices
+    }
+
+    /// R(q): the rotation matrix of [`Body::orientation`].
+    pub(crate) fn rotation(&self) -> DMat3 {
+        self.rot
     }
 
     /// Height of the lowest vertex.

@@ -111,6 +111,12 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
 /// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
 /// any of them approaches faster than `resting_speed`; returns whether it bounced.
 fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
+    // No vertex moves down faster than |v_z| + |ω|·radius: a piece resting or rolling slowly
+    // cannot bounce, and its vertices need not be looked at (1e-9 of margin against rounding).
+    let spin = body.angular_velocity().length() * body.radius();
+    if -body.v.z + spin + 1e-9 * (body.v.z.abs() + spin) < resting_speed {
+        return false;
+    }
     let tolerance = 1e-3 * body.radius();
     SCRATCH.with_borrow_mut(|(contacts, rows)| {
         touching(body, floor.z, tolerance, contacts, |_, u| {
@@ -171,18 +177,25 @@ fn touching(
     target: impl Fn(f64, f64) -> Option<f64>,
 ) {
     let omega = body.angular_velocity();
+    let rot = body.rotation();
+    // The vertical component of R·b alone decides whether a vertex is looked at.
+    let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
+    let reach = floor_z + tolerance - body.x.z;
     contacts.clear();
-    contacts.extend(
-        body.offsets_below(floor_z + tolerance - body.x.z)
-            .filter_map(|(vertex, r)| {
-                let gap = body.x.z + r.z - floor_z;
-                if gap > tolerance {
-                    return None;
-                }
-                let u = body.v.z + omega.cross(r).z;
-                target(gap, u).map(|target| Contact { vertex, r, target })
-            }),
-    );
+    for (vertex, &b) in (0u32..).zip(body.loaded_offsets()) {
+        if row.dot(b) > reach {
+            continue;
+        }
+        let r = rot * b;
+        let gap = body.x.z + r.z - floor_z;
+        if gap > tolerance {
+            continue;
+        }
+        let u = body.v.z + omega.cross(r).z;
+        if let Some(target) = target(gap, u) {
+            contacts.push(Contact { vertex, r, target });
+        }
+    }
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
@@ -237,7 +250,13 @@ fn sweep(
     let mut omega = inv_i * body.l;
     rows.clear();
     rows.extend(contacts.iter().map(|c| {
-        let cross = DMat3::from_cols(c.r.cross(DVec3::X), c.r.cross(DVec3::Y), c.r.cross(DVec3::Z));
+        // [r]×, the matrix of b ↦ r × b.
+        let r = c.r;
+        let cross = DMat3::from_cols(
+            DVec3::new(0.0, r.z, -r.y),
+            DVec3::new(-r.z, 0.0, r.x),
+            DVec3::new(r.y, -r.x, 0.0),
+        );
         let response = inv_i * cross;
         // K = 1/m + (r×)ᵀ I⁻¹ (r×): symmetric positive definite.
         let k = DMat3::from_diagonal(DVec3::splat(inv_m)) + cross.transpose() * response;
