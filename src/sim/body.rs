@@ -5,7 +5,9 @@
 //! rotation from the loaded pose, world frame) and world angular momentum L (constant in flight, so
 //! torque-free flight conserves it exactly). The loaded pose is x = c₀, q = 1, and the rigid
 //! motion from it is p ↦ x + R(q)(p − c₀): the seed's "translate by the displacement, rotate about
-//! the piece's own centre". Euler's equations are solved in the principal frame, q·q_p.
+//! the piece's own centre". Euler's equations are solved in the principal frame, so the body
+//! stores q_b = q·q_p (principal frame → world, q_p the principal axes in the loaded pose) and its
+//! vertices in principal axes; q is formed from q_b when asked for.
 
 use std::cell::Cell;
 
@@ -35,21 +37,21 @@ pub struct Body {
     pub volume: f64,
     pub com0: DVec3,
     pub inertia0: DMat3,
-    /// Inverse of `inertia0`.
-    inv_inertia0: DMat3,
     /// Principal moments of inertia and their inverses.
     principal: DVec3,
     inv_principal: DVec3,
     /// Principal frame → loaded world axes.
     q_principal: DQuat,
-    /// Vertices relative to the loaded centre of mass (loaded world axes).
+    /// Vertices relative to the centre of mass, in principal axes.
     vertices: Vec<DVec3>,
     /// Largest distance of a vertex from the centre of mass.
     radius: f64,
     pub(crate) x: DVec3,
     pub(crate) v: DVec3,
-    pub(crate) q: DQuat,
-    /// R(q), kept with q: the contact code turns vertices and inertia with it many times a step.
+    /// Orientation of the principal frame (principal axes → world): q·q_p.
+    pub(crate) q_body: DQuat,
+    /// R(q_body), kept with it: the contact code turns vertices and inertia with it many times a
+    /// step.
     rot: DMat3,
     pub(crate) l: DVec3,
     /// At rest on the floor: no longer integrated.
@@ -69,9 +71,12 @@ impl Body {
         let MassProperties { volume, com, inertia } = solid.props;
         let inertia0 = inertia * density;
         let (principal, q_principal) = rotation::principal_axes(inertia0);
-        let vertices: Vec<DVec3> = solid.vertices.iter().map(|&p| p - com).collect();
         let rp = DMat3::from_quat(q_principal);
-        let inv_inertia0 = rp * DMat3::from_diagonal(principal.recip()) * rp.transpose();
+        let vertices: Vec<DVec3> = solid
+            .vertices
+            .iter()
+            .map(|&p| rp.transpose() * (p - com))
+            .collect();
         let radius = vertices.iter().map(|b| b.length()).fold(0.0, f64::max);
         Body {
             node: solid.node,
@@ -80,7 +85,6 @@ impl Body {
             volume,
             com0: com,
             inertia0,
-            inv_inertia0,
             principal,
             inv_principal: principal.recip(),
             q_principal,
@@ -88,12 +92,12 @@ impl Body {
             radius,
             x: com,
             v: DVec3::ZERO,
-            q: DQuat::IDENTITY,
-            rot: DMat3::IDENTITY,
+            q_body: q_principal,
+            rot: rp,
             l: DVec3::ZERO,
             asleep: false,
             calm: 0.0,
-            calm_anchor: (com, DQuat::IDENTITY),
+            calm_anchor: (com, q_principal),
             warm: Vec::new(),
             // NaN never equals an orientation: the first call scans.
             lowest_memo: Cell::new((DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 0.0), 0.0)),
@@ -106,7 +110,11 @@ impl Body {
     }
     /// Rotation from the loaded pose (world frame).
     pub fn orientation(&self) -> DQuat {
-        self.q
+        if self.q_body == self.q_principal {
+            // Not turned yet (e.g. before impact): exactly the identity, not q_p·q_p⁻¹ rounded.
+            return DQuat::IDENTITY;
+        }
+        self.q_body * self.q_principal.inverse()
     }
     /// Linear velocity of the centre of mass (world).
     pub fn velocity(&self) -> DVec3 {
@@ -116,9 +124,12 @@ impl Body {
     pub fn angular_momentum(&self) -> DVec3 {
         self.l
     }
-    /// Angular velocity (world): ω = R I₀⁻¹ Rᵀ L.
+    /// Angular velocity (world): ω = R_b J R_bᵀ L, J the inverse principal moments.
     pub fn angular_velocity(&self) -> DVec3 {
-        self.rot * (self.inv_inertia0 * (self.rot.transpose() * self.l))
+        if self.l == DVec3::ZERO {
+            return DVec3::ZERO; // exactly, not −0 from the turned products
+        }
+        self.rot * (self.inv_principal * (self.rot.transpose() * self.l))
     }
     /// Kinetic energy, translational plus rotational (J).
     pub fn kinetic_energy(&self) -> f64 {
@@ -126,7 +137,7 @@ impl Body {
     }
     /// Inertia tensor about the centre of mass in the current pose (world axes).
     pub fn inertia(&self) -> DMat3 {
-        self.rot * self.inertia0 * self.rot.transpose()
+        self.rot * DMat3::from_diagonal(self.principal) * self.rot.transpose()
     }
     /// Principal moments of inertia (kg·m²).
     pub fn principal_moments(&self) -> DVec3 {
@@ -161,13 +172,13 @@ impl Body {
         self.calm_anchor.0.z += dz;
     }
 
-    /// Vertex offsets from the centre of mass in the loaded pose; [`Body::rotation`] turns them
-    /// into the current pose.
-    pub(crate) fn loaded_offsets(&self) -> &[DVec3] {
+    /// Vertex offsets from the centre of mass in principal axes; [`Body::rotation`] turns them
+    /// into the current pose (world axes).
+    pub(crate) fn local_offsets(&self) -> &[DVec3] {
         &self.vertices
     }
 
-    /// R(q): the rotation matrix of [`Body::orientation`].
+    /// R(q_b): principal axes → world.
     pub(crate) fn rotation(&self) -> DMat3 {
         self.rot
     }
@@ -177,7 +188,7 @@ impl Body {
         // The lowest vertex's depth below the centre depends on the orientation only; the
         // contact code asks again at the same orientation (end of a step, start of the next).
         let (q, depth) = self.lowest_memo.get();
-        if q == self.q {
+        if q == self.q_body {
             return self.x.z + depth;
         }
         let r = self.rot;
@@ -188,7 +199,7 @@ impl Body {
             .map(|&b| row.dot(b))
             // A plain comparison (vertex heights are finite), not f64::min's NaN handling.
             .fold(f64::INFINITY, |lo, z| if z < lo { z } else { lo });
-        self.lowest_memo.set((self.q, depth));
+        self.lowest_memo.set((self.q_body, depth));
         self.x.z + depth
     }
 
@@ -201,11 +212,8 @@ impl Body {
     /// Torque-free rotation over `h` (Euler's equations in the principal frame).
     pub(crate) fn rotate(&mut self, h: f64) {
         if self.l != DVec3::ZERO {
-            let body = self.q * self.q_principal;
-            let body = rotation::free_rotation(body, self.l, self.inv_principal, h);
-            // Both factors are unit quaternions (free_rotation normalises its result).
-            self.q = body * self.q_principal.inverse();
-            self.rot = DMat3::from_quat(self.q);
+            self.q_body = rotation::free_rotation(self.q_body, self.l, self.inv_principal, h);
+            self.rot = DMat3::from_quat(self.q_body);
         }
     }
 
@@ -213,18 +221,18 @@ impl Body {
         State {
             x: self.x,
             v: self.v,
-            q: self.q,
+            q: self.q_body,
             rot: self.rot,
             l: self.l,
         }
     }
 
     pub(crate) fn set_state(&mut self, s: State) {
-        (self.x, self.v, self.q, self.rot, self.l) = (s.x, s.v, s.q, s.rot, s.l);
+        (self.x, self.v, self.q_body, self.rot, self.l) = (s.x, s.v, s.q, s.rot, s.l);
     }
 
     /// Inverse inertia tensor in the current pose (world axes).
     pub(crate) fn inv_inertia(&self) -> DMat3 {
-        self.rot * self.inv_inertia0 * self.rot.transpose()
+        self.rot * DMat3::from_diagonal(self.inv_principal) * self.rot.transpose()
     }
 }

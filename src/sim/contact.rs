@@ -182,7 +182,7 @@ fn touching(
     let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
     let reach = floor_z + tolerance - body.x.z;
     contacts.clear();
-    for (vertex, &b) in (0u32..).zip(body.loaded_offsets()) {
+    for (vertex, &b) in (0u32..).zip(body.local_offsets()) {
         if row.dot(b) > reach {
             continue;
         }
@@ -369,9 +369,10 @@ fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
         return;
     }
     let (x0, q0) = body.calm_anchor;
-    let still = body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q.angle_between(q0) <= 1e-3;
+    let still =
+        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body.angle_between(q0) <= 1e-3;
     if !still {
-        body.calm_anchor = (body.x, body.q);
+        body.calm_anchor = (body.x, body.q_body);
         body.calm = h;
         return;
     }
