@@ -39,10 +39,11 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
     let h = h / f64::from(n);
     let (mut q, mut l_body) = (q, l_body);
     for i in 0..n {
-        let rot = midpoint_rotation(l_body, inv_inertia, h);
-        q = (q * rot).normalize();
+        let cayley = midpoint_cayley(l_body, inv_inertia, h);
+        // |q| = 1, so normalising the product normalises the Cayley factor too: one square root.
+        q = (q * cayley).normalize();
         if i + 1 < n {
-            l_body = rot.inverse() * l_body;
+            l_body = cayley.normalize().inverse() * l_body;
         }
     }
     q
@@ -51,12 +52,12 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
 /// One implicit-midpoint step of Euler's equations in the body frame: the body-frame rotation C
 /// (as a quaternion) and the new body-frame angular momentum Cᵀ L₀.
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
-    let rot = midpoint_rotation(l0, j, h);
+    let rot = midpoint_cayley(l0, j, h).normalize();
     (rot, rot.inverse() * l0)
 }
 
-/// The rotation C of [`midpoint_step`].
-fn midpoint_rotation(l0: DVec3, j: DVec3, h: f64) -> DQuat {
+/// The rotation C of [`midpoint_step`] as the unnormalised quaternion (1, a/2).
+fn midpoint_cayley(l0: DVec3, j: DVec3, h: f64) -> DQuat {
     let half = 0.5 * h;
     // L × J L does not change when a multiple of the identity is added to J (L × L = 0), so the
     // iteration uses J − c·I with c the mean of the extreme moments: only the body's anisotropy
@@ -64,17 +65,17 @@ fn midpoint_rotation(l0: DVec3, j: DVec3, h: f64) -> DQuat {
     let c = 0.5 * (j.max_element() + j.min_element());
     let jd = j - DVec3::splat(c);
     let residual = |lm: DVec3| lm - l0 - half * lm.cross(jd * lm);
-    let tol = 4.0 * f64::EPSILON * l0.length();
+    let tol2 = (4.0 * f64::EPSILON).powi(2) * l0.length_squared();
     // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. The map's Lipschitz
     // constant is at most k = h·|L|·max|J − c|; below 0.05 plain fixed-point iteration converges
     // fast (each pass gains more than a digit) and is cheaper than Newton. After a pass that moved
     // L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is below the
     // tolerance, without a last pass that would only confirm it.
     let mut lm = l0 + half * l0.cross(jd * l0);
-    let k = h * l0.length() * (j.max_element() - c);
-    if k < 0.05 {
-        // (δ·k/(1 − k))² ≤ tol², without square roots.
-        let bound = (tol * (1.0 - k) / k).powi(2);
+    let k2 = (h * (j.max_element() - c)).powi(2) * l0.length_squared();
+    if k2 < 0.05 * 0.05 {
+        // δ·k/(1 − k) ≤ tol holds once δ² ≤ 0.9·tol²/k², as (1 − k)² > 0.9 here (no square roots).
+        let bound = 0.9 * tol2 / k2;
         for _ in 0..40 {
             let next = l0 + half * lm.cross(jd * lm);
             let done = (next - lm).length_squared() <= bound;
@@ -87,7 +88,7 @@ fn midpoint_rotation(l0: DVec3, j: DVec3, h: f64) -> DQuat {
         // Newton on F(L_m) = L_m − L₀ − (h/2) L_m × J L_m, dF = I − (h/2)([L_m]× J − [J L_m]×).
         for _ in 0..20 {
             let r = residual(lm);
-            if r.length() <= tol {
+            if r.length_squared() <= tol2 {
                 break;
             }
             let jl = jd * lm;
@@ -96,7 +97,7 @@ fn midpoint_rotation(l0: DVec3, j: DVec3, h: f64) -> DQuat {
         }
     }
     let a = h * (j * lm);
-    DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0).normalize()
+    DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0)
 }
 
 /// The matrix [a]× with [a]× b = a × b.
