@@ -16,9 +16,14 @@
 //!   spring to make it stiff, and a piece resting on its face gets exactly zero normal velocity.
 //!
 //! Impulses are solved by projected Gauss–Seidel over the contact vertices (accumulated impulses
-//! kept ≥ 0, friction projected onto the cone). A single-point impulse with 0 ≤ e < 1 and a
-//! friction impulse that only stops sliding remove kinetic energy; if a multi-point solve ever
-//! ends with more kinetic energy than it started with, it is redone perfectly inelastic.
+//! kept ≥ 0, friction projected onto the cone). Each vertex is updated as a 3×3 block: first the
+//! impulse that makes it stick exactly (K⁻¹ times its velocity error, K its effective mass
+//! matrix), kept if it pushes and lies inside the cone; otherwise the normal impulse alone, then
+//! friction clamped to the cone. A lone sticking vertex is so solved in one pass, where separate
+//! normal and tangential updates needed tens of passes to undo their coupling. A single-point
+//! impulse with 0 ≤ e < 1 and a friction impulse that only stops sliding remove kinetic energy;
+//! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
+//! perfectly inelastic.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one

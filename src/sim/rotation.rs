@@ -7,8 +7,9 @@
 //!
 //!   L₁ = L₀ + dt · L_m × (J L_m),   L_m = (L₀ + L₁)/2,
 //!
-//! solved for L_m by fixed-point iteration when the step is small, else Newton's method. The midpoint rule keeps every quadratic invariant of the
-//! flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
+//! solved for L_m by fixed-point iteration when h·|L|·(J_max − J_min)/2 is small (L × J L only
+//! sees J's anisotropy), else Newton's method. The midpoint rule keeps every quadratic invariant
+//! of the flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
 //! Written out it says L₁ = Cᵀ L₀ with C the Cayley rotation of the vector a = dt·ω_m (angle
 //! 2·atan(|a|/2) about a, quaternion ∝ (1, a/2)). Turning the body by the same C,
 //! q₁ = q₀ ⊗ C, makes the world angular momentum R₁ L₁ = R₀ L₀ exactly: torque-free flight
