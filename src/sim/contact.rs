@@ -16,9 +16,14 @@
 //!   spring to make it stiff, and a piece resting on its face gets exactly zero normal velocity.
 //!
 //! Impulses are solved by projected Gauss–Seidel over the contact vertices (accumulated impulses
-//! kept ≥ 0, friction projected onto the cone). A single-point impulse with 0 ≤ e < 1 and a
-//! friction impulse that only stops sliding remove kinetic energy; if a multi-point solve ever
-//! ends with more kinetic energy than it started with, it is redone perfectly inelastic.
+//! kept ≥ 0, friction projected onto the cone). Each vertex is updated as a 3×3 block: first the
+//! impulse that makes it stick exactly (K⁻¹ times its velocity error, K its effective mass
+//! matrix), kept if it pushes and lies inside the cone; otherwise the normal impulse alone, then
+//! friction clamped to the cone. A lone sticking vertex is so solved in one pass, where separate
+//! normal and tangential updates needed tens of passes to undo their coupling. A single-point
+//! impulse with 0 ≤ e < 1 and a friction impulse that only stops sliding remove kinetic energy;
+//! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
+//! perfectly inelastic.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
@@ -27,7 +32,7 @@
 
 use std::cell::RefCell;
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 
 use super::Integrator;
 use super::body::Body;
@@ -111,6 +116,12 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
 /// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
 /// any of them approaches faster than `resting_speed`; returns whether it bounced.
 fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
+    // No vertex moves down faster than |v_z| + |ω|·radius: a piece resting or rolling slowly
+    // cannot bounce, and its vertices need not be looked at (1e-9 of margin against rounding).
+    let spin = body.angular_velocity().length() * body.radius();
+    if -body.v.z + spin + 1e-9 * (body.v.z.abs() + spin) < resting_speed {
+        return false;
+    }
     let tolerance = 1e-3 * body.radius();
     SCRATCH.with_borrow_mut(|(contacts, rows)| {
         touching(body, floor.z, tolerance, contacts, |_, u| {
@@ -134,7 +145,10 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     let before = energy(body);
     body.v += gravity * h;
     SCRATCH.with_borrow_mut(|(contacts, rows)| {
-        touching(body, floor.z, f64::INFINITY, contacts, |gap, u| {
+        // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
+        // are not looked at (1e-9 of margin against rounding).
+        let reach = slop + h * (body.v.z.abs() + body.angular_velocity().length() * body.radius());
+        touching(body, floor.z, reach * (1.0 + 1e-9), contacts, |gap, u| {
             // A vertex whose gap stays open over the step is not in contact; one that would
             // close it may arrive at the floor, not pass it.
             (gap + h * u < slop).then(|| -gap.max(0.0) / h)
@@ -144,7 +158,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     });
     body.x += body.v * h;
     body.rotate(h);
-    lift(body, floor.z);
+    let gap = lift(body, floor.z);
     // The first-order position update and the lift may raise the piece by a hair more than its
     // velocity paid for; take any such excess out of the kinetic energy, so contact never adds
     // energy.
@@ -155,7 +169,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         body.v *= scale;
         body.l *= scale;
     }
-    update_calm(body, h, body.lowest_z() - floor.z, floor.z);
+    update_calm(body, h, gap, floor.z);
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
@@ -168,15 +182,25 @@ fn touching(
     target: impl Fn(f64, f64) -> Option<f64>,
 ) {
     let omega = body.angular_velocity();
+    let rot = body.rotation();
+    // The vertical component of R·b alone decides whether a vertex is looked at.
+    let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
+    let reach = floor_z + tolerance - body.x.z;
     contacts.clear();
-    contacts.extend(body.offsets().zip(0u32..).filter_map(|(r, vertex)| {
+    for (vertex, &b) in (0u32..).zip(body.local_offsets()) {
+        if row.dot(b) > reach {
+            continue;
+        }
+        let r = rot * b;
         let gap = body.x.z + r.z - floor_z;
         if gap > tolerance {
-            return None;
+            continue;
         }
         let u = body.v.z + omega.cross(r).z;
-        target(gap, u).map(|target| Contact { vertex, r, target })
-    }));
+        if let Some(target) = target(gap, u) {
+            contacts.push(Contact { vertex, r, target });
+        }
+    }
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
@@ -206,14 +230,16 @@ fn solve(
     }
 }
 
-/// One contact's solver data: reciprocals of the effective inverse masses along x, y, z (the
-/// effective masses, so the sweep multiplies instead of dividing), the angular-velocity
-/// response I⁻¹(r × e) to a unit impulse along each axis, and the accumulated impulses.
+/// One contact's solver data: the effective mass matrix K (the vertex's velocity change per unit
+/// impulse, 1/m − [r]× I⁻¹ [r]×) and its inverse, the reciprocals of K's diagonal (the scalar
+/// effective masses along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the
+/// accumulated impulse (x, y tangential, z normal).
 struct Row {
+    k: DMat3,
+    k_inv: DMat3,
     inv_k: DVec3,
-    response: [DVec3; 3],
-    normal: f64,
-    tangent: DVec2,
+    response: DMat3,
+    j: DVec3,
 }
 
 fn sweep(
@@ -229,80 +255,95 @@ fn sweep(
     let mut omega = inv_i * body.l;
     rows.clear();
     rows.extend(contacts.iter().map(|c| {
-        let response = [DVec3::X, DVec3::Y, DVec3::Z].map(|d| inv_i * c.r.cross(d));
-        // Effective inverse mass along axis d: 1/m + (r×d)·I⁻¹(r×d).
-        let k = |a: usize, d: DVec3| inv_m + c.r.cross(d).dot(response[a]);
+        // [r]×, the matrix of b ↦ r × b.
+        let r = c.r;
+        let cross = DMat3::from_cols(
+            DVec3::new(0.0, r.z, -r.y),
+            DVec3::new(-r.z, 0.0, r.x),
+            DVec3::new(r.y, -r.x, 0.0),
+        );
+        let response = inv_i * cross;
+        // K = 1/m + (r×)ᵀ I⁻¹ (r×): symmetric positive definite.
+        let k = DMat3::from_diagonal(DVec3::splat(inv_m)) + cross.transpose() * response;
         Row {
-            inv_k: DVec3::new(k(0, DVec3::X), k(1, DVec3::Y), k(2, DVec3::Z)).recip(),
+            k,
+            k_inv: k.inverse(),
+            inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
             response,
-            normal: 0.0,
-            tangent: DVec2::ZERO,
+            j: DVec3::ZERO,
         }
     }));
-    let apply = |body: &mut Body, omega: &mut DVec3, c: &Contact, row: &Row, j: DVec3| {
+    // An impulse j at r changes v by j/m and ω by I⁻¹(r × j); L (changed by r × j) is not needed
+    // during the sweeps and is updated once at the end from the total impulses.
+    let apply = |body: &mut Body, omega: &mut DVec3, row: &Row, j: DVec3| {
         body.v += j * inv_m;
-        body.l += c.r.cross(j);
-        *omega += row.response[0] * j.x + row.response[1] * j.y + row.response[2] * j.z;
+        *omega += row.response * j;
     };
     if warm {
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
-                (row.normal, row.tangent) = (n, t);
-                apply(body, &mut omega, c, row, DVec3::new(t.x, t.y, n));
+                row.j = DVec3::new(t.x, t.y, n);
+                apply(body, &mut omega, row, row.j);
             }
         }
     }
+    let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
     for _ in 0..ITERATIONS {
-        // Largest velocity error met in this sweep: a normal speed off its target (or below it,
-        // for a contact not pushing), or a sticking contact still sliding.
-        let mut residual: f64 = 0.0;
+        // Largest squared velocity error met in this sweep: a normal speed off its target (or
+        // below it, for a contact not pushing), or a sticking contact still sliding.
+        let mut residual2: f64 = 0.0;
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
-            residual = residual.max(if row.normal > 0.0 { error.abs() } else { error });
-            let total = (row.normal + (c.target - u.z) * row.inv_k.z).max(0.0);
-            let dn = total - row.normal;
-            row.normal = total;
-            // apply(.., (0, 0, dn)) written out without its zero terms (the same numbers).
-            body.v.z += dn * inv_m;
-            body.l.x += c.r.y * dn;
-            body.l.y -= c.r.x * dn;
-            omega += row.response[2] * dn;
-            let u = body.v + omega.cross(c.r);
-            let wanted = row.tangent - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
-            let limit = friction * row.normal;
-            if row.tangent.length() < limit {
-                residual = residual.max(u.truncate().length());
+            if row.j.z > 0.0 || error > 0.0 {
+                residual2 = residual2.max(error * error);
             }
-            let length = wanted.length();
-            let clamped = if length > limit {
-                // normalize_or_zero() · limit, with the length computed once.
-                let recip = 1.0 / length;
-                if recip.is_finite() {
-                    wanted * recip * limit
-                } else {
-                    DVec2::ZERO
-                }
+            let limit2 = friction2 * row.j.z * row.j.z;
+            if row.j.truncate().length_squared() < limit2 {
+                residual2 = residual2.max(u.truncate().length_squared());
+            }
+            // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
+            let stick = row.j + row.k_inv * DVec3::new(-u.x, -u.y, error);
+            let j = if stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z {
+                stick
             } else {
-                wanted
+                // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
+                // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
+                let normal = (row.j.z + error * row.inv_k.z).max(0.0);
+                let u = u + row.k.z_axis * (normal - row.j.z);
+                let wanted = row.j.truncate() - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
+                let limit = friction * normal;
+                let length = wanted.length();
+                let tangent = if length > limit {
+                    // normalize_or_zero() · limit, with the length computed once.
+                    let recip = 1.0 / length;
+                    if recip.is_finite() {
+                        wanted * recip * limit
+                    } else {
+                        DVec2::ZERO
+                    }
+                } else {
+                    wanted
+                };
+                tangent.extend(normal)
             };
-            let dt = clamped - row.tangent;
-            row.tangent = clamped;
-            // apply(.., (dt.x, dt.y, 0)) likewise.
-            body.v.x += dt.x * inv_m;
-            body.v.y += dt.y * inv_m;
-            body.l += DVec3::new(-(dt.y * c.r.z), c.r.z * dt.x, c.r.x * dt.y - dt.x * c.r.y);
-            omega += row.response[0] * dt.x + row.response[1] * dt.y;
+            apply(body, &mut omega, row, j - row.j);
+            row.j = j;
         }
-        if residual <= tolerance {
+        if residual2 <= tolerance2 {
             break;
         }
     }
+    body.l += contacts
+        .iter()
+        .zip(rows.iter())
+        .map(|(c, row)| c.r.cross(row.j))
+        .sum::<DVec3>();
     body.warm.clear();
     if warm {
-        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.normal > 0.0);
+        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.j.z > 0.0);
         body.warm
-            .extend(kept.map(|(c, r)| (c.vertex, r.normal, r.tangent)));
+            .extend(kept.map(|(c, r)| (c.vertex, r.j.z, r.j.truncate())));
     }
 }
 
@@ -312,12 +353,14 @@ fn tolerance_of(resting_speed: f64) -> f64 {
     (1e-6 * resting_speed).max(1e-12)
 }
 
-/// Moves the piece up so that no vertex is below the floor.
-fn lift(body: &mut Body, floor_z: f64) {
+/// Moves the piece up so that no vertex is below the floor; returns the lowest vertex's height
+/// above the floor after that.
+fn lift(body: &mut Body, floor_z: f64) -> f64 {
     let depth = floor_z - body.lowest_z();
     if depth > 0.0 {
         body.x.z += depth;
     }
+    (-depth).max(0.0)
 }
 
 /// Counts how long the piece has stayed within 1e-3 r of the floor without moving more than
@@ -331,9 +374,10 @@ fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
         return;
     }
     let (x0, q0) = body.calm_anchor;
-    let still = body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q.angle_between(q0) <= 1e-3;
+    let still =
+        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body.angle_between(q0) <= 1e-3;
     if !still {
-        body.calm_anchor = (body.x, body.q);
+        body.calm_anchor = (body.x, body.q_body);
         body.calm = h;
         return;
     }

@@ -7,8 +7,9 @@
 //!
 //!   L₁ = L₀ + dt · L_m × (J L_m),   L_m = (L₀ + L₁)/2,
 //!
-//! solved for L_m by fixed-point iteration when the step is small, else Newton's method. The midpoint rule keeps every quadratic invariant of the
-//! flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
+//! solved for L_m by fixed-point iteration when h·|L|·(J_max − J_min)/2 is small (L × J L only
+//! sees J's anisotropy), else Newton's method. The midpoint rule keeps every quadratic invariant
+//! of the flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
 //! Written out it says L₁ = Cᵀ L₀ with C the Cayley rotation of the vector a = dt·ω_m (angle
 //! 2·atan(|a|/2) about a, quaternion ∝ (1, a/2)). Turning the body by the same C,
 //! q₁ = q₀ ⊗ C, makes the world angular momentum R₁ L₁ = R₀ L₀ exactly: torque-free flight
@@ -26,17 +27,25 @@ pub const MAX_ANGLE: f64 = 0.1;
 /// `inv_inertia` and world angular momentum `l` (unchanged: no torque) over time `h`.
 pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
     let l_body = q.inverse() * l;
-    let omega = (inv_inertia * l_body).length();
-    if omega == 0.0 {
+    let omega2 = (inv_inertia * l_body).length_squared();
+    if omega2 == 0.0 {
         return q;
     }
-    let n = (h * omega / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32;
+    // The usual step turns by less than MAX_ANGLE and needs no split (nor a square root).
+    let n = if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
+        1
+    } else {
+        (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32
+    };
     let h = h / f64::from(n);
     let (mut q, mut l_body) = (q, l_body);
-    for _ in 0..n {
-        let (rot, l1) = midpoint_step(l_body, inv_inertia, h);
-        q = (q * rot).normalize();
-        l_body = l1;
+    for i in 0..n {
+        let cayley = midpoint_cayley(l_body, inv_inertia, h);
+        // |q| = 1, so normalising the product normalises the Cayley factor too: one square root.
+        q = (q * cayley).normalize();
+        if i + 1 < n {
+            l_body = cayley.normalize().inverse() * l_body;
+        }
     }
     q
 }
@@ -44,17 +53,33 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
 /// One implicit-midpoint step of Euler's equations in the body frame: the body-frame rotation C
 /// (as a quaternion) and the new body-frame angular momentum Cᵀ L₀.
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
+    let rot = midpoint_cayley(l0, j, h).normalize();
+    (rot, rot.inverse() * l0)
+}
+
+/// The rotation C of [`midpoint_step`] as the unnormalised quaternion (1, a/2).
+fn midpoint_cayley(l0: DVec3, j: DVec3, h: f64) -> DQuat {
     let half = 0.5 * h;
-    let residual = |lm: DVec3| lm - l0 - half * lm.cross(j * lm);
-    let tol = 4.0 * f64::EPSILON * l0.length();
+    // L × J L does not change when a multiple of the identity is added to J (L × L = 0), so the
+    // iteration uses J − c·I with c the mean of the extreme moments: only the body's anisotropy
+    // enters, and a nearly round piece converges in a few passes even when it spins fast.
+    let c = 0.5 * (j.max_element() + j.min_element());
+    let jd = j - DVec3::splat(c);
+    let residual = |lm: DVec3| lm - l0 - half * lm.cross(jd * lm);
+    let tol2 = (4.0 * f64::EPSILON).powi(2) * l0.length_squared();
     // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. The map's Lipschitz
-    // constant is at most h·|L|·max(J); below 0.05 plain fixed-point iteration converges fast
-    // (each pass gains more than a digit) and is cheaper than Newton.
-    let mut lm = l0 + half * l0.cross(j * l0);
-    if h * l0.length() * j.max_element() < 0.05 {
+    // constant is at most k = h·|L|·max|J − c|; below 0.05 plain fixed-point iteration converges
+    // fast (each pass gains more than a digit) and is cheaper than Newton. After a pass that moved
+    // L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is below the
+    // tolerance, without a last pass that would only confirm it.
+    let mut lm = l0 + half * l0.cross(jd * l0);
+    let k2 = (h * (j.max_element() - c)).powi(2) * l0.length_squared();
+    if k2 < 0.05 * 0.05 {
+        // δ·k/(1 − k) ≤ tol holds once δ² ≤ 0.9·tol²/k², as (1 − k)² > 0.9 here (no square roots).
+        let bound = 0.9 * tol2 / k2;
         for _ in 0..40 {
-            let next = l0 + half * lm.cross(j * lm);
-            let done = (next - lm).length() <= tol;
+            let next = l0 + half * lm.cross(jd * lm);
+            let done = (next - lm).length_squared() <= bound;
             lm = next;
             if done {
                 break;
@@ -64,17 +89,16 @@ pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
         // Newton on F(L_m) = L_m − L₀ − (h/2) L_m × J L_m, dF = I − (h/2)([L_m]× J − [J L_m]×).
         for _ in 0..20 {
             let r = residual(lm);
-            if r.length() <= tol {
+            if r.length_squared() <= tol2 {
                 break;
             }
-            let jl = j * lm;
-            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(j) - skew(jl)) * half;
+            let jl = jd * lm;
+            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(jd) - skew(jl)) * half;
             lm -= jac.inverse() * r;
         }
     }
     let a = h * (j * lm);
-    let rot = DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0).normalize();
-    (rot, rot.inverse() * l0)
+    DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0)
 }
 
 /// The matrix [a]× with [a]× b = a × b.
