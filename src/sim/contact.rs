@@ -298,8 +298,11 @@ fn sweep(
             if row.j.z > 0.0 || error > 0.0 {
                 residual2 = residual2.max(error * error);
             }
+            // A contact whose friction is on the cone's edge slides; the margin keeps the
+            // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
+            // sticking, and its sliding speed as an error no sweep can remove.
             let limit2 = friction2 * row.j.z * row.j.z;
-            if row.j.truncate().length_squared() < limit2 {
+            if row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9) {
                 residual2 = residual2.max(u.truncate().length_squared());
             }
             // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
