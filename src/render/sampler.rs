@@ -19,6 +19,8 @@ const SOBOL_SETS: u32 = 3;
 pub struct PixelSampler {
     index: u32,
     seed: u32,
+    /// The hash of (seed, index) that keys the sets past the Sobol ones, computed once per sample.
+    stream: u64,
     dimension_set: u32,
 }
 
@@ -26,9 +28,11 @@ impl PixelSampler {
     pub fn new(px: u32, py: u32, sample_index: u32, seed: u64) -> PixelSampler {
         let chunk = sample_index / INDICES_PER_SCRAMBLE;
         let key = hash64(seed ^ hash64(((px as u64) << 32 | py as u64) ^ (chunk as u64) << 48));
+        let (index, seed) = (sample_index % INDICES_PER_SCRAMBLE, (key ^ (key >> 32)) as u32);
         PixelSampler {
-            index: sample_index % INDICES_PER_SCRAMBLE,
-            seed: (key ^ (key >> 32)) as u32,
+            index,
+            seed,
+            stream: hash64((seed as u64) << 32 | index as u64),
             dimension_set: 0,
         }
     }
@@ -40,7 +44,7 @@ impl PixelSampler {
         if set < SOBOL_SETS {
             return sobol_burley::sample_4d(self.index, set, self.seed);
         }
-        let key = hash64(hash64((self.seed as u64) << 32 | self.index as u64) ^ set as u64);
+        let key = hash64(self.stream ^ set as u64);
         let (a, b) = (key, hash64(key));
         // The top 24 bits of each 32-bit half, as floats in [0, 1).
         let unit = |x: u64| (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32);

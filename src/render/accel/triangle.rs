@@ -90,8 +90,8 @@ impl Hits4 {
 impl WatertightRay {
     pub fn new(origin: Vec3A, dir: Vec3A) -> WatertightRay {
         let kz = dir.abs().max_position();
-        let kx = (kz + 1) % 3;
-        let ky = (kx + 1) % 3;
+        // The two axes after kz, cyclically.
+        let [kx, ky] = [[1, 2], [2, 0], [0, 1]][kz];
         let (dx, dy, dz) = (dir[kx], dir[ky], dir[kz]);
         WatertightRay {
             origin: origin.into(),
