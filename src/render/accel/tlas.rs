@@ -93,6 +93,7 @@ impl Tlas {
 
     /// Visits the instances whose bounds the ray enters before `t_max`, nearer boxes first.
     /// `visit(instance, t_max)` returns a closer hit's `t`, which then shortens the ray.
+    #[inline]
     pub fn closest(
         &self,
         origin: Vec3A,
@@ -161,6 +162,7 @@ impl Tlas {
     }
 
     /// True as soon as `hit(instance)` reports an occluder on the ray before `t_max`.
+    #[inline]
     pub fn any(&self, origin: Vec3A, dir: Vec3A, t_max: f32, mut hit: impl FnMut(u32) -> bool) -> bool {
         if let [leaf] = self.nodes.as_slice() {
             return self.order[leaf.start as usize..(leaf.start + leaf.count) as usize]
