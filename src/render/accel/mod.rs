@@ -71,6 +71,11 @@ impl Skip {
         entries: [(u32::MAX, 0.0); 3],
     };
 
+    /// Whether nothing is left out (no entry names an instance): integer compares only.
+    pub fn is_empty(&self) -> bool {
+        self.entries.iter().all(|e| e.0 == u32::MAX)
+    }
+
     /// Whether a hit on `instance` at `t` is left out.
     pub fn ignores(&self, instance: u32, t: f32) -> bool {
         self.entries.iter().any(|&(i, bound)| i == instance && t <= bound)
@@ -271,7 +276,7 @@ impl Accel {
         let mut t_best = None;
         if let Some(statics) = &self.statics {
             let ignore = |tri: u32, t: f32| skip.ignores(statics.owner[tri as usize].0, t);
-            let h = if *skip == Skip::NONE {
+            let h = if skip.is_empty() {
                 statics.blas.intersect(origin, dir, t_max, |_, _| false)
             } else {
                 statics.blas.intersect(origin, dir, t_max, ignore)
@@ -364,7 +369,7 @@ impl Accel {
     /// True when any surface that `skip` does not leave out lies on the ray for `t` in `(0, t_max)`.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> bool {
         let static_hit = self.statics.as_ref().is_some_and(|s| {
-            if *skip == Skip::NONE {
+            if skip.is_empty() {
                 s.blas.occluded(origin, dir, t_max, |_, _| false)
             } else {
                 s.blas.occluded(origin, dir, t_max, |tri, t| {
