@@ -306,6 +306,10 @@ impl Lights {
         if self.is_empty() {
             return None;
         }
+        // A lone light needs no choice: with a pmf of 1, scaling by it changes nothing.
+        if let ([light], [1.0]) = (self.lights.as_slice(), self.pmf.as_slice()) {
+            return light.sample(p, u, self.scene_radius, self.area[0]);
+        }
         let i = self
             .cdf
             .partition_point(|&c| c <= u_choice)
