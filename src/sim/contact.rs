@@ -255,16 +255,24 @@ fn sweep(
     let mut omega = inv_i * body.l;
     rows.clear();
     rows.extend(contacts.iter().map(|c| {
-        // [r]×, the matrix of b ↦ r × b.
+        // I⁻¹[r]×, column by column: column b of [r]× (the matrix of a ↦ r × a) is r × e_b,
+        // with two non-zero entries, so each column takes two products instead of three.
         let r = c.r;
-        let cross = DMat3::from_cols(
-            DVec3::new(0.0, r.z, -r.y),
-            DVec3::new(-r.z, 0.0, r.x),
-            DVec3::new(r.y, -r.x, 0.0),
+        let response = DMat3::from_cols(
+            inv_i.y_axis * r.z - inv_i.z_axis * r.y,
+            inv_i.z_axis * r.x - inv_i.x_axis * r.z,
+            inv_i.x_axis * r.y - inv_i.y_axis * r.x,
         );
-        let response = inv_i * cross;
-        // K = 1/m + (r×)ᵀ I⁻¹ (r×): symmetric positive definite.
-        let k = DMat3::from_diagonal(DVec3::splat(inv_m)) + cross.transpose() * response;
+        // K = 1/m + [r]×ᵀ I⁻¹ [r]× (symmetric positive definite); [r]×ᵀ a = a × r, one cross
+        // product per column.
+        let mut k = DMat3::from_cols(
+            response.x_axis.cross(r),
+            response.y_axis.cross(r),
+            response.z_axis.cross(r),
+        );
+        k.x_axis.x += inv_m;
+        k.y_axis.y += inv_m;
+        k.z_axis.z += inv_m;
         Row {
             k,
             k_inv: k.inverse(),
