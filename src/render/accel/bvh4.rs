@@ -325,36 +325,28 @@ mod tests {
 
     /// Every leaf holds every box once; traversal reaches every box the plain slab test meets
     /// (`any` with a leaf that never reports a hit visits all such leaves), and `closest`, with
-    /// each box's entry distance as its hit, finds the nearest of them.
-    #[test]
-    fn traversal_finds_every_box_the_ray_meets_and_the_nearest() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let boxes: Vec<Aabb> = (0..500)
-            .map(|_| {
-                let (lo, hi) = random_box(&mut rng);
-                Aabb::new(lo, hi)
-            })
-            .collect();
-        let (bvh, leaves) = Bvh4::build(&boxes).unwrap();
+    /// each box's entry distance as its hit, finds the nearest of them. Returns how many boxes the
+    /// rays' leaves held in all.
+    fn check_traversal(boxes: &[Aabb], rays: &[(Vec3A, Vec3A)]) -> usize {
+        let n = boxes.len() as u32;
+        let (bvh, leaves) = Bvh4::build(boxes).unwrap();
         let mut all: Vec<u32> = leaves.iter().flatten().copied().collect();
         all.sort();
-        assert_eq!(all, (0..500).collect::<Vec<u32>>());
+        assert_eq!(all, (0..n).collect::<Vec<u32>>());
         assert!(
             leaves
                 .iter()
                 .all(|l| !l.is_empty() && l.len() <= MAX_LEAF as usize)
         );
         let mut visited = 0;
-        for _ in 0..300 {
-            let o = random_point(&mut rng, 6.0);
-            let d = random_point(&mut rng, 1.0);
+        for &(o, d) in rays {
             let ray = BoxRay::new(o, d);
             let mut seen = Vec::new();
             bvh.any(&ray, f32::INFINITY, |leaf| {
                 seen.extend(&leaves[leaf as usize]);
                 false
             });
-            let met: Vec<(u32, f32)> = (0..500u32)
+            let met: Vec<(u32, f32)> = (0..n)
                 .filter_map(|i| slab(&boxes[i as usize], o, d).map(|t| (i, t)))
                 .collect();
             assert!(
@@ -373,8 +365,54 @@ mod tests {
             });
             assert_eq!(found.unwrap_or(f32::INFINITY), nearest);
         }
+        visited
+    }
+
+    #[test]
+    fn traversal_finds_every_box_the_ray_meets_and_the_nearest() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let boxes: Vec<Aabb> = (0..500)
+            .map(|_| {
+                let (lo, hi) = random_box(&mut rng);
+                Aabb::new(lo, hi)
+            })
+            .collect();
+        let rays: Vec<_> = (0..300)
+            .map(|_| (random_point(&mut rng, 6.0), random_point(&mut rng, 1.0)))
+            .collect();
+        let visited = check_traversal(&boxes, &rays);
         // Without pruning it would be 500 per ray.
         assert!(visited < 300 * 60, "{visited} boxes visited by 300 rays");
+    }
+
+    /// Boxes shrinking geometrically towards the origin make a chain-like tree too deep for the
+    /// traversal's 32-entry stack on the call stack: the heap stack must give the same answers.
+    #[test]
+    fn a_tree_deeper_than_the_local_stack_is_traversed_from_the_heap() {
+        let boxes: Vec<Aabb> = (0..120)
+            .map(|k| {
+                let s = 0.5f32.powi(k);
+                Aabb::new(Vec3A::new(s, -s, -s) * 0.75, Vec3A::new(s, s, s))
+            })
+            .collect();
+        let (bvh, _) = Bvh4::build(&boxes).unwrap();
+        assert!(
+            bvh.stack_size > 32,
+            "stack of {} entries: not deep enough",
+            bvh.stack_size
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        // Rays down the chain's axis towards the origin, from outside it or from between two of
+        // its boxes, so they reach its deepest nodes.
+        let rays: Vec<_> = (0..200)
+            .map(|i| {
+                let p = random_point(&mut rng, 1.0);
+                let x = if i % 2 == 0 { 2.0 } else { p.x.abs() };
+                (Vec3A::new(x, p.y * 1e-30, p.z * 1e-30), -Vec3A::X)
+            })
+            .collect();
+        let visited = check_traversal(&boxes, &rays);
+        assert!(visited > 200 * 30, "the rays met too few boxes: {visited}");
     }
 
     /// A ray along a box face, with zero direction components (0·∞ = NaN in the slab test),
