@@ -173,6 +173,7 @@ impl Light {
 
     /// Samples incident light at `p` from this light (without the choice probability); `area`
     /// is `self.area()`, computed once per light.
+    #[inline]
     fn sample(&self, p: Vec3A, u: Vec2, scene_radius: f32, area: f32) -> Option<(LightSample, bool)> {
         let area_sample = |q: Vec3A, n: Vec3A, area: f32, radiance: Vec3A| {
             let d = q - p;
@@ -262,6 +263,10 @@ pub struct Lights {
     /// Each light's `Light::area`.
     area: Vec<f32>,
     scene_radius: f32,
+    /// Some light has power (else nothing is sampled).
+    any: bool,
+    /// A single light with all the power: no choice to make.
+    lone: bool,
 }
 
 impl Lights {
@@ -284,6 +289,8 @@ impl Lights {
             .collect();
         Lights {
             area: lights.iter().map(Light::area).collect(),
+            any: pmf.iter().any(|&p| p != 0.0),
+            lone: pmf == [1.0],
             lights,
             cdf,
             pmf,
@@ -292,7 +299,7 @@ impl Lights {
     }
 
     pub fn is_empty(&self) -> bool {
-        self.pmf.iter().all(|&p| p == 0.0)
+        !self.any
     }
 
     /// Probability that `sample` picks light `index`.
@@ -302,13 +309,14 @@ impl Lights {
 
     /// Chooses a light with `u_choice` and a point on it with `u`. The returned sample's weight
     /// and pdf include the choice probability. The flag is true for delta lights (no MIS).
+    #[inline]
     pub fn sample(&self, p: Vec3A, u_choice: f32, u: Vec2) -> Option<(LightSample, bool)> {
-        if self.is_empty() {
+        if !self.any {
             return None;
         }
         // A lone light needs no choice: with a pmf of 1, scaling by it changes nothing.
-        if let ([light], [1.0]) = (self.lights.as_slice(), self.pmf.as_slice()) {
-            return light.sample(p, u, self.scene_radius, self.area[0]);
+        if self.lone {
+            return self.lights[0].sample(p, u, self.scene_radius, self.area[0]);
         }
         let i = self
             .cdf

@@ -41,28 +41,36 @@ pub fn next_float_down(v: f32) -> f32 {
     f32::from_bits(if v > 0.0 { bits - 1 } else { bits + 1 })
 }
 
+/// `v` moved one ulp in the direction of the sign of `dir` (unchanged where `dir` is 0): the
+/// next float up or down, as `next_float_up`/`next_float_down` give it for finite `v`, but with
+/// integer operations and no branch. Away from zero a step is ±1 on the magnitude's bits (+1
+/// when `v` and `dir` have the same sign); from ±0 it is the smallest subnormal of `dir`'s sign.
+#[inline]
+fn step_towards(v: f32, dir: f32) -> f32 {
+    const SIGN: u32 = 0x8000_0000;
+    let (bits, dir_sign) = (v.to_bits(), dir.to_bits() & SIGN);
+    // At ±0 the sign of the result is the direction's, else the value's own.
+    let sign = if v == 0.0 { dir_sign } else { bits & SIGN };
+    let magnitude = bits & !SIGN;
+    let stepped = if sign == dir_sign {
+        magnitude + 1
+    } else {
+        magnitude - 1
+    };
+    if dir == 0.0 { v } else { f32::from_bits(sign | stepped) }
+}
+
 /// The origin for a ray leaving a surface point `p` (error bound `p_error`, geometric normal `n`)
 /// in direction `w`: outside the error box on `w`'s side of the surface, rounded away from it.
+#[inline]
 pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
     let d = n.abs().dot(p_error);
-    let mut offset = d * n;
-    if w.dot(n) < 0.0 {
-        offset = -offset;
-    }
+    let offset = if w.dot(n) < 0.0 { -d * n } else { d * n };
     let po = p + offset;
-    let round = |po: f32, off: f32| {
-        if off > 0.0 {
-            next_float_up(po)
-        } else if off < 0.0 {
-            next_float_down(po)
-        } else {
-            po
-        }
-    };
     Vec3A::new(
-        round(po.x, offset.x),
-        round(po.y, offset.y),
-        round(po.z, offset.z),
+        step_towards(po.x, offset.x),
+        step_towards(po.y, offset.y),
+        step_towards(po.z, offset.z),
     )
 }
 
@@ -79,6 +87,7 @@ pub const BEHIND: f32 = 32.0;
 /// (`factor` times the error bound away), with the distance along `w` (unit) within which it
 /// must ignore the surface it crosses. Starting behind rather than beyond lets it see a second
 /// surface that coincides with the first (the far face of a crack) instead of stepping over it.
+#[inline]
 pub fn offset_behind(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A, factor: f32) -> (Vec3A, f32) {
     // An exact coordinate (a face on x = 0) has no error, yet the ray must start strictly behind
     // the surface: a floor of a few ulps of the point's magnitude.
@@ -103,6 +112,17 @@ mod tests {
         assert!(next_float_up(0.0) > 0.0 && next_float_up(-0.0) > 0.0);
         assert!(next_float_down(0.0) < 0.0);
         assert_eq!(next_float_down(next_float_up(3.5)), 3.5);
+    }
+
+    #[test]
+    fn step_towards_is_next_float_up_or_down() {
+        let tiny = f32::from_bits(1);
+        for v in [0.0, -0.0, 1.0, -1.0, 3.5e-7, -2.25e5, tiny, -tiny, f32::MAX * 0.5, 1e-38] {
+            assert_eq!(step_towards(v, 1e-9).to_bits(), next_float_up(v).to_bits(), "{v} up");
+            assert_eq!(step_towards(v, -3.0).to_bits(), next_float_down(v).to_bits(), "{v} down");
+            assert_eq!(step_towards(v, 0.0).to_bits(), v.to_bits(), "{v} still");
+            assert_eq!(step_towards(v, -0.0).to_bits(), v.to_bits(), "{v} still");
+        }
     }
 
     #[test]

@@ -18,7 +18,7 @@ use super::{
     integrator::PathTracer,
     lights::{AreaEmitter, Light, Lights},
     materials::{self, InstanceSurfaces, Surface},
-    sampler::PixelSampler,
+    sampler::PixelStream,
     sphere::Sphere,
 };
 use crate::scene::{self, AreaShape, Camera, LightKind, Scene};
@@ -311,8 +311,9 @@ impl Renderer {
             for y in y0..y1 {
                 for x in x0..x1 {
                     let mut sum = glam::DVec3::ZERO;
+                    let stream = PixelStream::new(x, y, settings.seed);
                     for s in 0..spp {
-                        let mut sampler = PixelSampler::new(x, y, s, settings.seed);
+                        let mut sampler = stream.sample(s);
                         let u = sampler.next_4d();
                         let dir = camera.direction(x, y, Vec2::new(u[0], u[1]));
                         let l = tracer.radiance(camera.origin(), dir, &mut sampler);
