@@ -126,12 +126,26 @@ impl PathTracer<'_> {
             return hit;
         }
         let cos = dir.dot(hit.n).abs().max(1e-6);
-        let window = hit.t * (1.0 + 1e-5) + 4.0 * hit.n.abs().dot(hit.p_error) / cos;
+        let margin = hit.t * 1e-5 + 4.0 * hit.n.abs().dot(hit.p_error) / cos;
+        // Nothing but `hit` lies before hit.t (it is the closest), so the coincident face is
+        // within hit.t + margin: the query covers only the stretch around the hit, from a few
+        // margins before it (a short ray visits a few nodes around the hit, not the whole way
+        // from the ray's origin; starting well before the faces keeps them clear of the
+        // triangle test's own error bound on t). The skip bounds and the found t move with the
+        // start.
+        let start = (hit.t - 4.0 * margin).max(0.0);
+        let mut local = skip.with(hit.instance, f32::INFINITY);
+        for e in &mut local.entries {
+            e.1 -= start;
+        }
         match self
             .accel
-            .intersect(origin, dir, window, &skip.with(hit.instance, f32::INFINITY))
+            .intersect(origin + start * dir, dir, hit.t + margin - start, &local)
         {
-            Some(other) if dir.dot(other.n) > 0.0 && self.is_dielectric(&other) => other,
+            Some(other) if dir.dot(other.n) > 0.0 && self.is_dielectric(&other) => Hit {
+                t: other.t + start,
+                ..other
+            },
             _ => hit,
         }
     }
