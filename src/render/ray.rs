@@ -57,7 +57,11 @@ fn step_towards(v: f32, dir: f32) -> f32 {
     } else {
         magnitude - 1
     };
-    if dir == 0.0 { v } else { f32::from_bits(sign | stepped) }
+    if dir == 0.0 {
+        v
+    } else {
+        f32::from_bits(sign | stepped)
+    }
 }
 
 /// The origin for a ray leaving a surface point `p` (error bound `p_error`, geometric normal `n`)
@@ -117,9 +121,28 @@ mod tests {
     #[test]
     fn step_towards_is_next_float_up_or_down() {
         let tiny = f32::from_bits(1);
-        for v in [0.0, -0.0, 1.0, -1.0, 3.5e-7, -2.25e5, tiny, -tiny, f32::MAX * 0.5, 1e-38] {
-            assert_eq!(step_towards(v, 1e-9).to_bits(), next_float_up(v).to_bits(), "{v} up");
-            assert_eq!(step_towards(v, -3.0).to_bits(), next_float_down(v).to_bits(), "{v} down");
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            3.5e-7,
+            -2.25e5,
+            tiny,
+            -tiny,
+            f32::MAX * 0.5,
+            1e-38,
+        ] {
+            assert_eq!(
+                step_towards(v, 1e-9).to_bits(),
+                next_float_up(v).to_bits(),
+                "{v} up"
+            );
+            assert_eq!(
+                step_towards(v, -3.0).to_bits(),
+                next_float_down(v).to_bits(),
+                "{v} down"
+            );
             assert_eq!(step_towards(v, 0.0).to_bits(), v.to_bits(), "{v} still");
             assert_eq!(step_towards(v, -0.0).to_bits(), v.to_bits(), "{v} still");
         }

@@ -239,9 +239,21 @@ mod tests {
         for l in 0..4 {
             assert!((sum[l] / n).abs() < 0.007, "lane {l} mean {}", sum[l] / n);
             assert!((sum_sq[l] / n - 1.0 / 12.0).abs() < 0.002, "lane {l} variance");
-            assert!((lag[l] / n).abs() < 0.0025, "lane {l} set-to-set correlation {}", lag[l] / n);
+            assert!(
+                (lag[l] / n).abs() < 0.0025,
+                "lane {l} set-to-set correlation {}",
+                lag[l] / n
+            );
         }
-        assert!((cross / n).abs() < 0.0025, "lane-to-lane correlation {}", cross / n);
-        assert!((next_sample / n).abs() < 0.0025, "sample-to-sample correlation {}", next_sample / n);
+        assert!(
+            (cross / n).abs() < 0.0025,
+            "lane-to-lane correlation {}",
+            cross / n
+        );
+        assert!(
+            (next_sample / n).abs() < 0.0025,
+            "sample-to-sample correlation {}",
+            next_sample / n
+        );
     }
 }

@@ -66,3 +66,47 @@ pub fn refract(wo: Vec3A, n: Vec3A, eta: f32) -> Option<(Vec3A, f32)> {
     let wt = -wo / eta + (cos_i / eta - cos_t) * n;
     Some((wt, eta))
 }
+
+/// (sin φ, cos φ) of φ = 2π·`u` for `u` in [0, 1), to within 2e-7: the angle of a sampled
+/// azimuth. No call into libm and no branch: the quarter turn containing φ is taken from `u`
+/// exactly (u·4 is exact in binary), the rest, θ in [−π/4, π/4), goes into short Taylor series
+/// (the first neglected terms, θ¹¹/11! and θ¹⁰/10!, are below 3e-8), and the result is rotated
+/// by π/4 and the quarter turns.
+#[inline]
+pub fn sin_cos_turn(u: f32) -> (f32, f32) {
+    let x = u * 4.0;
+    let quarter = x.floor();
+    let theta = (x - quarter - 0.5) * std::f32::consts::FRAC_PI_2;
+    let t2 = theta * theta;
+    let s = theta
+        * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362_880.0)))));
+    let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40_320.0))));
+    // Turn by π/4: the angle is now φ − quarter·π/2.
+    let (s, c) = (
+        (s + c) * std::f32::consts::FRAC_1_SQRT_2,
+        (c - s) * std::f32::consts::FRAC_1_SQRT_2,
+    );
+    // Each quarter turn maps (sin, cos) to (cos, −sin).
+    let q = quarter as i32 & 3;
+    let (s, c) = if q & 1 == 1 { (c, -s) } else { (s, c) };
+    if q & 2 == 2 { (-s, -c) } else { (s, c) }
+}
+
+#[cfg(test)]
+mod trig_tests {
+    use super::*;
+
+    #[test]
+    fn sin_cos_turn_matches_libm() {
+        let mut worst = 0f64;
+        for i in 0..=100_000u32 {
+            let u = (i as f32 / 100_000.0).min(1.0 - f32::EPSILON / 2.0);
+            let (s, c) = sin_cos_turn(u);
+            let phi = std::f64::consts::TAU * u as f64;
+            worst = worst
+                .max((s as f64 - phi.sin()).abs())
+                .max((c as f64 - phi.cos()).abs());
+        }
+        assert!(worst < 2e-7, "largest error {worst}");
+    }
+}

@@ -3,12 +3,12 @@
 //! Two-sided (a mesh seen from its back reflects the same way), as Mitsuba's `twosided`
 //! `diffuse` does.
 
-use std::f32::consts::{FRAC_1_PI, TAU};
+use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec2, Vec3A};
 
 use super::BsdfSample;
-use super::frame::same_hemisphere;
+use super::frame::{same_hemisphere, sin_cos_turn};
 
 #[inline]
 pub fn eval(reflectance: Vec3A, wo: Vec3A, wi: Vec3A) -> Vec3A {
@@ -36,7 +36,7 @@ pub fn sample(reflectance: Vec3A, wo: Vec3A, u: Vec2) -> Option<BsdfSample> {
         return None;
     }
     let r = u.x.sqrt();
-    let (sin_phi, cos_phi) = (TAU * u.y).sin_cos();
+    let (sin_phi, cos_phi) = sin_cos_turn(u.y);
     let z = (1.0 - u.x).max(0.0).sqrt();
     if z == 0.0 {
         return None;
