@@ -61,6 +61,9 @@ pub struct Body {
     pub(crate) calm_anchor: (DVec3, DQuat),
     /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
     pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
+    /// The last step, if it began and ended at rest in the same pose (the next one with the same
+    /// inputs repeats it: see [`super::contact`]).
+    pub(crate) rest: Option<super::contact::Rest>,
     /// The last orientation [`Body::lowest_z`] scanned the vertices for, and the lowest vertex's
     /// height relative to the centre of mass there.
     lowest_memo: Cell<(DQuat, f64)>,
@@ -99,6 +102,7 @@ impl Body {
             calm: 0.0,
             calm_anchor: (com, q_principal),
             warm: Vec::new(),
+            rest: None,
             // NaN never equals an orientation: the first call scans.
             lowest_memo: Cell::new((DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 0.0), 0.0)),
         }

@@ -26,6 +26,24 @@
 //! perfectly inelastic.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
+//! **Exact rest.** Before Gauss–Seidel, a contact step asks whether the piece can simply stop:
+//! every contact sticking and the piece ending the step with v = 0 and L = 0. That is static
+//! equilibrium under the step's momentum, and it is a valid solution of the contact problem when
+//! the contacts on the floor (normal target 0 within the solver's tolerance) can deliver the
+//! impulse it needs, −m v through the centre of mass and −L about it, with every contact pushing
+//! and inside its friction cone. For a piece on a face after one step of gravity the impulse is
+//! m·g·dt straight up: pushing shares exist when the centre of mass is over the support polygon,
+//! and friction holds whatever is left of sliding and turning if it fits in the cones. Any valid
+//! share gives the same new state (only the total impulse moves the piece), so a cheap one is
+//! tried: the least-squares share ([`rest`]), with pulling contacts dropped and the others shared
+//! again; if it fails, Gauss–Seidel runs as before. The piece then stops exactly, where
+//! Gauss–Seidel would leave velocities within its tolerance (~1e-7 m/s) that make it creep and
+//! turn by ~1e-10 m and rad.
+//! A step that starts at rest, takes the exact path and leaves the pose as it was, is a fixed
+//! point: the next step from the same inputs (state, gravity, dt, floor, compared bit for bit)
+//! gives the same bytes, so it is not computed again; only the calm clock below advances. A piece
+//! resting on a face so spends its calm window at almost no cost.
+//!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
 //! not moved again, so resting pieces do not jitter.
@@ -36,6 +54,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::Integrator;
 use super::body::Body;
+use super::mass_properties::outer;
 
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
@@ -72,6 +91,16 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     if body.asleep {
         return;
     }
+    let key = RestKey::new(body, gravity, h, floor);
+    if let Some(rest) = body.rest.take()
+        && rest.key == key
+        && memo_enabled()
+    {
+        // The step would repeat the last one exactly: only the calm clock moves.
+        body.rest = Some(rest);
+        update_calm(body, h, rest.gap, floor.z);
+        return;
+    }
     // Gaps below a millionth of the piece's size count as touching.
     let slop = 1e-6 * body.radius();
     // Approach speeds below what gravity builds in two steps are resting contact, not impacts.
@@ -86,10 +115,13 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
             body.lowest_z() - floor.z
         }
     };
+    // Whether the step went straight to the contact step (no flight, no bounce).
+    let mut direct = false;
     for event in 0..=MAX_EVENTS {
         let gap = gap_of(body);
         let touching_floor = gap <= slop;
         if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, resting_speed)) {
+            direct = event == 0;
             break;
         }
         let start = body.state();
@@ -110,7 +142,15 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         remaining -= s * remaining;
         lift(body, floor.z);
     }
-    contact_step(body, gravity, remaining, floor, slop);
+    let gap = contact_step(body, gravity, remaining, floor, slop);
+    // A step that began at rest, took the exact resting path and left the pose as it was will
+    // repeat itself bit for bit as long as nothing changes: remember it.
+    if let Some(gap) = gap
+        && direct
+        && RestKey::new(body, gravity, h, floor) == key
+    {
+        body.rest = Some(Rest { key, gap });
+    }
 }
 
 /// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
@@ -139,12 +179,13 @@ fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
 }
 
 /// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,
-/// perfectly inelastic impulses, move).
-fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f64) {
+/// perfectly inelastic impulses, move). Returns the lowest vertex's final gap if the impulses
+/// were those of exact rest ([`rest`]).
+fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f64) -> Option<f64> {
     let energy = |b: &Body| b.kinetic_energy() - b.mass * gravity.dot(b.x);
     let before = energy(body);
     body.v += gravity * h;
-    SCRATCH.with_borrow_mut(|(contacts, rows)| {
+    let at_rest = SCRATCH.with_borrow_mut(|(contacts, rows)| {
         // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
         // are not looked at (1e-9 of margin against rounding).
         let reach = slop + h * (body.v.z.abs() + body.angular_velocity().length() * body.radius());
@@ -154,7 +195,11 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
             (gap + h * u < slop).then(|| -gap.max(0.0) / h)
         });
         let tolerance = tolerance_of(2.0 * gravity.length() * h);
-        solve(body, contacts, rows, floor, true, tolerance);
+        let at_rest = rest(body, contacts, floor.friction, tolerance);
+        if !at_rest {
+            solve(body, contacts, rows, floor, true, tolerance);
+        }
+        at_rest
     });
     body.x += body.v * h;
     body.rotate(h);
@@ -170,6 +215,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
         body.l *= scale;
     }
     update_calm(body, h, gap, floor.z);
+    at_rest.then_some(gap)
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
@@ -228,6 +274,90 @@ fn solve(
         }
         sweep(body, contacts, rows, floor.friction, false, tolerance);
     }
+}
+
+/// Tries exact rest as the solution of the contact step: every contact sticking and the piece
+/// ending with v = 0, L = 0 (see the module notes). Rest needs the impulse P = −m v through the
+/// centre of mass and the angular impulse −L about it, shared among the contacts that lie on the
+/// floor (normal target 0 within `tolerance`) so that every share pushes and lies inside its
+/// friction cone. The share tried is the one of least squares: P/n each, plus ν × dᵢ (dᵢ the
+/// contact's offset from the contacts' centroid c), which adds no force and whose moment
+/// Σ dᵢ × (ν × dᵢ) = T ν, T = Σ (|dᵢ|² I − dᵢ dᵢᵀ), makes up the angular impulse about c,
+/// −L − c × P. Contacts whose share pulls are dropped and the rest shared again, a few times.
+/// If a valid share is found the piece is set at rest exactly, the shares are kept for the warm
+/// start, and it returns true; else nothing is changed.
+fn rest(body: &mut Body, contacts: &[Contact], friction: f64, tolerance: f64) -> bool {
+    if contacts.len() < 3 || contacts.len() > 64 {
+        return false; // fewer cannot hold a piece still (it pivots); more do not fit the mask
+    }
+    // Contacts that may push, one bit each: those whose target is 0 within the tolerance (the
+    // others end the step above the floor; they get no impulse).
+    let mut active = contacts
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.target >= -tolerance)
+        .fold(0u64, |mask, (i, _)| mask | 1 << i);
+    let (p, angular) = (-body.mass * body.v, -body.l);
+    for _ in 0..4 {
+        let n = active.count_ones();
+        if n < 3 {
+            return false;
+        }
+        let pushing = || {
+            (contacts.iter().enumerate())
+                .filter(move |(i, _)| active & (1 << i) != 0)
+                .map(|(_, c)| c)
+        };
+        let centre = pushing().map(|c| c.r).sum::<DVec3>() / f64::from(n);
+        let t = pushing()
+            .map(|c| {
+                let d = c.r - centre;
+                DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d)
+            })
+            .fold(DMat3::ZERO, |a, b| a + b);
+        // T is singular for collinear contacts (an edge: the piece pivots about it).
+        let scale = t.x_axis.x + t.y_axis.y + t.z_axis.z;
+        if !(t.determinant() > 1e-9 * scale * scale * scale) {
+            return false;
+        }
+        let nu = t.inverse() * (angular - centre.cross(p));
+        let share = |c: &Contact| p / f64::from(n) + nu.cross(c.r - centre);
+        let mut pulling = 0u64;
+        for (i, c) in contacts.iter().enumerate() {
+            let j = share(c);
+            if active & (1 << i) != 0 && j.z < 0.0 {
+                pulling |= 1 << i;
+            }
+        }
+        if pulling != 0 {
+            active &= !pulling;
+            continue;
+        }
+        if pushing().any(|c| {
+            let j = share(c);
+            j.truncate().length_squared() > friction * friction * j.z * j.z
+        }) {
+            return false; // friction cannot hold it: it slides
+        }
+        // What the shares miss of P and −L, as a velocity error at the farthest vertex: only
+        // rounding, unless T was nearly singular.
+        let (force, moment) = pushing().fold((-p, -angular), |(f, m), c| {
+            let j = share(c);
+            (f + j, m + c.r.cross(j))
+        });
+        let error = force.length() / body.mass + (body.inv_inertia() * moment).length() * body.radius();
+        if !(error <= tolerance) {
+            return false;
+        }
+        body.v = DVec3::ZERO;
+        body.l = DVec3::ZERO;
+        body.warm.clear();
+        let kept = pushing().map(|c| (c.vertex, share(c))).filter(|(_, j)| j.z > 0.0);
+        body.warm
+            .extend(kept.map(|(vertex, j)| (vertex, j.z, j.truncate())));
+        return true;
+    }
+    false
 }
 
 /// One contact's solver data: the effective mass matrix K (the vertex's velocity change per unit
@@ -358,6 +488,60 @@ fn sweep(
     }
 }
 
+/// The inputs of a step, bit for bit: the body's state, gravity, the step and the floor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RestKey([u64; 19]);
+
+impl RestKey {
+    fn new(body: &Body, gravity: DVec3, h: f64, floor: &Floor) -> RestKey {
+        let q = body.q_body;
+        let values = [
+            body.x.x,
+            body.x.y,
+            body.x.z,
+            q.x,
+            q.y,
+            q.z,
+            q.w,
+            body.v.x,
+            body.v.y,
+            body.v.z,
+            body.l.x,
+            body.l.y,
+            body.l.z,
+            gravity.x,
+            gravity.y,
+            gravity.z,
+            h,
+            floor.z,
+            floor.friction,
+        ];
+        RestKey(values.map(f64::to_bits))
+    }
+}
+
+/// A step that began and ended at rest with the pose unchanged: its inputs and the gap it left.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Rest {
+    key: RestKey,
+    gap: f64,
+}
+
+#[cfg(not(test))]
+fn memo_enabled() -> bool {
+    true
+}
+
+#[cfg(test)]
+thread_local! {
+    static MEMO: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
+}
+
+#[cfg(test)]
+fn memo_enabled() -> bool {
+    MEMO.get()
+}
+
 /// Velocity accuracy of the impulse solve: a millionth of the resting speed (what gravity adds
 /// in two steps), so what is left penetrates by ~1e-6·g·dt² per step.
 fn tolerance_of(resting_speed: f64) -> f64 {
@@ -398,5 +582,156 @@ fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
         body.v = DVec3::ZERO;
         body.l = DVec3::ZERO;
         body.x.z -= body.lowest_z() - floor_z;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DQuat;
+
+    use super::*;
+    use crate::sim::mass_properties::MassProperties;
+    use crate::sim::pieces::PieceSolid;
+
+    /// The box [−half, half]: its corners (bit k of the index picks the sign of axis k) and
+    /// outward triangles.
+    fn box_mesh(half: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let corners = (0..8)
+            .map(|i| half * DVec3::new(sign(i & 1), sign(i & 2), sign(i & 4)))
+            .collect();
+        let faces = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        (corners, faces)
+    }
+
+    fn sign(bit: usize) -> f64 {
+        if bit == 0 { -1.0 } else { 1.0 }
+    }
+
+    /// A box of half-size `half`, turned by `tilt`, its lowest vertex `height` above z = 0.
+    fn tilted_box(half: DVec3, tilt: DQuat, height: f64) -> Body {
+        let (p, t) = box_mesh(half);
+        let p: Vec<DVec3> = p.iter().map(|&v| tilt * v).collect();
+        let low = p.iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+        let p: Vec<DVec3> = p
+            .iter()
+            .map(|&v| v + DVec3::new(0.3, -0.2, height - low))
+            .collect();
+        let solid = PieceSolid {
+            node: 0,
+            name: "box".into(),
+            props: MassProperties::of_mesh(&p, &t),
+            vertices: p,
+        };
+        Body::new(&solid, 917.0)
+    }
+
+    /// Everything a step can change, bit for bit.
+    fn bits(b: &Body) -> Vec<u64> {
+        let mut out: Vec<u64> = [b.x.to_array(), b.v.to_array(), b.l.to_array()]
+            .concat()
+            .into_iter()
+            .chain(b.q_body.to_array())
+            .chain([b.calm, b.calm_anchor.0.x, b.calm_anchor.0.y, b.calm_anchor.0.z])
+            .chain(b.calm_anchor.1.to_array())
+            .map(f64::to_bits)
+            .collect();
+        out.push(u64::from(b.asleep));
+        for &(vertex, n, t) in &b.warm {
+            out.extend([u64::from(vertex), n.to_bits(), t.x.to_bits(), t.y.to_bits()]);
+        }
+        out
+    }
+
+    #[test]
+    fn the_rest_memo_repeats_the_step_bit_for_bit() {
+        let floor = Floor {
+            z: 0.0,
+            restitution: 0.4,
+            friction: 0.5,
+        };
+        let (gravity, h) = (DVec3::new(0.0, 0.0, -9.81), 1.0 / 240.0);
+        let cases = [
+            (
+                DVec3::new(0.2, 0.15, 0.1),
+                DQuat::from_euler(glam::EulerRot::XYZ, 0.05, 0.03, 0.4),
+                DVec3::ZERO,
+                DVec3::ZERO,
+            ),
+            (
+                DVec3::new(0.05, 0.1, 0.2),
+                DQuat::from_euler(glam::EulerRot::XYZ, 0.2, -0.1, 1.0),
+                DVec3::new(0.8, 0.3, 0.0),
+                DVec3::new(1.0, -2.0, 3.0),
+            ),
+            (
+                DVec3::new(0.3, 0.02, 0.1),
+                DQuat::from_euler(glam::EulerRot::XYZ, -0.3, 0.6, 0.0),
+                DVec3::new(-0.5, 0.0, -1.0),
+                DVec3::new(0.0, 5.0, 0.0),
+            ),
+        ];
+        for (case, (half, tilt, v, omega)) in cases.into_iter().enumerate() {
+            let mut with = tilted_box(half, tilt, 0.2);
+            with.set_velocity(v, omega);
+            let mut without = with.clone();
+            let (mut repeated, mut exact) = (0, 0);
+            for step in 0..1200 {
+                let memo = with.rest.is_some();
+                MEMO.set(true);
+                advance(&mut with, Integrator::ExplicitEuler, gravity, h, &floor);
+                MEMO.set(false);
+                advance(&mut without, Integrator::ExplicitEuler, gravity, h, &floor);
+                MEMO.set(true);
+                assert_eq!(bits(&with), bits(&without), "case {case} step {step}");
+                repeated += usize::from(memo && with.rest.is_some());
+                exact += usize::from(!with.asleep && with.v == DVec3::ZERO && with.l == DVec3::ZERO);
+            }
+            // It came to rest exactly, and most of the calm window was spent in repeated steps
+            // (the window is 72 steps).
+            assert!(with.asleep, "case {case}: not asleep");
+            assert!(
+                exact > 60 && repeated > 60,
+                "case {case}: {exact} exact, {repeated} repeated"
+            );
+        }
+    }
+
+    #[test]
+    fn a_box_flat_on_the_floor_rests_exactly() {
+        let floor = Floor {
+            z: 0.0,
+            restitution: 0.4,
+            friction: 0.5,
+        };
+        let mut body = tilted_box(DVec3::new(0.2, 0.1, 0.05), DQuat::IDENTITY, 0.0);
+        // Slowly sliding and turning: friction can stop it within one step.
+        body.set_velocity(DVec3::new(0.003, -0.002, 0.0), DVec3::new(0.0, 0.0, 0.01));
+        let x = body.x;
+        advance(
+            &mut body,
+            Integrator::ExplicitEuler,
+            DVec3::new(0.0, 0.0, -9.81),
+            1.0 / 240.0,
+            &floor,
+        );
+        assert_eq!((body.v, body.l), (DVec3::ZERO, DVec3::ZERO));
+        assert_eq!(body.x, x);
+        // The four corners share the weight of one step of gravity and the momentum taken out.
+        let normal: f64 = body.warm.iter().map(|w| w.1).sum();
+        assert_eq!(body.warm.len(), 4);
+        assert!((normal - body.mass * 9.81 / 240.0).abs() < 1e-12 * normal);
     }
 }
