@@ -91,9 +91,11 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     if body.asleep {
         return;
     }
-    let key = RestKey::new(body, gravity, h, floor);
+    // Only a step that starts at rest can repeat the last one.
+    let still = body.v == DVec3::ZERO && body.l == DVec3::ZERO;
+    let key = still.then(|| RestKey::new(body, gravity, h, floor));
     if let Some(rest) = body.rest.take()
-        && rest.key == key
+        && key == Some(rest.key)
         && memo_enabled()
     {
         // The step would repeat the last one exactly: only the calm clock moves.
@@ -145,7 +147,7 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     let gap = contact_step(body, gravity, remaining, floor, slop);
     // A step that began at rest, took the exact resting path and left the pose as it was will
     // repeat itself bit for bit as long as nothing changes: remember it.
-    if let Some(gap) = gap
+    if let (Some(gap), Some(key)) = (gap, key)
         && direct
         && RestKey::new(body, gravity, h, floor) == key
     {
@@ -317,7 +319,8 @@ fn rest(body: &mut Body, contacts: &[Contact], friction: f64, tolerance: f64) ->
             .fold(DMat3::ZERO, |a, b| a + b);
         // T is singular for collinear contacts (an edge: the piece pivots about it).
         let scale = t.x_axis.x + t.y_axis.y + t.z_axis.z;
-        if !(t.determinant() > 1e-9 * scale * scale * scale) {
+        let well_posed = t.determinant() > 1e-9 * scale * scale * scale; // false for NaN
+        if !well_posed {
             return false;
         }
         let nu = t.inverse() * (angular - centre.cross(p));
@@ -346,7 +349,8 @@ fn rest(body: &mut Body, contacts: &[Contact], friction: f64, tolerance: f64) ->
             (f + j, m + c.r.cross(j))
         });
         let error = force.length() / body.mass + (body.inv_inertia() * moment).length() * body.radius();
-        if !(error <= tolerance) {
+        let exact = error <= tolerance; // false for NaN
+        if !exact {
             return false;
         }
         body.v = DVec3::ZERO;
