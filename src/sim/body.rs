@@ -212,7 +212,10 @@ impl Body {
     /// Torque-free rotation over `h` (Euler's equations in the principal frame).
     pub(crate) fn rotate(&mut self, h: f64) {
         if self.l != DVec3::ZERO {
-            self.q_body = rotation::free_rotation(self.q_body, self.l, self.inv_principal, h);
+            // L in the principal frame, R(q_b)ᵀ·L, with the kept matrix: three dot products,
+            // cheaper than turning L by q_b⁻¹.
+            let l_body = self.rot.transpose() * self.l;
+            self.q_body = rotation::free_rotation(self.q_body, l_body, self.inv_principal, h);
             self.rot = DMat3::from_quat(self.q_body);
         }
     }

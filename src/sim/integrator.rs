@@ -10,6 +10,7 @@ use glam::DVec3;
 use super::Integrator;
 
 /// One step of length `h` from position `x` and velocity `v` under acceleration `accel(x, v)`.
+#[inline]
 pub fn step(
     integrator: Integrator,
     x: DVec3,

@@ -8,7 +8,8 @@
 //!   L₁ = L₀ + dt · L_m × (J L_m),   L_m = (L₀ + L₁)/2,
 //!
 //! solved for L_m by fixed-point iteration when h·|L|·(J_max − J_min)/2 is small (L × J L only
-//! sees J's anisotropy), else Newton's method. The midpoint rule keeps every quadratic invariant
+//! sees J's anisotropy: its components are (J_z − J_y) L_y L_z and its cyclic shifts, which is how
+//! the solver evaluates it), else Newton's method. The midpoint rule keeps every quadratic invariant
 //! of the flow, here both |L|² and the kinetic energy ½ L·J L, to the solver's tolerance, at any step.
 //! Written out it says L₁ = Cᵀ L₀ with C the Cayley rotation of the vector a = dt·ω_m (angle
 //! 2·atan(|a|/2) about a, quaternion ∝ (1, a/2)). Turning the body by the same C,
@@ -24,24 +25,31 @@ use glam::{DMat3, DQuat, DVec3};
 pub const MAX_ANGLE: f64 = 0.1;
 
 /// Advances orientation `q` (principal frame → world) of a body with inverse principal inertia
-/// `inv_inertia` and world angular momentum `l` (unchanged: no torque) over time `h`.
-pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
-    let l_body = q.inverse() * l;
+/// `inv_inertia` over time `h`; `l_body` is its angular momentum in the principal frame,
+/// R(q)ᵀ·L (the world L is unchanged: no torque).
+pub fn free_rotation(q: DQuat, l_body: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
     let omega2 = (inv_inertia * l_body).length_squared();
     if omega2 == 0.0 {
         return q;
     }
     // The usual step turns by less than MAX_ANGLE and needs no split (nor a square root).
-    let n = if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
-        1
-    } else {
-        (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32
-    };
-    let h = h / f64::from(n);
+    if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
+        // |q| = 1, so normalising the product normalises the Cayley factor too: one square root.
+        return (q * Midpoint::new(inv_inertia, h).cayley(l_body)).normalize();
+    }
+    split_rotation(q, l_body, inv_inertia, h, omega2)
+}
+
+/// [`free_rotation`] of a step that turns by more than [`MAX_ANGLE`] (|ω|² = `omega2`), as
+/// sub-steps that each turn by less.
+#[cold]
+#[inline(never)]
+fn split_rotation(q: DQuat, l_body: DVec3, inv_inertia: DVec3, h: f64, omega2: f64) -> DQuat {
+    let n = (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32;
+    let solver = Midpoint::new(inv_inertia, h / f64::from(n));
     let (mut q, mut l_body) = (q, l_body);
     for i in 0..n {
-        let cayley = midpoint_cayley(l_body, inv_inertia, h);
-        // |q| = 1, so normalising the product normalises the Cayley factor too: one square root.
+        let cayley = solver.cayley(l_body);
         q = (q * cayley).normalize();
         if i + 1 < n {
             l_body = cayley.normalize().inverse() * l_body;
@@ -53,61 +61,107 @@ pub fn free_rotation(q: DQuat, l: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
 /// One implicit-midpoint step of Euler's equations in the body frame: the body-frame rotation C
 /// (as a quaternion) and the new body-frame angular momentum Cᵀ L₀.
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
-    let rot = midpoint_cayley(l0, j, h).normalize();
+    let rot = Midpoint::new(j, h).cayley(l0).normalize();
     (rot, rot.inverse() * l0)
 }
 
-/// The rotation C of [`midpoint_step`] as the unnormalised quaternion (1, a/2).
-fn midpoint_cayley(l0: DVec3, j: DVec3, h: f64) -> DQuat {
-    let half = 0.5 * h;
-    // L × J L does not change when a multiple of the identity is added to J (L × L = 0), so the
-    // iteration uses J − c·I with c the mean of the extreme moments: only the body's anisotropy
-    // enters, and a nearly round piece converges in a few passes even when it spins fast.
-    let c = 0.5 * (j.max_element() + j.min_element());
-    let jd = j - DVec3::splat(c);
-    let residual = |lm: DVec3| lm - l0 - half * lm.cross(jd * lm);
-    let tol2 = (4.0 * f64::EPSILON).powi(2) * l0.length_squared();
-    // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. The map's Lipschitz
-    // constant is at most k = h·|L|·max|J − c|; below 0.05 plain fixed-point iteration converges
-    // fast (each pass gains more than a digit) and is cheaper than Newton. After a pass that moved
-    // L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is below the
-    // tolerance, without a last pass that would only confirm it.
-    let mut lm = l0 + half * l0.cross(jd * l0);
-    let k2 = (h * (j.max_element() - c)).powi(2) * l0.length_squared();
-    if k2 < 0.05 * 0.05 {
-        // δ·k/(1 − k) ≤ tol holds once δ² ≤ 0.9·tol²/k², as (1 − k)² > 0.9 here (no square roots).
-        let bound = 0.9 * tol2 / k2;
-        for _ in 0..40 {
-            let next = l0 + half * lm.cross(jd * lm);
-            let done = (next - lm).length_squared() <= bound;
-            lm = next;
-            if done {
-                break;
-            }
-        }
-    } else {
-        // Newton on F(L_m) = L_m − L₀ − (h/2) L_m × J L_m, dF = I − (h/2)([L_m]× J − [J L_m]×).
-        for _ in 0..20 {
-            let r = residual(lm);
-            if r.length_squared() <= tol2 {
-                break;
-            }
-            let jl = jd * lm;
-            let jac = DMat3::IDENTITY - (skew(lm) * DMat3::from_diagonal(jd) - skew(jl)) * half;
-            lm -= jac.inverse() * r;
-        }
-    }
-    let a = h * (j * lm);
-    DQuat::from_xyzw(0.5 * a.x, 0.5 * a.y, 0.5 * a.z, 1.0)
+/// The implicit-midpoint solve for one body and step length h: what does not depend on L.
+///
+/// In components the gyroscopic term is L × J L = Δ ∘ (L_y L_z, L_z L_x, L_x L_y) with
+/// Δ = (J_z − J_y, J_x − J_z, J_y − J_x) (Euler's equations as usually written): two products
+/// and no cancellation per component, and only the body's anisotropy enters, so a nearly round
+/// piece converges in a few passes even when it spins fast.
+struct Midpoint {
+    /// (h/2)·J, J the inverse principal moments: half the rotation vector is (h/2)·J·L_m.
+    half_j: DVec3,
+    /// (h/2)·Δ.
+    half_delta: DVec3,
+    /// (h·(J_max − J_min)/2)²: the fixed-point map's Lipschitz constant k is at most
+    /// √(this·|L|²).
+    spread2: f64,
+    /// The fixed-point loop's stopping bound on δ² (see [`Midpoint::cayley`]).
+    bound: f64,
 }
 
-/// The matrix [a]× with [a]× b = a × b.
-fn skew(a: DVec3) -> DMat3 {
-    DMat3::from_cols(
-        DVec3::new(0.0, a.z, -a.y),
-        DVec3::new(-a.z, 0.0, a.x),
-        DVec3::new(a.y, -a.x, 0.0),
-    )
+/// Relative tolerance of the solve for L_m (a few ulps of |L|).
+const TOLERANCE: f64 = 4.0 * f64::EPSILON;
+
+/// (L_y L_z, L_z L_x, L_x L_y): L × J L = Δ ∘ this.
+#[inline(always)]
+fn pairs(l: DVec3) -> DVec3 {
+    DVec3::new(l.y * l.z, l.z * l.x, l.x * l.y)
+}
+
+impl Midpoint {
+    #[inline(always)]
+    fn new(j: DVec3, h: f64) -> Midpoint {
+        let half = 0.5 * h;
+        let spread2 = (half * (j.max_element() - j.min_element())).powi(2);
+        Midpoint {
+            half_j: half * j,
+            half_delta: half * DVec3::new(j.z - j.y, j.x - j.z, j.y - j.x),
+            spread2,
+            // δ·k/(1 − k) ≤ tol·|L| holds once δ² ≤ 0.9·tol²·|L|²/k², as (1 − k)² > 0.9 when
+            // k < 0.05 (no square roots); |L|² cancels against k².
+            bound: 0.9 * TOLERANCE * TOLERANCE / spread2,
+        }
+    }
+
+    /// The rotation C of [`midpoint_step`] from L₀ = `l0`, as the unnormalised quaternion
+    /// (1, a/2), a = h·J·L_m.
+    #[inline(always)]
+    fn cayley(&self, l0: DVec3) -> DQuat {
+        // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. Since
+        // L × J L = L × (J − c·I) L for any c (L × L = 0), the map's Lipschitz constant is at most
+        // h·|L|·max|J − c|, so with c the mean of the extreme moments at most
+        // k = h·|L|·(J_max − J_min)/2. Below 0.05 plain fixed-point iteration converges fast
+        // (each pass gains more than a digit) and is cheaper than Newton. After a pass that
+        // moved L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is
+        // below the tolerance, without a last pass that would only confirm it.
+        let mut lm = l0 + self.half_delta * pairs(l0);
+        let l2 = l0.length_squared();
+        if self.spread2 * l2 < 0.05 * 0.05 {
+            // The first pass is not tested: it rarely ends the loop (about one solve in ten in
+            // the benchmark), and the test costs nearly as much as a pass.
+            lm = l0 + self.half_delta * pairs(lm);
+            for _ in 0..40 {
+                let next = l0 + self.half_delta * pairs(lm);
+                let done = (next - lm).length_squared() <= self.bound;
+                lm = next;
+                if done {
+                    break;
+                }
+            }
+        } else {
+            lm = newton(self.half_delta, l0, lm, l2);
+        }
+        let half_a = self.half_j * lm;
+        DQuat::from_xyzw(half_a.x, half_a.y, half_a.z, 1.0)
+    }
+}
+
+/// Newton's method on F(L_m) = L_m − L₀ − D ∘ (L_y L_z, L_z L_x, L_x L_y), D = (h/2)·Δ =
+/// `half_delta`, from `lm`, for fast anisotropic spins (k ≥ 0.05), where fixed-point iteration is
+/// slow or diverges; `l2` = |L₀|². Out of line: the usual step never takes it.
+#[cold]
+#[inline(never)]
+fn newton(half_delta: DVec3, l0: DVec3, mut lm: DVec3, l2: f64) -> DVec3 {
+    let d = half_delta;
+    let tol2 = TOLERANCE * TOLERANCE * l2;
+    for _ in 0..20 {
+        let r = lm - l0 - d * pairs(lm);
+        if r.length_squared() <= tol2 {
+            break;
+        }
+        // dF = I − ∂(D ∘ pairs)/∂L, whose row i is D_i times the gradient of pairs_i.
+        let jac = DMat3::from_cols(
+            DVec3::new(1.0, -d.y * lm.z, -d.z * lm.y),
+            DVec3::new(-d.x * lm.z, 1.0, -d.z * lm.x),
+            DVec3::new(-d.x * lm.y, -d.y * lm.x, 1.0),
+        );
+        lm -= jac.inverse() * r;
+    }
+    lm
 }
 
 /// Principal moments and the rotation from the principal frame to the tensor's frame, for a
