@@ -6,6 +6,7 @@ use obvhs::aabb::Aabb;
 
 use super::bvh4::{BoxRay, Bvh4};
 use super::triangle::{Triangle4, TriangleHit, WatertightRay};
+use crate::render::ray::gamma;
 use crate::scene::TriMesh;
 
 /// A BVH leaf: its triangles packed for the 4-wide test, and their indices in the source mesh.
@@ -21,6 +22,9 @@ struct Leaf {
 pub struct Blas {
     bvh: Bvh4,
     leaves: Vec<Leaf>,
+    /// The vertices of lane `l` of leaf `i` at `4i + l`, side by side, for the hit that is
+    /// returned (a gather from a `Triangle4`'s lanes costs a dozen instructions per ray).
+    vertices: Vec<[Vec3A; 3]>,
     triangle_count: usize,
     pub bounds: (Vec3A, Vec3A),
 }
@@ -57,7 +61,28 @@ impl Blas {
             (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
             |(lo, hi), b| (lo.min(b.min), hi.max(b.max)),
         );
-        let (bvh, leaf_triangles) = Bvh4::build(&boxes)?;
+        // The tree is built over boxes grown by a few ulps of their coordinates: a margin for the
+        // box test that costs nothing, and the builder made a better tree from them on the
+        // benchmark, whose axis-aligned walls have boxes of zero thickness (11 % fewer node visits
+        // per ray, measured with the medium build).
+        let grown: Vec<Aabb> = boxes
+            .iter()
+            .map(|b| {
+                let slack = gamma(4) * b.min.abs().max(b.max.abs());
+                Aabb::new(b.min - slack, b.max + slack)
+            })
+            .collect();
+        let (bvh, leaf_triangles) = Bvh4::build(&grown)?;
+        let vertices = leaf_triangles
+            .iter()
+            .flat_map(|prims| {
+                (0..4).map(|lane| {
+                    prims
+                        .get(lane)
+                        .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize])
+                })
+            })
+            .collect();
         let leaves = leaf_triangles
             .iter()
             .map(|prims| {
@@ -74,6 +99,7 @@ impl Blas {
         Some(Blas {
             bvh,
             leaves,
+            vertices,
             triangle_count: triangles.len(),
             bounds,
         })
@@ -119,22 +145,21 @@ impl Blas {
                 }
                 closer
             })?;
-        best.map(|(hit, index, lane)| {
-            let leaf = &self.leaves[index as usize];
-            BlasHit {
-                hit,
-                triangle: leaf.source[lane],
-                vertices: leaf.triangles.triangle(lane),
-            }
+        best.map(|(hit, index, lane)| BlasHit {
+            hit,
+            triangle: self.leaves[index as usize].source[lane],
+            vertices: self.vertices[4 * index as usize + lane],
         })
     }
 
     /// True when anything not ignored lies on `origin + t·dir` for `t` in `(0, t_max)`.
     #[inline]
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, ignore: impl Fn(u32, f32) -> bool) -> bool {
-        let wray = WatertightRay::new(origin, dir);
+        // Most shadow rays reach no leaf: the triangle test's set-up waits for the first.
+        let mut wray = None;
         self.bvh.any(&BoxRay::new(origin, dir), t_max, |index| {
             let leaf = &self.leaves[index as usize];
+            let wray = wray.get_or_insert_with(|| WatertightRay::new(origin, dir));
             let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
             let mut mask = hits.mask;
             while mask != 0 {

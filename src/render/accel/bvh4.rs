@@ -65,22 +65,23 @@ pub struct Bvh4 {
     stack_size: usize,
 }
 
-/// The per-ray part of the box test.
+/// The per-ray part of the box test, splatted across the four lanes.
 #[derive(Debug, Clone, Copy)]
 pub struct BoxRay {
-    origin: [f32; 3],
-    inv_dir: [f32; 3],
+    origin: [Vec4; 3],
+    inv_dir: [Vec4; 3],
     /// Per axis, 1 when the ray runs towards −∞: it enters a box through its high side.
     negative: [usize; 3],
 }
 
 impl BoxRay {
+    #[inline]
     pub fn new(origin: Vec3A, dir: Vec3A) -> BoxRay {
         let inv = dir.recip();
         let negative = |k: usize| dir[k].is_sign_negative() as usize;
         BoxRay {
-            origin: origin.into(),
-            inv_dir: inv.into(),
+            origin: origin.to_array().map(Vec4::splat),
+            inv_dir: inv.to_array().map(Vec4::splat),
             negative: [negative(0), negative(1), negative(2)],
         }
     }
@@ -94,7 +95,7 @@ impl BoxRay {
         let mut far = Vec4::INFINITY;
         for k in 0..3 {
             let side = self.negative[k] & 1;
-            let (o, inv) = (Vec4::splat(self.origin[k]), Vec4::splat(self.inv_dir[k]));
+            let (o, inv) = (self.origin[k], self.inv_dir[k]);
             near = ((node.bounds[k][side] - o) * inv).max(near);
             far = ((node.bounds[k][side ^ 1] - o) * inv).min(far);
         }
@@ -110,12 +111,16 @@ impl Bvh4 {
         if boxes.is_empty() {
             return None;
         }
+        // A leaf costs one 4-wide test whatever it holds, so fuller leaves are nearly free. Measured
+        // on the benchmark (closest-hit rays, against the medium build with a node cost of 1):
+        // a node cost of 2 and obvhs's most thorough reinsertion pass, 23 % fewer node visits and
+        // 2 % fewer leaf tests per ray; obvhs's default cost of 3 had shadow rays test four times
+        // as many leaves. The thorough build costs about 1 µs more per triangle (30 ms for the
+        // 29k triangles of cornell_ice_water), once per mesh and per change of the static part.
         let params = BvhBuildParams {
             max_prims_per_leaf: MAX_LEAF,
-            // A leaf costs one 4-wide test whatever it holds; a low node cost lets SAH keep
-            // tighter, smaller leaves (2 % fewer instructions on the benchmark than obvhs's 3).
-            collapse_traversal_cost: 1.0,
-            ..BvhBuildParams::medium_build()
+            collapse_traversal_cost: 2.0,
+            ..BvhBuildParams::very_slow_build()
         };
         let bvh2 = build_bvh2(boxes, params, &mut Duration::default());
         let mut bvh = Bvh4 {

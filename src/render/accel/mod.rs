@@ -269,42 +269,80 @@ impl Accel {
         self.blases[blas as usize].occluded(ray.0, ray.1, ray.2, |_, t| skip.ignores(item, t))
     }
 
+    /// The closest hit on TLAS item `item` of `ray` (world origin and direction) before `t_max`,
+    /// recorded in `best`; its `t`.
+    #[inline]
+    fn visit_closest(
+        &self,
+        item: u32,
+        (origin, dir): (Vec3A, Vec3A),
+        t_max: f32,
+        skip: &Skip,
+        best: &mut Option<Candidate>,
+    ) -> Option<f32> {
+        let item = self.items[item as usize];
+        let t = match &self.shapes[item as usize] {
+            Shape::Mesh { blas, .. } => {
+                let ray = self.to_local(item, origin, dir, t_max);
+                let h = self.intersect_instance(item, *blas, ray, skip)?;
+                *best = Some(Candidate::Mesh(item, h));
+                return Some(h.hit.t);
+            }
+            Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max)?,
+            Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
+        };
+        *best = Some(Candidate::Analytic(item));
+        Some(t)
+    }
+
+    /// Whether TLAS item `item` occludes `ray` (world origin and direction) before `t_max`.
+    #[inline]
+    fn visit_occluded(&self, item: u32, (origin, dir): (Vec3A, Vec3A), t_max: f32, skip: &Skip) -> bool {
+        let item = self.items[item as usize];
+        match &self.shapes[item as usize] {
+            Shape::Mesh { blas, .. } => {
+                self.occluded_instance(item, *blas, self.to_local(item, origin, dir, t_max), skip)
+            }
+            Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
+            Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
+        }
+    }
+
     /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
         let mut best: Option<Candidate> = None;
         let mut t_max = t_max;
         let mut t_best = None;
         if let Some(statics) = &self.statics {
-            let ignore = |tri: u32, t: f32| skip.ignores(statics.owner[tri as usize].0, t);
-            let h = if skip.is_empty() {
-                statics.blas.intersect(origin, dir, t_max, |_, _| false)
-            } else {
-                statics.blas.intersect(origin, dir, t_max, ignore)
-            };
-            if let Some(h) = h {
+            // One instance of the traversal for both cases (the test runs only on hits).
+            let none = skip.is_empty();
+            let ignore = |tri: u32, t: f32| !none && skip.ignores(statics.owner[tri as usize].0, t);
+            if let Some(h) = statics.blas.intersect(origin, dir, t_max, ignore) {
                 t_max = h.hit.t;
                 t_best = Some(h.hit.t);
                 best = Some(Candidate::Static(h));
             }
         }
-        let t = self
-            .tlas
-            .closest(origin, dir, t_max, |item, t_max| {
-                let item = self.items[item as usize];
-                let t = match &self.shapes[item as usize] {
-                    Shape::Mesh { blas, .. } => {
-                        let ray = self.to_local(item, origin, dir, t_max);
-                        let h = self.intersect_instance(item, *blas, ray, skip)?;
-                        best = Some(Candidate::Mesh(item, h));
-                        return Some(h.hit.t);
+        let ray = (origin, dir);
+        // A TLAS of one leaf (the area lights of a static scene) is visited in place: the same
+        // instances in the same order as its traversal, without the call, and only when the ray
+        // enters their box before the static hit.
+        let t = match self.tlas.single_leaf(origin, dir, t_max) {
+            Some(leaf) => {
+                let mut found = None;
+                for &i in leaf {
+                    if let Some(t) = self.visit_closest(i, ray, t_max, skip, &mut best) {
+                        t_max = t;
+                        found = Some(t);
                     }
-                    Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max)?,
-                    Shape::Area(a) => a.intersect_t(origin, dir, t_max)?,
-                };
-                best = Some(Candidate::Analytic(item));
-                Some(t)
-            })
-            .or(t_best)?;
+                }
+                found
+            }
+            None => self.tlas.closest(origin, dir, t_max, |i, t_max| {
+                self.visit_closest(i, ray, t_max, skip, &mut best)
+            }),
+        }
+        .or(t_best)?;
         Some(match best? {
             Candidate::Static(h) => {
                 let (instance, triangle) =
@@ -377,17 +415,16 @@ impl Accel {
                 })
             }
         });
-        static_hit
-            || self.tlas.any(origin, dir, t_max, |item| {
-                let item = self.items[item as usize];
-                match &self.shapes[item as usize] {
-                    Shape::Mesh { blas, .. } => {
-                        self.occluded_instance(item, *blas, self.to_local(item, origin, dir, t_max), skip)
-                    }
-                    Shape::Sphere(s) => s.intersect_t(origin, dir, skip.t_min(item), t_max).is_some(),
-                    Shape::Area(a) => a.intersect_t(origin, dir, t_max).is_some(),
-                }
-            })
+        if static_hit {
+            return true;
+        }
+        let ray = (origin, dir);
+        match self.tlas.single_leaf(origin, dir, t_max) {
+            Some(leaf) => leaf.iter().any(|&i| self.visit_occluded(i, ray, t_max, skip)),
+            None => self
+                .tlas
+                .any(origin, dir, t_max, |i| self.visit_occluded(i, ray, t_max, skip)),
+        }
     }
 }
 

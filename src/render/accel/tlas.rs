@@ -46,6 +46,21 @@ impl Tlas {
         tlas
     }
 
+    /// When the whole tree is one leaf (a few instances: the area lights of a static scene, a
+    /// piece or two), the instances the ray may meet before `t_max`: all of them, or none when
+    /// it misses their common box. A caller can then visit them without a traversal. `None`
+    /// when the tree has more than one node.
+    #[inline]
+    pub fn single_leaf(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<&[u32]> {
+        match self.nodes.as_slice() {
+            [leaf] => Some(match slab(leaf, origin, dir.recip(), t_max) {
+                Some(_) => &self.order[leaf.start as usize..(leaf.start + leaf.count) as usize],
+                None => &[],
+            }),
+            _ => None,
+        }
+    }
+
     /// The bounds of all instances, `None` when there are none.
     pub fn bounds(&self) -> Option<(Vec3A, Vec3A)> {
         self.nodes.first().map(|n| (n.lo, n.hi))
@@ -101,10 +116,9 @@ impl Tlas {
         mut t_max: f32,
         mut visit: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
-        // A single leaf (e.g. only the static meshes): its instances cull rays themselves.
-        if let [leaf] = self.nodes.as_slice() {
+        if let Some(leaf) = self.single_leaf(origin, dir, t_max) {
             let mut found = None;
-            for &i in &self.order[leaf.start as usize..(leaf.start + leaf.count) as usize] {
+            for &i in leaf {
                 if let Some(t) = visit(i, t_max) {
                     t_max = t;
                     found = Some(t);
@@ -164,10 +178,8 @@ impl Tlas {
     /// True as soon as `hit(instance)` reports an occluder on the ray before `t_max`.
     #[inline]
     pub fn any(&self, origin: Vec3A, dir: Vec3A, t_max: f32, mut hit: impl FnMut(u32) -> bool) -> bool {
-        if let [leaf] = self.nodes.as_slice() {
-            return self.order[leaf.start as usize..(leaf.start + leaf.count) as usize]
-                .iter()
-                .any(|&i| hit(i));
+        if let Some(leaf) = self.single_leaf(origin, dir, t_max) {
+            return leaf.iter().any(|&i| hit(i));
         }
         let inv = dir.recip();
         let mut stack = [0u32; 64];

@@ -10,16 +10,18 @@ use glam::{BVec4A, Vec3A, Vec4};
 
 use crate::render::ray::gamma;
 
-/// The per-ray part of the test (axis permutation and shear), computed once per ray and BLAS.
+/// The per-ray part of the test (axis permutation and shear), computed once per ray and BLAS,
+/// kept splatted across the four lanes so that a leaf test starts with its vertex loads.
 #[derive(Debug, Clone, Copy)]
 pub struct WatertightRay {
-    origin: [f32; 3],
+    /// The origin's coordinates, permuted like the axes (`o[2]` on the dominant axis).
+    o: [Vec4; 3],
     /// The ray's dominant axis is `k[2]`; `k[0]`, `k[1]` follow it cyclically.
     k: [usize; 3],
     /// The shear that maps the direction onto +z: x += sx·z, y += sy·z, then z *= sz.
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    sx: Vec4,
+    sy: Vec4,
+    sz: Vec4,
 }
 
 /// Up to four triangles side by side, tested against one ray at once (Embree's "triangle4"):
@@ -88,17 +90,18 @@ impl Hits4 {
 }
 
 impl WatertightRay {
+    #[inline]
     pub fn new(origin: Vec3A, dir: Vec3A) -> WatertightRay {
         let kz = dir.abs().max_position();
         // The two axes after kz, cyclically.
         let [kx, ky] = [[1, 2], [2, 0], [0, 1]][kz];
         let (dx, dy, dz) = (dir[kx], dir[ky], dir[kz]);
         WatertightRay {
-            origin: origin.into(),
+            o: [origin[kx], origin[ky], origin[kz]].map(Vec4::splat),
             k: [kx, ky, kz],
-            sx: -dx / dz,
-            sy: -dy / dz,
-            sz: 1.0 / dz,
+            sx: Vec4::splat(-dx / dz),
+            sy: Vec4::splat(-dy / dz),
+            sz: Vec4::splat(1.0 / dz),
         }
     }
 
@@ -113,13 +116,9 @@ impl WatertightRay {
     /// arithmetic), so watertightness holds across leaves.
     #[inline(always)]
     pub fn intersect4(&self, tris: &Triangle4, lanes: u32, t_max: f32) -> Hits4 {
-        let [kx, ky, kz] = [self.k[0] % 3, self.k[1] % 3, self.k[2] % 3];
-        let o = [
-            Vec4::splat(self.origin[kx]),
-            Vec4::splat(self.origin[ky]),
-            Vec4::splat(self.origin[kz]),
-        ];
-        let (sx, sy, sz) = (Vec4::splat(self.sx), Vec4::splat(self.sy), Vec4::splat(self.sz));
+        let [kx, ky, kz] = self.k.map(|k| k.min(2));
+        let o = self.o;
+        let (sx, sy, sz) = (self.sx, self.sy, self.sz);
         // Translate to the ray origin, permute so the ray's dominant axis is z, shear onto +z.
         let shear = |v: &[Vec4; 3]| {
             let dz = v[kz] - o[2];
@@ -167,6 +166,12 @@ impl WatertightRay {
         let det_negative = det.cmplt(Vec4::ZERO);
         let in_range = (det_negative & t_scaled.cmplt(Vec4::ZERO) & t_scaled.cmpge(bound))
             | (!det_negative & t_scaled.cmpgt(Vec4::ZERO) & t_scaled.cmple(bound));
+        // A leaf's triangles met only behind the origin or beyond the closest hit so far (the far
+        // side of a piece of ice) need no error bound.
+        hits.mask &= in_range.bitmask();
+        if hits.mask == 0 {
+            return hits;
+        }
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
 
@@ -182,7 +187,7 @@ impl WatertightRay {
         let max_e = e0.abs().max(e1.abs()).max(e2.abs());
         let delta_t =
             Vec4::splat(3.0) * (g(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-        let hit: BVec4A = in_range & t.cmpgt(delta_t);
+        let hit: BVec4A = t.cmpgt(delta_t);
         hits.mask &= hit.bitmask();
         hits.t = t.to_array();
         hits.b = [
