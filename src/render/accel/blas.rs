@@ -126,10 +126,13 @@ impl Blas {
         t_max: f32,
         ignore: impl Fn(u32, f32) -> bool,
     ) -> Option<BlasHit> {
-        let wray = WatertightRay::new(origin, dir);
+        let inv_dir = dir.recip();
+        let wray = WatertightRay::with_recip(origin, dir, inv_dir);
         let mut best: Option<(TriangleHit, u32, usize)> = None;
-        self.bvh
-            .closest(&BoxRay::new(origin, dir), t_max, |index, t_max| {
+        self.bvh.closest(
+            &BoxRay::with_recip(origin, dir, inv_dir),
+            t_max,
+            |index, t_max| {
                 let leaf = &self.leaves[index as usize];
                 let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
                 let mut closer = None;
@@ -144,7 +147,8 @@ impl Blas {
                     }
                 }
                 closer
-            })?;
+            },
+        )?;
         best.map(|(hit, index, lane)| BlasHit {
             hit,
             triangle: self.leaves[index as usize].source[lane],
@@ -157,19 +161,21 @@ impl Blas {
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, ignore: impl Fn(u32, f32) -> bool) -> bool {
         // Most shadow rays reach no leaf: the triangle test's set-up waits for the first.
         let mut wray = None;
-        self.bvh.any(&BoxRay::new(origin, dir), t_max, |index| {
-            let leaf = &self.leaves[index as usize];
-            let wray = wray.get_or_insert_with(|| WatertightRay::new(origin, dir));
-            let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
-            let mut mask = hits.mask;
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize & 3;
-                mask &= mask - 1;
-                if !ignore(leaf.source[lane], hits.t(lane)) {
-                    return true;
+        let inv_dir = dir.recip();
+        self.bvh
+            .any(&BoxRay::with_recip(origin, dir, inv_dir), t_max, |index| {
+                let leaf = &self.leaves[index as usize];
+                let wray = wray.get_or_insert_with(|| WatertightRay::with_recip(origin, dir, inv_dir));
+                let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
+                let mut mask = hits.mask;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize & 3;
+                    mask &= mask - 1;
+                    if !ignore(leaf.source[lane], hits.t(lane)) {
+                        return true;
+                    }
                 }
-            }
-            false
-        })
+                false
+            })
     }
 }

@@ -75,9 +75,13 @@ pub struct BoxRay {
 }
 
 impl BoxRay {
-    #[inline]
     pub fn new(origin: Vec3A, dir: Vec3A) -> BoxRay {
-        let inv = dir.recip();
+        BoxRay::with_recip(origin, dir, dir.recip())
+    }
+
+    /// The same given `inv = dir.recip()`.
+    #[inline]
+    pub fn with_recip(origin: Vec3A, dir: Vec3A, inv: Vec3A) -> BoxRay {
         let negative = |k: usize| dir[k].is_sign_negative() as usize;
         BoxRay {
             origin: origin.to_array().map(Vec4::splat),

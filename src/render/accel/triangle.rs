@@ -90,18 +90,25 @@ impl Hits4 {
 }
 
 impl WatertightRay {
-    #[inline]
     pub fn new(origin: Vec3A, dir: Vec3A) -> WatertightRay {
+        WatertightRay::with_recip(origin, dir, dir.recip())
+    }
+
+    /// The same given `inv_dir = dir.recip()`, which a box test of the same ray has computed:
+    /// the shear then needs no division of its own.
+    #[inline]
+    pub fn with_recip(origin: Vec3A, dir: Vec3A, inv_dir: Vec3A) -> WatertightRay {
         let kz = dir.abs().max_position();
         // The two axes after kz, cyclically.
-        let [kx, ky] = [[1, 2], [2, 0], [0, 1]][kz];
-        let (dx, dy, dz) = (dir[kx], dir[ky], dir[kz]);
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let (dx, dy, inv_dz) = (dir[kx], dir[ky], inv_dir[kz]);
         WatertightRay {
             o: [origin[kx], origin[ky], origin[kz]].map(Vec4::splat),
             k: [kx, ky, kz],
-            sx: Vec4::splat(-dx / dz),
-            sy: Vec4::splat(-dy / dz),
-            sz: Vec4::splat(1.0 / dz),
+            sx: Vec4::splat(-dx * inv_dz),
+            sy: Vec4::splat(-dy * inv_dz),
+            sz: Vec4::splat(inv_dz),
         }
     }
 
