@@ -595,38 +595,12 @@ mod tests {
 
     use super::*;
     use crate::sim::mass_properties::MassProperties;
+    use crate::sim::mass_properties::tests::box_mesh;
     use crate::sim::pieces::PieceSolid;
-
-    /// The box [−half, half]: its corners (bit k of the index picks the sign of axis k) and
-    /// outward triangles.
-    fn box_mesh(half: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-        let corners = (0..8)
-            .map(|i| half * DVec3::new(sign(i & 1), sign(i & 2), sign(i & 4)))
-            .collect();
-        let faces = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        (corners, faces)
-    }
-
-    fn sign(bit: usize) -> f64 {
-        if bit == 0 { -1.0 } else { 1.0 }
-    }
 
     /// A box of half-size `half`, turned by `tilt`, its lowest vertex `height` above z = 0.
     fn tilted_box(half: DVec3, tilt: DQuat, height: f64) -> Body {
-        let (p, t) = box_mesh(half);
+        let (p, t) = box_mesh(-half, half);
         let p: Vec<DVec3> = p.iter().map(|&v| tilt * v).collect();
         let low = p.iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
         let p: Vec<DVec3> = p

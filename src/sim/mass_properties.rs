@@ -180,7 +180,7 @@ fn local_origin(positions: &[DVec3], triangles: &[[u32; 3]]) -> DVec3 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// An axis-aligned box [lo, hi] as 12 outward triangles.
