@@ -17,13 +17,13 @@ use super::mass_properties::MassProperties;
 use super::pieces::PieceSolid;
 use super::{Integrator, integrator, rotation};
 
-/// The moving part of a body, for trying a step and taking it back.
+/// The moving part of a body, for trying a step and taking it back. R(q_b) is not kept: it is
+/// always `DMat3::from_quat(q_b)`, so taking a step back recomputes it to the same bits.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct State {
     x: DVec3,
     v: DVec3,
     q: DQuat,
-    rot: DMat3,
     l: DVec3,
 }
 
@@ -229,13 +229,16 @@ impl Body {
             x: self.x,
             v: self.v,
             q: self.q_body,
-            rot: self.rot,
             l: self.l,
         }
     }
 
     pub(crate) fn set_state(&mut self, s: State) {
-        (self.x, self.v, self.q_body, self.rot, self.l) = (s.x, s.v, s.q, s.rot, s.l);
+        (self.x, self.v, self.l) = (s.x, s.v, s.l);
+        if s.q != self.q_body {
+            self.q_body = s.q;
+            self.rot = DMat3::from_quat(s.q);
+        }
     }
 
     /// Inverse inertia tensor in the current pose (world axes).

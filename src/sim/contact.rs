@@ -105,8 +105,9 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     }
     // Gaps below a millionth of the piece's size count as touching.
     let slop = 1e-6 * body.radius();
-    // Approach speeds below what gravity builds in two steps are resting contact, not impacts.
-    let resting_speed = 2.0 * gravity.length() * h;
+    // Approach speeds below what gravity builds in two steps are resting contact, not impacts
+    // (computed only for a piece touching the floor).
+    let resting_speed = || 2.0 * gravity.length() * h;
     let mut remaining = h;
     // Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
     // while the piece is high up.
@@ -122,7 +123,7 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     for event in 0..=MAX_EVENTS {
         let gap = gap_of(body);
         let touching_floor = gap <= slop;
-        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, resting_speed)) {
+        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, resting_speed())) {
             direct = event == 0;
             break;
         }
@@ -184,8 +185,8 @@ fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
 /// perfectly inelastic impulses, move). Returns the lowest vertex's final gap if the impulses
 /// were those of exact rest ([`rest`]).
 fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f64) -> Option<f64> {
-    let energy = |b: &Body| b.kinetic_energy() - b.mass * gravity.dot(b.x);
-    let before = energy(body);
+    // Kinetic plus potential energy (J); the end of the step reuses its kinetic part.
+    let before = body.kinetic_energy() - body.mass * gravity.dot(body.x);
     body.v += gravity * h;
     let at_rest = SCRATCH.with_borrow_mut(|(contacts, rows)| {
         // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
@@ -209,8 +210,8 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
     // The first-order position update and the lift may raise the piece by a hair more than its
     // velocity paid for; take any such excess out of the kinetic energy, so contact never adds
     // energy.
-    let excess = energy(body) - before;
     let kinetic = body.kinetic_energy();
+    let excess = (kinetic - body.mass * gravity.dot(body.x)) - before;
     if excess > 0.0 && kinetic > 0.0 {
         let scale = ((kinetic - excess).max(0.0) / kinetic).sqrt();
         body.v *= scale;
