@@ -208,11 +208,12 @@ impl Bvh4 {
         mut leaf: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
         let mut local = [(0u32, 0.0f32); 32];
-        let mut heap = Vec::new();
+        // (Left unset on the usual path: no vector to make or drop per ray.)
+        let mut heap;
         let stack: &mut [(u32, f32)] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap.resize(self.stack_size, (0, 0.0));
+            heap = vec![(0, 0.0); self.stack_size];
             &mut heap
         };
         let mut top = 0;
@@ -289,11 +290,11 @@ impl Bvh4 {
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32) -> bool) -> bool {
         let mut local = [0u32; 32];
-        let mut heap = Vec::new();
+        let mut heap;
         let stack: &mut [u32] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap.resize(self.stack_size, 0);
+            heap = vec![0; self.stack_size];
             &mut heap
         };
         let mut top = 1;

@@ -10,6 +10,12 @@ use crate::render::ray::gamma;
 
 const MAX_LEAF: usize = 2;
 
+/// Traversal stack entries. Median splits make a tree at most ⌈log₂ n⌉ ≤ 32 levels deep for
+/// u32-indexed instances, and a depth-first walk that pushes both children holds at most one
+/// entry per level plus one, so indices masked by `STACK - 1` (which spares the bounds checks)
+/// are never changed by the mask.
+const STACK: usize = 64;
+
 #[derive(Debug, Clone, Copy)]
 struct Node {
     lo: Vec3A,
@@ -128,7 +134,7 @@ impl Tlas {
         }
         let inv = dir.recip();
         let mut found = None;
-        let mut stack = [0u32; 64];
+        let mut stack = [0u32; STACK];
         let mut top = 0;
         if self.nodes.is_empty() || slab(&self.nodes[0], origin, inv, t_max).is_none() {
             return None;
@@ -137,7 +143,7 @@ impl Tlas {
         top += 1;
         while top > 0 {
             top -= 1;
-            let node = &self.nodes[stack[top] as usize];
+            let node = &self.nodes[stack[top & (STACK - 1)] as usize];
             if slab(node, origin, inv, t_max).is_none() {
                 continue;
             }
@@ -157,16 +163,16 @@ impl Tlas {
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     let (near, far) = if a <= b { (l, r) } else { (r, l) };
-                    stack[top] = far;
-                    stack[top + 1] = near;
+                    stack[top & (STACK - 1)] = far;
+                    stack[(top + 1) & (STACK - 1)] = near;
                     top += 2;
                 }
                 (Some(_), None) => {
-                    stack[top] = l;
+                    stack[top & (STACK - 1)] = l;
                     top += 1;
                 }
                 (None, Some(_)) => {
-                    stack[top] = r;
+                    stack[top & (STACK - 1)] = r;
                     top += 1;
                 }
                 (None, None) => {}
@@ -182,7 +188,7 @@ impl Tlas {
             return leaf.iter().any(|&i| hit(i));
         }
         let inv = dir.recip();
-        let mut stack = [0u32; 64];
+        let mut stack = [0u32; STACK];
         let mut top = 0;
         if !self.nodes.is_empty() {
             stack[0] = 0;
@@ -190,7 +196,7 @@ impl Tlas {
         }
         while top > 0 {
             top -= 1;
-            let node = &self.nodes[stack[top] as usize];
+            let node = &self.nodes[stack[top & (STACK - 1)] as usize];
             if slab(node, origin, inv, t_max).is_none() {
                 continue;
             }
@@ -202,8 +208,8 @@ impl Tlas {
                     return true;
                 }
             } else {
-                stack[top] = node.start;
-                stack[top + 1] = node.start + 1;
+                stack[top & (STACK - 1)] = node.start;
+                stack[(top + 1) & (STACK - 1)] = node.start + 1;
                 top += 2;
             }
         }
