@@ -213,9 +213,12 @@ impl Bvh4 {
         let stack: &mut [(u32, f32)] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap = vec![(0, 0.0); self.stack_size];
+            heap = vec![(0, 0.0); self.stack_size.next_power_of_two()];
             &mut heap
         };
+        // The stack's length is a power of two of at least `stack_size`: indices masked by
+        // `last` are unchanged and need no bounds checks.
+        let last = stack.len().checked_sub(1)?;
         let mut top = 0;
         let mut found = None;
         let mut current = 0u32;
@@ -256,7 +259,7 @@ impl Bvh4 {
                     } else {
                         (first, second)
                     };
-                    stack[top] = (node.child[far], t_near[far]);
+                    stack[top & last] = (node.child[far], t_near[far]);
                     top += 1;
                     current = node.child[near];
                     continue;
@@ -265,7 +268,7 @@ impl Bvh4 {
                 let n = sorted_lanes(inner, &t_near, &mut order);
                 for &lane in &order[..n - 1] {
                     let lane = lane & 3;
-                    stack[top] = (node.child[lane], t_near[lane]);
+                    stack[top & last] = (node.child[lane], t_near[lane]);
                     top += 1;
                 }
                 current = node.child[order[n - 1] & 3];
@@ -277,7 +280,7 @@ impl Bvh4 {
                     return found;
                 }
                 top -= 1;
-                let (index, t_enter) = stack[top];
+                let (index, t_enter) = stack[top & last];
                 if t_enter <= t_max {
                     current = index;
                     break;
