@@ -208,13 +208,17 @@ impl Bvh4 {
         mut leaf: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
         let mut local = [(0u32, 0.0f32); 32];
-        let mut heap = Vec::new();
+        // (Left unset on the usual path: no vector to make or drop per ray.)
+        let mut heap;
         let stack: &mut [(u32, f32)] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap.resize(self.stack_size, (0, 0.0));
+            heap = vec![(0, 0.0); self.stack_size.next_power_of_two()];
             &mut heap
         };
+        // The stack's length is a power of two of at least `stack_size`: indices masked by
+        // `last` are unchanged and need no bounds checks.
+        let last = stack.len().checked_sub(1)?;
         let mut top = 0;
         let mut found = None;
         let mut current = 0u32;
@@ -255,7 +259,7 @@ impl Bvh4 {
                     } else {
                         (first, second)
                     };
-                    stack[top] = (node.child[far], t_near[far]);
+                    stack[top & last] = (node.child[far], t_near[far]);
                     top += 1;
                     current = node.child[near];
                     continue;
@@ -264,7 +268,7 @@ impl Bvh4 {
                 let n = sorted_lanes(inner, &t_near, &mut order);
                 for &lane in &order[..n - 1] {
                     let lane = lane & 3;
-                    stack[top] = (node.child[lane], t_near[lane]);
+                    stack[top & last] = (node.child[lane], t_near[lane]);
                     top += 1;
                 }
                 current = node.child[order[n - 1] & 3];
@@ -276,7 +280,7 @@ impl Bvh4 {
                     return found;
                 }
                 top -= 1;
-                let (index, t_enter) = stack[top];
+                let (index, t_enter) = stack[top & last];
                 if t_enter <= t_max {
                     current = index;
                     break;
@@ -289,11 +293,11 @@ impl Bvh4 {
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32) -> bool) -> bool {
         let mut local = [0u32; 32];
-        let mut heap = Vec::new();
+        let mut heap;
         let stack: &mut [u32] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap.resize(self.stack_size, 0);
+            heap = vec![0; self.stack_size];
             &mut heap
         };
         let mut top = 1;
