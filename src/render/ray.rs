@@ -21,29 +21,9 @@ pub fn gamma(n: i32) -> f32 {
     e / (1.0 - e)
 }
 
-/// The next representable f32 above `v` (towards +∞).
-pub fn next_float_up(v: f32) -> f32 {
-    if v.is_infinite() && v > 0.0 {
-        return v;
-    }
-    let v = if v == -0.0 { 0.0 } else { v };
-    let bits = v.to_bits();
-    f32::from_bits(if v >= 0.0 { bits + 1 } else { bits - 1 })
-}
-
-/// The next representable f32 below `v` (towards −∞).
-pub fn next_float_down(v: f32) -> f32 {
-    if v.is_infinite() && v < 0.0 {
-        return v;
-    }
-    let v = if v == 0.0 { -0.0 } else { v };
-    let bits = v.to_bits();
-    f32::from_bits(if v > 0.0 { bits - 1 } else { bits + 1 })
-}
-
 /// `v` moved one ulp in the direction of the sign of `dir` (unchanged where `dir` is 0): the
-/// next float up or down, as `next_float_up`/`next_float_down` give it for finite `v`, but with
-/// integer operations and no branch. Away from zero a step is ±1 on the magnitude's bits (+1
+/// next float up or down, as the tests' plain `next_float_up`/`next_float_down` give it for
+/// finite `v`, but with integer operations and no branch. Away from zero a step is ±1 on the magnitude's bits (+1
 /// when `v` and `dir` have the same sign); from ±0 it is the smallest subnormal of `dir`'s sign.
 #[inline]
 fn step_towards(v: f32, dir: f32) -> f32 {
@@ -109,6 +89,27 @@ pub const SHADOW_EPSILON: f32 = 1e-4;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // The plain definitions the branch-free `step_towards` must agree with.
+    /// The next representable f32 above `v` (towards +∞).
+    pub fn next_float_up(v: f32) -> f32 {
+        if v.is_infinite() && v > 0.0 {
+            return v;
+        }
+        let v = if v == -0.0 { 0.0 } else { v };
+        let bits = v.to_bits();
+        f32::from_bits(if v >= 0.0 { bits + 1 } else { bits - 1 })
+    }
+
+    /// The next representable f32 below `v` (towards −∞).
+    pub fn next_float_down(v: f32) -> f32 {
+        if v.is_infinite() && v < 0.0 {
+            return v;
+        }
+        let v = if v == 0.0 { -0.0 } else { v };
+        let bits = v.to_bits();
+        f32::from_bits(if v > 0.0 { bits - 1 } else { bits + 1 })
+    }
 
     #[test]
     fn next_float_steps_one_ulp_across_zero() {
