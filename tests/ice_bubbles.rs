@@ -1,7 +1,10 @@
 //! Bubble scattering: the statistics of the clouds, bubbles inside their pieces and clear of every
 //! surface, determinism by seed, saturation reporting, bad arguments.
 
+mod ice_support;
+
 use glam::{DMat4, DVec3};
+use ice_support::ice_node_scene;
 use icefall::ice::IceError;
 use icefall::ice::bubbles::{
     AIR, BubbleOptions, Cloud, CloudMean, RadiusRange, add_bubbles, closed_mesh_nodes,
@@ -9,42 +12,11 @@ use icefall::ice::bubbles::{
 use icefall::ice::fracture::fracture_node;
 use icefall::ice::point_in_mesh::Solid;
 use icefall::scene::box_mesh;
-use icefall::scene::{Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape};
+use icefall::scene::{MaterialKind, Scene, Shape};
 
 /// A scene with one closed box node from `lo` to `hi`, placed by `world`.
 fn box_scene(lo: DVec3, hi: DVec3, world: DMat4) -> Scene {
-    Scene {
-        file: "test".into(),
-        up_axis: "Z_UP".into(),
-        meter: 1.0,
-        geometries: vec![Geometry {
-            id: "Cube-mesh".into(),
-            name: "Cube".into(),
-            shape: Shape::Mesh(box_mesh(lo, hi)),
-        }],
-        nodes: vec![Node {
-            name: "Cube".into(),
-            id: "Cube".into(),
-            parent: None,
-            local: world,
-            world,
-            instance: Some(GeometryInstance {
-                geometry: 0,
-                materials: vec![Some(0)],
-            }),
-        }],
-        materials: vec![Material {
-            id: "ice".into(),
-            name: "ice".into(),
-            kind: MaterialKind::Glass {
-                tint: [1.0; 3],
-                ior: 1.31,
-            },
-            ior: Some(1.31),
-        }],
-        lights: vec![],
-        camera: None,
-    }
+    ice_node_scene("Cube", box_mesh(lo, hi), world)
 }
 
 /// World centre and radius of every bubble node, with its parent.

@@ -145,110 +145,36 @@ fn bad_arguments_exit_1_with_a_clear_message() {
     let out = dir.path().join("out.dae");
     let o = p(&out);
     let c = p(&cube);
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
+    // `icefall bubbles CUBE -o OUT --cloud CLOUD --radius RADIUS EXTRA...` must be refused.
+    let bubbles = |out: &str, cloud: &str, radius: &str, extra: &[&str], needle: &str| {
+        let mut args = vec!["bubbles", c, "-o", out, "--cloud", cloud, "--radius", radius];
+        args.extend_from_slice(extra);
+        refused(&args, needle);
+    };
+    for (cloud, radius, needle) in [
+        (
             "-5,center,0.01",
-            "--radius",
             "0.001..0.002",
-        ],
-        "COUNT `-5` must be a non-negative integer",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
-            "5,center,-0.01",
-            "--radius",
-            "0.001..0.002",
-        ],
-        "SIGMA -0.01 is negative",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
-            "5,1,2,0.01",
-            "--radius",
-            "0.001..0.002",
-        ],
-        "wrong number of fields",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
+            "COUNT `-5` must be a non-negative integer",
+        ),
+        ("5,center,-0.01", "0.001..0.002", "SIGMA -0.01 is negative"),
+        ("5,1,2,0.01", "0.001..0.002", "wrong number of fields"),
+        ("5,center,0.01", "-0.001..0.002", "radii must be positive"),
+        (
             "5,center,0.01",
-            "--radius",
-            "-0.001..0.002",
-        ],
-        "radii must be positive",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
-            "5,center,0.01",
-            "--radius",
             "0.003..0.002",
-        ],
-        "MIN 0.003 is larger than MAX 0.002",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
-            "5,center,0.01",
-            "--radius",
-            "0.001",
-        ],
-        "expected MIN..MAX",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            c,
-            "--cloud",
-            "5,center,0.01",
-            "--radius",
-            "0.001..0.002",
-        ],
-        "is the input",
-    );
-    refused(
-        &[
-            "bubbles",
-            c,
-            "-o",
-            o,
-            "--cloud",
-            "5,center,0.01",
-            "--radius",
-            "0.001..0.002",
-            "--nodes",
-            "Nope*",
-        ],
+            "MIN 0.003 is larger than MAX 0.002",
+        ),
+        ("5,center,0.01", "0.001", "expected MIN..MAX"),
+    ] {
+        bubbles(o, cloud, radius, &[], needle);
+    }
+    bubbles(c, "5,center,0.01", "0.001..0.002", &[], "is the input");
+    bubbles(
+        o,
+        "5,center,0.01",
+        "0.001..0.002",
+        &["--nodes", "Nope*"],
         "no node with a closed mesh",
     );
     refused(

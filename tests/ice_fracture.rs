@@ -1,49 +1,21 @@
 //! Voronoi fracture of a scene node: cells closed, tiling the input exactly, seeded; bad input.
 
+mod ice_support;
+
 use glam::{DMat4, DVec3};
+use ice_support::ice_node_scene;
 use icefall::ice::IceError;
 use icefall::ice::fracture::fracture_node;
 use icefall::ice::measure::{volume, volume_and_centroid};
 use icefall::ice::point_in_mesh::Solid;
 use icefall::ice::shapes::MeltingCube;
 use icefall::scene::box_mesh;
-use icefall::scene::{Geometry, GeometryInstance, Material, MaterialKind, Node, Scene, Shape, TriMesh};
+use icefall::scene::{Scene, Shape, TriMesh};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn scene_of(mesh: TriMesh, world: DMat4) -> Scene {
-    Scene {
-        file: "test".into(),
-        up_axis: "Z_UP".into(),
-        meter: 1.0,
-        geometries: vec![Geometry {
-            id: "Ice-mesh".into(),
-            name: "Ice".into(),
-            shape: Shape::Mesh(mesh),
-        }],
-        nodes: vec![Node {
-            name: "Ice".into(),
-            id: "Ice".into(),
-            parent: None,
-            local: world,
-            world,
-            instance: Some(GeometryInstance {
-                geometry: 0,
-                materials: vec![Some(0)],
-            }),
-        }],
-        materials: vec![Material {
-            id: "ice".into(),
-            name: "ice".into(),
-            kind: MaterialKind::Glass {
-                tint: [1.0; 3],
-                ior: 1.31,
-            },
-            ior: Some(1.31),
-        }],
-        lights: vec![],
-        camera: None,
-    }
+    ice_node_scene("Ice", mesh, world)
 }
 
 /// Checks that the cells of `out` are closed, placed at their centroids and tile the input node.
