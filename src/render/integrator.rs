@@ -20,7 +20,7 @@ use super::{
     frame::Frame,
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
-    ray::{BEHIND, SHADOW_EPSILON, offset_behind, offset_ray_origin},
+    ray::{BEHIND, SHADOW_EPSILON, offset_behind_cos, offset_ray_origin_cos},
     sampler::PixelSampler,
 };
 
@@ -89,13 +89,20 @@ fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
 /// meets the other, as it would across a real gap. When a crossed surface was met within the
 /// previous skip window (it coincides with the one before), that one is ignored too, so the ray
 /// does not bounce between the two faces of the crack.
-fn spawn(hit: &Hit, w: Vec3A, wo: Vec3A, prev: &Skip, dielectric: bool) -> (Vec3A, Skip) {
-    let reflected = w.dot(hit.n) * wo.dot(hit.n) > 0.0;
+///
+/// `cos_w` and `cos_wo` are `w·hit.n` and `wo·hit.n`: the caller has them already (a local
+/// frame's z is that very dot product, up to an exact change of sign).
+#[inline(always)]
+fn spawn(hit: &Hit, cos_w: f32, cos_wo: f32, prev: &Skip, dielectric: bool) -> (Vec3A, Skip) {
+    let reflected = cos_w * cos_wo > 0.0;
     // For a dielectric, hit.n points out of the piece: wo on its side means the ray is outside.
-    if reflected && !(dielectric && wo.dot(hit.n) > 0.0) {
-        return (offset_ray_origin(hit.p, hit.p_error, hit.n, w), Skip::NONE);
+    if reflected && !(dielectric && cos_wo > 0.0) {
+        return (
+            offset_ray_origin_cos(hit.p, hit.p_error, hit.n, cos_w),
+            Skip::NONE,
+        );
     }
-    let (origin, t) = offset_behind(hit.p, hit.p_error, hit.n, w, BEHIND);
+    let (origin, t) = offset_behind_cos(hit.p, hit.p_error, hit.n, cos_w, BEHIND);
     let mut skip = Skip::NONE.with(hit.instance, t);
     if reflected {
         return (origin, skip);
@@ -177,10 +184,13 @@ impl PathTracer<'_> {
                 hit
             };
             let wo = -dir;
+            // cos θo against the geometric normal, for the emitter's side, the opaque surfaces'
+            // turned normal and the ray offsets.
+            let cos_wo = wo.dot(hit.n);
             let instance = &self.instances[hit.instance as usize];
-            let bsdf = match *instance.surface(hit.triangle) {
+            let bsdf = match instance.surface(hit.triangle) {
                 Surface::Emitter(le) => {
-                    if wo.dot(hit.n) > 0.0 {
+                    if cos_wo > 0.0 {
                         let weight = match instance.light(hit.triangle) {
                             Some(light) if !prev_specular => {
                                 power_heuristic(prev_pdf, self.lights.pdf(light, prev_p, hit.p, hit.n))
@@ -188,14 +198,16 @@ impl PathTracer<'_> {
                             _ => 1.0,
                         };
                         // Emission seen directly (depth 0) or lighting vertex depth − 1.
-                        radiance.add(beta * le * weight, depth.saturating_sub(1));
+                        radiance.add(beta * *le * weight, depth.saturating_sub(1));
                     }
                     break;
                 }
-                Surface::Opaque(b) => (b, if wo.dot(hit.n) < 0.0 { -hit.n } else { hit.n }, true),
-                Surface::Dielectric(b) => (b, hit.n, false),
+                Surface::Opaque(b) => (b, cos_wo < 0.0, true),
+                Surface::Dielectric(b) => (b, false, false),
             };
-            let (bsdf, n, opaque) = bsdf;
+            // The shading normal: an opaque surface's turned towards the viewer.
+            let (bsdf, turned, opaque) = bsdf;
+            let n = if turned { -hit.n } else { hit.n };
             if depth + 1 >= self.max_depth {
                 break;
             }
@@ -215,7 +227,9 @@ impl PathTracer<'_> {
                     if !opaque || wi_local.z > 0.0 {
                         let f = bsdf.eval(wo_local, wi_local) * wi_local.z.abs();
                         if f != Vec3A::ZERO {
-                            let (o, mut shadow_skip) = spawn(&hit, ls.wi, wo, &skip, !opaque);
+                            // ls.wi·hit.n: the local z is ls.wi·n, n = ±hit.n (negation is exact).
+                            let cos_wi = if turned { -wi_local.z } else { wi_local.z };
+                            let (o, mut shadow_skip) = spawn(&hit, cos_wi, cos_wo, &skip, !opaque);
                             let to_light = ls.target - o;
                             // The shadow ray's parameter runs to 1 at the light, not in metres.
                             let scale = to_light.length().recip();
@@ -246,7 +260,7 @@ impl PathTracer<'_> {
                 break;
             }
             dir = frame.to_world(bs.wi).normalize();
-            (origin, skip) = spawn(&hit, dir, wo, &skip, !opaque);
+            (origin, skip) = spawn(&hit, dir.dot(hit.n), cos_wo, &skip, !opaque);
             if !opaque && bs.wi.z * wo_local.z < 0.0 {
                 nesting = if wo_local.z > 0.0 {
                     nesting + 1

@@ -172,36 +172,27 @@ impl Light {
     }
 
     /// Samples incident light at `p` from this light (without the choice probability); `area`
-    /// is `self.area()`, computed once per light.
-    #[inline]
+    /// is `self.area()`, computed once per light. An area light, the usual light of a scene, is
+    /// sampled in place; the other kinds out of line, so the caller's code stays small.
+    #[inline(always)]
     fn sample(&self, p: Vec3A, u: Vec2, scene_radius: f32, area: f32) -> Option<(LightSample, bool)> {
-        let area_sample = |q: Vec3A, n: Vec3A, area: f32, radiance: Vec3A| {
-            let d = q - p;
-            let dist2 = d.length_squared();
-            let wi = d / dist2.sqrt();
-            let cos_light = -wi.dot(n);
-            if cos_light <= 0.0 || dist2 == 0.0 {
-                return None;
-            }
-            let pdf = dist2 / (cos_light * area);
-            Some((
-                LightSample {
-                    wi,
-                    target: q,
-                    weight: radiance / pdf,
-                    pdf,
-                },
-                false,
-            ))
-        };
+        match self {
+            Light::Area(a) => area_sample(p, a.sample_point(u), a.normal, area, a.radiance),
+            _ => self.sample_other(p, u, scene_radius, area),
+        }
+    }
+
+    /// `sample` for the lights other than `Area`.
+    #[inline(never)]
+    fn sample_other(&self, p: Vec3A, u: Vec2, scene_radius: f32, area: f32) -> Option<(LightSample, bool)> {
         match *self {
-            Light::Area(a) => area_sample(a.sample_point(u), a.normal, area, a.radiance),
+            Light::Area(a) => area_sample(p, a.sample_point(u), a.normal, area, a.radiance),
             Light::Triangle { p: v, radiance } => {
                 let su = u.x.sqrt();
                 let (b0, b1) = (1.0 - su, u.y * su);
                 let q = b0 * v[0] + b1 * v[1] + (1.0 - b0 - b1) * v[2];
                 let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
-                area_sample(q, n, area, radiance)
+                area_sample(p, q, n, area, radiance)
             }
             Light::Point { position, intensity } => {
                 let d = position - p;
@@ -251,6 +242,30 @@ impl Light {
             )),
         }
     }
+}
+
+/// The sample of point `q` (front normal `n`) on an emitter of area `area` and radiance
+/// `radiance`, chosen uniformly by area, seen from `p`: the area density 1/A becomes the
+/// solid-angle density dist²/(cos θ_light · A).
+#[inline(always)]
+fn area_sample(p: Vec3A, q: Vec3A, n: Vec3A, area: f32, radiance: Vec3A) -> Option<(LightSample, bool)> {
+    let d = q - p;
+    let dist2 = d.length_squared();
+    let wi = d / dist2.sqrt();
+    let cos_light = -wi.dot(n);
+    if cos_light <= 0.0 || dist2 == 0.0 {
+        return None;
+    }
+    let pdf = dist2 / (cos_light * area);
+    Some((
+        LightSample {
+            wi,
+            target: q,
+            weight: radiance / pdf,
+            pdf,
+        },
+        false,
+    ))
 }
 
 /// All lights and the discrete distribution that chooses among them.

@@ -48,8 +48,14 @@ fn step_towards(v: f32, dir: f32) -> f32 {
 /// in direction `w`: outside the error box on `w`'s side of the surface, rounded away from it.
 #[inline]
 pub fn offset_ray_origin(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
+    offset_ray_origin_cos(p, p_error, n, w.dot(n))
+}
+
+/// `offset_ray_origin` given `cos_w = w·n` (only its sign matters), for a caller that has it.
+#[inline]
+pub fn offset_ray_origin_cos(p: Vec3A, p_error: Vec3A, n: Vec3A, cos_w: f32) -> Vec3A {
     let d = n.abs().dot(p_error);
-    let offset = if w.dot(n) < 0.0 { -d * n } else { d * n };
+    let offset = if cos_w < 0.0 { -d * n } else { d * n };
     let po = p + offset;
     Vec3A::new(
         step_towards(po.x, offset.x),
@@ -73,12 +79,19 @@ pub const BEHIND: f32 = 32.0;
 /// surface that coincides with the first (the far face of a crack) instead of stepping over it.
 #[inline]
 pub fn offset_behind(p: Vec3A, p_error: Vec3A, n: Vec3A, w: Vec3A, factor: f32) -> (Vec3A, f32) {
+    offset_behind_cos(p, p_error, n, w.dot(n), factor)
+}
+
+/// `offset_behind` given `cos_w = w·n`, for a caller that has it.
+#[inline]
+pub fn offset_behind_cos(p: Vec3A, p_error: Vec3A, n: Vec3A, cos_w: f32, factor: f32) -> (Vec3A, f32) {
     // An exact coordinate (a face on x = 0) has no error, yet the ray must start strictly behind
     // the surface: a floor of a few ulps of the point's magnitude.
     let p_error = p_error.max(Vec3A::splat(gamma(3) * p.abs().max_element() + f32::MIN_POSITIVE));
-    let origin = offset_ray_origin(p, factor * p_error, n, -w);
+    // Behind: on the side of −w, whose cosine is exactly −cos_w.
+    let origin = offset_ray_origin_cos(p, factor * p_error, n, -cos_w);
     let depth = (origin - p).dot(n).abs() + n.abs().dot(p_error);
-    let cos = w.dot(n).abs().max(1e-6);
+    let cos = cos_w.abs().max(1e-6);
     (origin, 2.0 * depth / cos)
 }
 

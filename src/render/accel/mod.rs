@@ -115,10 +115,11 @@ pub struct Accel {
 /// A ray in an instance's coordinates: origin, direction, `t_max`.
 type LocalRay = (Vec3A, Vec3A, f32);
 
-/// The hit of a closest-hit query before the surface point is worked out.
+/// The closest TLAS hit of a closest-hit query before the surface point is worked out. The static
+/// part's hit is kept apart (it is met first, and most rays end there): it is not moved into this
+/// record and out again.
 enum Candidate {
     Mesh(u32, blas::BlasHit),
-    Static(blas::BlasHit),
     Analytic(u32),
 }
 
@@ -310,20 +311,19 @@ impl Accel {
 
     /// The closest hit with `t` in `(0, t_max)`, apart from what `skip` leaves out.
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
-        let mut best: Option<Candidate> = None;
         let mut t_max = t_max;
-        let mut t_best = None;
+        let mut static_hit = None;
         if let Some(statics) = &self.statics {
             // One instance of the traversal for both cases (the test runs only on hits).
             let none = skip.is_empty();
             let ignore = |tri: u32, t: f32| !none && skip.ignores(statics.owner[tri as usize].0, t);
-            if let Some(h) = statics.blas.intersect(origin, dir, t_max, ignore) {
+            static_hit = statics.blas.intersect(origin, dir, t_max, ignore);
+            if let Some(h) = &static_hit {
                 t_max = h.hit.t;
-                t_best = Some(h.hit.t);
-                best = Some(Candidate::Static(h));
             }
         }
         let ray = (origin, dir);
+        let mut best: Option<Candidate> = None;
         // A TLAS of one leaf (the area lights of a static scene) is visited in place: the same
         // instances in the same order as its traversal, without the call, and only when the ray
         // enters their box before the static hit.
@@ -341,24 +341,13 @@ impl Accel {
             None => self.tlas.closest(origin, dir, t_max, |i, t_max| {
                 self.visit_closest(i, ray, t_max, skip, &mut best)
             }),
-        }
-        .or(t_best)?;
-        Some(match best? {
-            Candidate::Static(h) => {
-                let (instance, triangle) =
-                    self.statics.as_ref().expect("static hit").owner[h.triangle as usize];
-                let v = h.vertices;
-                let (p, p_error) = hit_point(&v, h.hit.b);
-                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
-                Hit {
-                    t,
-                    p,
-                    p_error,
-                    n,
-                    instance,
-                    triangle,
-                }
-            }
+        };
+        // Anything the TLAS found is closer than the static hit (its query ended there).
+        let (t, best) = match (t, best) {
+            (Some(t), Some(best)) => (t, best),
+            _ => return static_hit.map(|h| self.static_hit(h)),
+        };
+        Some(match best {
             Candidate::Mesh(instance, h) => {
                 let pl = self.placements[instance as usize]
                     .as_ref()
@@ -402,6 +391,23 @@ impl Accel {
                 Shape::Mesh { .. } => unreachable!("mesh hits carry their triangle"),
             },
         })
+    }
+
+    /// The surface point of a hit on the static part (world coordinates already).
+    #[inline]
+    fn static_hit(&self, h: blas::BlasHit) -> Hit {
+        let (instance, triangle) = self.statics.as_ref().expect("static hit").owner[h.triangle as usize];
+        let v = h.vertices;
+        let (p, p_error) = hit_point(&v, h.hit.b);
+        let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        Hit {
+            t: h.hit.t,
+            p,
+            p_error,
+            n,
+            instance,
+            triangle,
+        }
     }
 
     /// True when any surface that `skip` does not leave out lies on the ray for `t` in `(0, t_max)`.

@@ -74,6 +74,7 @@ pub struct BsdfSample {
 
 impl Bsdf {
     /// f(wo, wi), without the cosine. Zero for delta lobes.
+    #[inline]
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Vec3A {
         match *self {
             Bsdf::Lambert { reflectance } => lambert::eval(reflectance, wo, wi),
@@ -105,6 +106,7 @@ impl Bsdf {
     }
 
     /// Solid-angle density with which `sample` produces `wi`. Zero for delta lobes.
+    #[inline]
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
         match *self {
             Bsdf::Lambert { .. } => lambert::pdf(wo, wi),
@@ -132,6 +134,7 @@ impl Bsdf {
     }
 
     /// Samples `wi` with one uniform number for the lobe choice and two for the direction.
+    #[inline]
     pub fn sample(&self, wo: Vec3A, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         match *self {
             Bsdf::Lambert { reflectance } => lambert::sample(reflectance, wo, u),
