@@ -40,6 +40,8 @@ pub struct Body {
     /// Principal moments of inertia and their inverses.
     principal: DVec3,
     inv_principal: DVec3,
+    /// The torque-free rotation's per-body constants.
+    gyro: rotation::Gyro,
     /// Principal frame → loaded world axes.
     q_principal: DQuat,
     /// Vertices relative to the centre of mass, in principal axes.
@@ -90,6 +92,7 @@ impl Body {
             inertia0,
             principal,
             inv_principal: principal.recip(),
+            gyro: rotation::Gyro::new(principal.recip()),
             q_principal,
             vertices,
             radius,
@@ -219,7 +222,7 @@ impl Body {
             // L in the principal frame, R(q_b)ᵀ·L, with the kept matrix: three dot products,
             // cheaper than turning L by q_b⁻¹.
             let l_body = self.rot.transpose() * self.l;
-            self.q_body = rotation::free_rotation(self.q_body, l_body, self.inv_principal, h);
+            self.q_body = self.gyro.rotate(self.q_body, l_body, h);
             self.rot = DMat3::from_quat(self.q_body);
         }
     }

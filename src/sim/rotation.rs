@@ -26,61 +26,118 @@ pub const MAX_ANGLE: f64 = 0.1;
 
 /// Advances orientation `q` (principal frame → world) of a body with inverse principal inertia
 /// `inv_inertia` over time `h`; `l_body` is its angular momentum in the principal frame,
-/// R(q)ᵀ·L (the world L is unchanged: no torque).
+/// R(q)ᵀ·L (the world L is unchanged: no torque). A body that turns many times keeps a
+/// [`Gyro`] and calls [`Gyro::rotate`] instead, which spares the per-body set-up.
 pub fn free_rotation(q: DQuat, l_body: DVec3, inv_inertia: DVec3, h: f64) -> DQuat {
-    let omega2 = (inv_inertia * l_body).length_squared();
-    if omega2 == 0.0 {
-        return q;
-    }
-    // The usual step turns by less than MAX_ANGLE and needs no split (nor a square root).
-    if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
-        // |q| = 1, so normalising the product normalises the Cayley factor too: one square root.
-        return (q * Midpoint::new(inv_inertia, h).cayley(l_body)).normalize();
-    }
-    split_rotation(q, l_body, inv_inertia, h, omega2)
+    Gyro::new(inv_inertia).rotate(q, l_body, h)
 }
 
-/// [`free_rotation`] of a step that turns by more than [`MAX_ANGLE`] (|ω|² = `omega2`), as
-/// sub-steps that each turn by less.
-#[cold]
-#[inline(never)]
-fn split_rotation(q: DQuat, l_body: DVec3, inv_inertia: DVec3, h: f64, omega2: f64) -> DQuat {
-    let n = (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32;
-    let solver = Midpoint::new(inv_inertia, h / f64::from(n));
-    let (mut q, mut l_body) = (q, l_body);
-    for i in 0..n {
-        let cayley = solver.cayley(l_body);
-        q = (q * cayley).normalize();
-        if i + 1 < n {
-            l_body = cayley.normalize().inverse() * l_body;
+/// What the midpoint solve needs of a body, whatever the step: J (the inverse principal
+/// moments), its anisotropy Δ = (J_z − J_y, J_x − J_z, J_y − J_x) (Euler's equations as usually
+/// written: L × J L = Δ ∘ (L_y L_z, L_z L_x, L_x L_y), two products and no cancellation per
+/// component) and its spread J_max − J_min.
+#[derive(Debug, Clone, Copy)]
+pub struct Gyro {
+    j: DVec3,
+    delta: DVec3,
+    spread: f64,
+}
+
+impl Gyro {
+    pub fn new(inv_inertia: DVec3) -> Gyro {
+        let j = inv_inertia;
+        Gyro {
+            j,
+            delta: DVec3::new(j.z - j.y, j.x - j.z, j.y - j.x),
+            spread: j.max_element() - j.min_element(),
         }
     }
-    q
+
+    /// [`free_rotation`] of this body.
+    #[inline]
+    pub fn rotate(&self, q: DQuat, l_body: DVec3, h: f64) -> DQuat {
+        let omega2 = (self.j * l_body).length_squared();
+        if omega2 == 0.0 {
+            return q;
+        }
+        // The usual step turns by less than MAX_ANGLE and needs no split (nor a square root).
+        if h * h * omega2 <= MAX_ANGLE * MAX_ANGLE {
+            // |q| = 1, so normalising the product normalises the Cayley factor too: one square
+            // root.
+            let (half_a, _) = self.solve(l_body, h);
+            return (q * cayley(half_a)).normalize();
+        }
+        self.split(q, l_body, h, omega2)
+    }
+
+    /// [`Gyro::rotate`] of a step that turns by more than [`MAX_ANGLE`] (|ω|² = `omega2`), as
+    /// sub-steps that each turn by less. Between sub-steps the body-frame momentum is
+    /// L₁ = 2 L_m − L₀ (the midpoint's definition; it equals Cᵀ L₀ to the solver's tolerance).
+    #[cold]
+    #[inline(never)]
+    fn split(&self, q: DQuat, l_body: DVec3, h: f64, omega2: f64) -> DQuat {
+        let n = (h * omega2.sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6) as u32;
+        let h = h / f64::from(n);
+        let (mut q, mut l_body) = (q, l_body);
+        for _ in 0..n {
+            let (half_a, lm) = self.solve(l_body, h);
+            q = (q * cayley(half_a)).normalize();
+            l_body = 2.0 * lm - l_body;
+        }
+        q
+    }
+
+    /// The implicit-midpoint solve from L₀ = `l0` over `h`: half the rotation vector,
+    /// a/2 = (h/2)·J·L_m, and L_m.
+    ///
+    /// Fixed-point iteration on L_m = L₀ + f(L_m), f(L) = (h/2) L × J L = D ∘ pairs(L) with
+    /// D = (h/2)·Δ, from the explicit predictor L₀ + f(L₀). Since L × J L = L × (J − c·I) L for
+    /// any c (L × L = 0), |f(L)| ≤ (k/2)·|L|²/|L₀| and f is k-Lipschitz on the ball |L| ≤ |L₀|,
+    /// with c the mean of the extreme moments and k = h·|L₀|·(J_max − J_min)/2. The solution
+    /// lies in that ball (L_m·L_m = L₀·L_m, as f(L_m) ⊥ L_m), and so do the iterates up to
+    /// O(k²)·|L₀|. Hence |f(L_m)| ≤ |f(L₀)|/(1 − k), the predictor's error is at most
+    /// e₀ = k·|f(L₀)|/(1 − k), and each pass multiplies the error bound by k (times 1 + O(k²),
+    /// covered by a 6 % margin). Below k = 0.05 this converges fast (each pass gains more than a
+    /// digit) and is cheaper than Newton: the passes run until the bound is below the tolerance,
+    /// which costs one multiplication per pass instead of measuring each pass's change. Above,
+    /// Newton's method.
+    #[inline(always)]
+    fn solve(&self, l0: DVec3, h: f64) -> (DVec3, DVec3) {
+        let half = 0.5 * h;
+        let d = half * self.delta;
+        let l2 = l0.length_squared();
+        let k2 = (half * self.spread).powi(2) * l2;
+        let f0 = d * pairs(l0);
+        let mut lm = l0 + f0;
+        if k2 < 0.05 * 0.05 {
+            // Squared error bound after the predictor (1/(1 − k)² < 1.11 and the margin), and
+            // the tolerance on it.
+            let mut error2 = 1.18 * k2 * f0.length_squared();
+            let contraction2 = 1.06 * k2;
+            let tolerance2 = TOLERANCE * TOLERANCE * l2;
+            while error2 > tolerance2 {
+                lm = l0 + d * pairs(lm);
+                error2 *= contraction2;
+            }
+        } else {
+            lm = newton(d, l0, lm, l2);
+        }
+        (half * self.j * lm, lm)
+    }
+}
+
+/// The Cayley rotation of the rotation vector a, from a/2: the unnormalised quaternion (1, a/2)
+/// (angle 2·atan(|a|/2) about a).
+#[inline(always)]
+fn cayley(half_a: DVec3) -> DQuat {
+    DQuat::from_xyzw(half_a.x, half_a.y, half_a.z, 1.0)
 }
 
 /// One implicit-midpoint step of Euler's equations in the body frame: the body-frame rotation C
 /// (as a quaternion) and the new body-frame angular momentum Cᵀ L₀.
 pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
-    let rot = Midpoint::new(j, h).cayley(l0).normalize();
+    let rot = cayley(Gyro::new(j).solve(l0, h).0).normalize();
     (rot, rot.inverse() * l0)
-}
-
-/// The implicit-midpoint solve for one body and step length h: what does not depend on L.
-///
-/// In components the gyroscopic term is L × J L = Δ ∘ (L_y L_z, L_z L_x, L_x L_y) with
-/// Δ = (J_z − J_y, J_x − J_z, J_y − J_x) (Euler's equations as usually written): two products
-/// and no cancellation per component, and only the body's anisotropy enters, so a nearly round
-/// piece converges in a few passes even when it spins fast.
-struct Midpoint {
-    /// (h/2)·J, J the inverse principal moments: half the rotation vector is (h/2)·J·L_m.
-    half_j: DVec3,
-    /// (h/2)·Δ.
-    half_delta: DVec3,
-    /// (h·(J_max − J_min)/2)²: the fixed-point map's Lipschitz constant k is at most
-    /// √(this·|L|²).
-    spread2: f64,
-    /// The fixed-point loop's stopping bound on δ² (see [`Midpoint::cayley`]).
-    bound: f64,
 }
 
 /// Relative tolerance of the solve for L_m (a few ulps of |L|).
@@ -90,54 +147,6 @@ const TOLERANCE: f64 = 4.0 * f64::EPSILON;
 #[inline(always)]
 fn pairs(l: DVec3) -> DVec3 {
     DVec3::new(l.y * l.z, l.z * l.x, l.x * l.y)
-}
-
-impl Midpoint {
-    #[inline(always)]
-    fn new(j: DVec3, h: f64) -> Midpoint {
-        let half = 0.5 * h;
-        let spread2 = (half * (j.max_element() - j.min_element())).powi(2);
-        Midpoint {
-            half_j: half * j,
-            half_delta: half * DVec3::new(j.z - j.y, j.x - j.z, j.y - j.x),
-            spread2,
-            // δ·k/(1 − k) ≤ tol·|L| holds once δ² ≤ 0.9·tol²·|L|²/k², as (1 − k)² > 0.9 when
-            // k < 0.05 (no square roots); |L|² cancels against k².
-            bound: 0.9 * TOLERANCE * TOLERANCE / spread2,
-        }
-    }
-
-    /// The rotation C of [`midpoint_step`] from L₀ = `l0`, as the unnormalised quaternion
-    /// (1, a/2), a = h·J·L_m.
-    #[inline(always)]
-    fn cayley(&self, l0: DVec3) -> DQuat {
-        // Explicit predictor, then iterate on L_m = L₀ + (h/2) L_m × J L_m. Since
-        // L × J L = L × (J − c·I) L for any c (L × L = 0), the map's Lipschitz constant is at most
-        // h·|L|·max|J − c|, so with c the mean of the extreme moments at most
-        // k = h·|L|·(J_max − J_min)/2. Below 0.05 plain fixed-point iteration converges fast
-        // (each pass gains more than a digit) and is cheaper than Newton. After a pass that
-        // moved L_m by δ, the remaining error is at most δ·k/(1 − k): the loop stops once that is
-        // below the tolerance, without a last pass that would only confirm it.
-        let mut lm = l0 + self.half_delta * pairs(l0);
-        let l2 = l0.length_squared();
-        if self.spread2 * l2 < 0.05 * 0.05 {
-            // The first pass is not tested: it rarely ends the loop (about one solve in ten in
-            // the benchmark), and the test costs nearly as much as a pass.
-            lm = l0 + self.half_delta * pairs(lm);
-            for _ in 0..40 {
-                let next = l0 + self.half_delta * pairs(lm);
-                let done = (next - lm).length_squared() <= self.bound;
-                lm = next;
-                if done {
-                    break;
-                }
-            }
-        } else {
-            lm = newton(self.half_delta, l0, lm, l2);
-        }
-        let half_a = self.half_j * lm;
-        DQuat::from_xyzw(half_a.x, half_a.y, half_a.z, 1.0)
-    }
 }
 
 /// Newton's method on F(L_m) = L_m − L₀ − D ∘ (L_y L_z, L_z L_x, L_x L_y), D = (h/2)·Δ =
