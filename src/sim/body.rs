@@ -46,6 +46,9 @@ pub struct Body {
     q_principal: DQuat,
     /// Vertices relative to the centre of mass, in principal axes.
     vertices: Vec<DVec3>,
+    /// The same, four at a time by coordinate, for [`Body::lowest_z`] (the last group padded
+    /// with copies of the first vertex).
+    quads: Vec<Quad>,
     /// Largest distance of a vertex from the centre of mass.
     radius: f64,
     pub(crate) x: DVec3,
@@ -71,6 +74,32 @@ pub struct Body {
     lowest_memo: Cell<(DQuat, f64)>,
 }
 
+/// Four vertices by coordinate: the heights of four vertices are four independent lanes.
+#[derive(Debug, Clone, Copy)]
+struct Quad {
+    x: [f64; 4],
+    y: [f64; 4],
+    z: [f64; 4],
+}
+
+impl Quad {
+    /// `vertices` in groups of four, the last one padded with copies of the first vertex (which
+    /// change no minimum).
+    fn group(vertices: &[DVec3]) -> Vec<Quad> {
+        vertices
+            .chunks(4)
+            .map(|c| {
+                let at = |k: usize| c.get(k).copied().unwrap_or(vertices[0]);
+                Quad {
+                    x: std::array::from_fn(|k| at(k).x),
+                    y: std::array::from_fn(|k| at(k).y),
+                    z: std::array::from_fn(|k| at(k).z),
+                }
+            })
+            .collect()
+    }
+}
+
 impl Body {
     pub fn new(solid: &PieceSolid, density: f64) -> Body {
         let MassProperties { volume, com, inertia } = solid.props;
@@ -83,6 +112,7 @@ impl Body {
             .map(|&p| rp.transpose() * (p - com))
             .collect();
         let radius = vertices.iter().map(|b| b.length()).fold(0.0, f64::max);
+        let quads = Quad::group(&vertices);
         Body {
             node: solid.node,
             name: solid.name.clone(),
@@ -95,6 +125,7 @@ impl Body {
             gyro: rotation::Gyro::new(principal.recip()),
             q_principal,
             vertices,
+            quads,
             radius,
             x: com,
             v: DVec3::ZERO,
@@ -200,12 +231,19 @@ impl Body {
         }
         let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
-        let depth = self
-            .vertices
-            .iter()
-            .map(|&b| row.dot(b))
-            // A plain comparison (vertex heights are finite), not f64::min's NaN handling.
-            .fold(f64::INFINITY, |lo, z| if z < lo { z } else { lo });
+        // Four running minima, one per lane, each height computed as `row.dot(b)` would (the
+        // same products and sums in the same order), so the lanes vectorise and the minimum is
+        // the same value as a scan one vertex at a time. A plain comparison (vertex heights are
+        // finite), not f64::min's NaN handling: it is the processor's own minimum instruction.
+        let lower = |lo: f64, z: f64| if z < lo { z } else { lo };
+        let mut lo = [f64::INFINITY; 4];
+        for quad in &self.quads {
+            for (k, lo) in lo.iter_mut().enumerate() {
+                let z = row.x * quad.x[k] + row.y * quad.y[k] + row.z * quad.z[k];
+                *lo = lower(*lo, z);
+            }
+        }
+        let depth = lower(lower(lo[0], lo[1]), lower(lo[2], lo[3]));
         self.lowest_memo.set((self.q_body, depth));
         self.x.z + depth
     }
