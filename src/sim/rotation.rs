@@ -115,6 +115,9 @@ impl Gyro {
             let mut error2 = 1.18 * k2 * f0.length_squared();
             let contraction2 = 1.06 * k2;
             let tolerance2 = TOLERANCE * TOLERANCE * l2;
+            // The loop ends whatever L_m does: the bound is a scalar sequence, finite here
+            // (|f(L₀)| ≤ (k/2)·|L₀|, and |L₀|² is finite, else k² is not below 0.05²), that
+            // falls by 1.06·k² < 0.003 a pass (about ten passes at most, near k = 0.05).
             while error2 > tolerance2 {
                 lm = l0 + d * pairs(lm);
                 error2 *= contraction2;
@@ -207,6 +210,18 @@ mod tests {
         }
         assert!((l.length() / m0 - 1.0).abs() < 1e-12);
         assert!((l.dot(j * l) / e0 - 1.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn huge_momenta_end_in_a_unit_quaternion() {
+        // |L|² near the top of the f64 range with a tiny anisotropy: the fixed-point branch,
+        // whose products are near overflow; its pass count must still be bounded.
+        let j = DVec3::new(1e-160, 2e-160, 3e-160);
+        let l = DVec3::new(3e153, -2e153, 1e153);
+        let start = DQuat::from_rotation_x(0.3);
+        let q = free_rotation(start, l, j, 1.0 / 240.0);
+        assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-15, "{q}");
+        assert_ne!(q, start, "it turns (by about 3e-9 rad)");
     }
 
     #[test]
