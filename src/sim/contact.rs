@@ -24,6 +24,15 @@
 //! impulse with 0 ≤ e < 1 and a friction impulse that only stops sliding remove kinetic energy;
 //! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
 //! perfectly inelastic.
+//! The sweeps stop once the velocity errors are within tolerance, after at most [`ITERATIONS`],
+//! or when they stall: a solve whose largest error has not shrunk by ~10 % over [`STALL_WINDOW`]
+//! sweeps stops there. Stalls are common and do not end by themselves: two contacts of an edge
+//! that both stick cannot both be given exactly the velocity (0, 0, target) when their targets
+//! differ (the body cannot do it), and the impulses then drift along the edge, squeezing it,
+//! sweep after sweep without moving the piece; two nearly coincident vertices with different
+//! targets pass a large impulse from one to the other a thousandth at a time. In the benchmark,
+//! solves that never reached the tolerance took 40 % of the contact updates, most of them with
+//! an error that stayed put (1 to 1e5 times the tolerance) from the tenth sweep to the fiftieth.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
 //! **Exact rest.** Before Gauss–Seidel, a contact step asks whether the piece can simply stop:
@@ -60,6 +69,10 @@ use super::mass_properties::outer;
 pub const SLEEP_TIME: f64 = 0.3;
 /// Most Gauss–Seidel sweeps over the contacts (they stop once velocities are within tolerance).
 const ITERATIONS: usize = 50;
+/// Sweeps between two stall checks, and the factor by which the squared residual must have
+/// shrunk between them for the sweeps to go on (0.8: the residual by more than ~10 %).
+const STALL_WINDOW: usize = 5;
+const STALL: f64 = 0.8;
 /// Time-of-impact refinements per step before a plain contact step takes over.
 const MAX_EVENTS: usize = 4;
 
@@ -431,7 +444,9 @@ fn sweep(
         }
     }
     let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
-    for _ in 0..ITERATIONS {
+    // The squared residual at the last stall check.
+    let mut checked = f64::INFINITY;
+    for pass in 1..=ITERATIONS {
         // Largest squared velocity error met in this sweep: a normal speed off its target (or
         // below it, for a contact not pushing), or a sticking contact still sliding.
         let mut residual2: f64 = 0.0;
@@ -478,6 +493,12 @@ fn sweep(
         }
         if residual2 <= tolerance2 {
             break;
+        }
+        if pass % STALL_WINDOW == 0 {
+            if residual2 > STALL * checked {
+                break; // stalled: more sweeps would not make it better
+            }
+            checked = residual2;
         }
     }
     body.l += contacts
