@@ -17,7 +17,7 @@
 //! ```
 //!
 //! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
-//! (robust offsets), `accel` (a 4-wide BVH per mesh built with obvhs, our TLAS over instances,
+//! (robust offsets), `accel` (an 8-wide BVH per mesh built with obvhs, our TLAS over instances,
 //! watertight triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
 //! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `renderer` (tiles on rayon).
 

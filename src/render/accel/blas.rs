@@ -1,29 +1,29 @@
-//! Bottom level: one 4-wide BVH per triangle mesh, built once in the mesh's own coordinates, with
+//! Bottom level: one 8-wide BVH per triangle mesh, built once in the mesh's own coordinates, with
 //! the watertight triangle test in its leaves. Moving a piece never touches it.
 
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 
-use super::bvh4::{BoxRay, Bvh4};
-use super::triangle::{Triangle4, TriangleHit, WatertightRay};
+use super::bvh8::{BoxRay, Bvh8};
+use super::triangle::{LANES, Triangle8, TriangleHit, WatertightRay};
 use crate::render::ray::gamma;
 use crate::scene::TriMesh;
 
-/// A BVH leaf: its triangles packed for the 4-wide test, and their indices in the source mesh.
+/// A BVH leaf: its triangles packed for the 8-wide test, and their indices in the source mesh.
 #[derive(Debug, Clone)]
 struct Leaf {
-    triangles: Triangle4,
-    source: [u32; 4],
+    triangles: Triangle8,
+    source: [u32; LANES],
     /// Bit `lane` set for the lanes that hold a triangle.
     lanes: u32,
 }
 
 #[derive(Debug, Clone)]
 pub struct Blas {
-    bvh: Bvh4,
+    bvh: Bvh8,
     leaves: Vec<Leaf>,
-    /// The vertices of lane `l` of leaf `i` at `4i + l`, side by side, for the hit that is
-    /// returned (a gather from a `Triangle4`'s lanes costs a dozen instructions per ray).
+    /// The vertices of lane `l` of leaf `i` at `LANES·i + l`, side by side, for the hit that is
+    /// returned (a gather from a `Triangle8`'s lanes costs a dozen instructions per ray).
     vertices: Vec<[Vec3A; 3]>,
     triangle_count: usize,
     pub bounds: (Vec3A, Vec3A),
@@ -72,11 +72,11 @@ impl Blas {
                 Aabb::new(b.min - slack, b.max + slack)
             })
             .collect();
-        let (bvh, leaf_triangles) = Bvh4::build(&grown)?;
+        let (bvh, leaf_triangles) = Bvh8::build(&grown)?;
         let vertices = leaf_triangles
             .iter()
             .flat_map(|prims| {
-                (0..4).map(|lane| {
+                (0..LANES).map(|lane| {
                     prims
                         .get(lane)
                         .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize])
@@ -86,11 +86,11 @@ impl Blas {
         let leaves = leaf_triangles
             .iter()
             .map(|prims| {
-                let mut source = [0; 4];
+                let mut source = [0; LANES];
                 source[..prims.len()].copy_from_slice(prims);
                 let tris: Vec<[Vec3A; 3]> = prims.iter().map(|&i| triangles[i as usize]).collect();
                 Leaf {
-                    triangles: Triangle4::new(&tris),
+                    triangles: Triangle8::new(&tris),
                     source,
                     lanes: (1 << prims.len()) - 1,
                 }
@@ -134,11 +134,11 @@ impl Blas {
             t_max,
             |index, t_max| {
                 let leaf = &self.leaves[index as usize];
-                let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
+                let hits = wray.intersect8(&leaf.triangles, leaf.lanes, t_max);
                 let mut closer = None;
                 let mut mask = hits.mask;
                 while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize & 3;
+                    let lane = mask.trailing_zeros() as usize & (LANES - 1);
                     mask &= mask - 1;
                     let t = hits.t(lane);
                     if t <= closer.unwrap_or(t_max) && !ignore(leaf.source[lane], t) {
@@ -152,7 +152,7 @@ impl Blas {
         best.map(|(hit, index, lane)| BlasHit {
             hit,
             triangle: self.leaves[index as usize].source[lane],
-            vertices: self.vertices[4 * index as usize + lane],
+            vertices: self.vertices[LANES * index as usize + lane],
         })
     }
 
@@ -166,10 +166,10 @@ impl Blas {
             .any(&BoxRay::with_recip(origin, dir, inv_dir), t_max, |index| {
                 let leaf = &self.leaves[index as usize];
                 let wray = wray.get_or_insert_with(|| WatertightRay::with_recip(origin, dir, inv_dir));
-                let hits = wray.intersect4(&leaf.triangles, leaf.lanes, t_max);
+                let hits = wray.intersect8(&leaf.triangles, leaf.lanes, t_max);
                 let mut mask = hits.mask;
                 while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize & 3;
+                    let lane = mask.trailing_zeros() as usize & (LANES - 1);
                     mask &= mask - 1;
                     if !ignore(leaf.source[lane], hits.t(lane)) {
                         return true;

@@ -2,7 +2,7 @@
 //! an affine transform), an analytic sphere or an area light's emitting shape.
 
 pub mod blas;
-pub mod bvh4;
+pub mod bvh8;
 pub mod tlas;
 pub mod triangle;
 

@@ -1,10 +1,11 @@
-//! A 4-wide BVH over boxes (Wald et al. 2008, "Getting rid of packets"; Embree's BVH4): each
-//! node holds the boxes of up to four children side by side, so one ray is tested against all
-//! four with the same few vector instructions.
+//! An 8-wide BVH over boxes (Wald et al. 2008, "Getting rid of packets"; Embree's BVH8): each
+//! node holds the boxes of up to eight children side by side, one child to a lane of an 8-wide
+//! vector (an AVX register), so one ray is tested against all eight with the instructions a
+//! 8-wide node needs. A tree half as deep (in levels) is visited in fewer nodes per ray.
 //!
 //! The tree shape comes from obvhs's binary builder (PLOC with SAH-driven reinsertion and leaf
-//! collapse); here it is only regrouped: each 4-wide node takes a binary node's two children and
-//! keeps opening the child with the largest surface area until it has four (Wald's collapse).
+//! collapse); here it is only regrouped: each 8-wide node takes a binary node's two children and
+//! keeps opening the child with the largest surface area until it has eight (Wald's collapse).
 //!
 //! The box test is the slab test of pbrt-v4 §6.8.2 made conservative: the exit distance is
 //! rounded up by 1 + 2γ(3), so a ray grazing a box that holds an edge never culls it (the
@@ -13,42 +14,53 @@
 
 use std::time::Duration;
 
-use glam::{Vec3A, Vec4};
+use glam::Vec3A;
 use obvhs::{BvhBuildParams, aabb::Aabb, bvh2::Bvh2, bvh2::builder::build_bvh2};
+use wide::{CmpLe, f32x8};
 
+use super::triangle::LANES;
 use crate::render::ray::gamma;
 
-/// Most primitives in one leaf.
-pub const MAX_LEAF: u32 = 4;
+/// Most primitives in one leaf: as many as the triangle test takes at once.
+pub const MAX_LEAF: u32 = LANES as u32;
 
-/// Four children: their boxes (`bounds[axis][0]` the lows, `[1]` the highs; lane = child), and for
-/// each the index of a leaf (as `Bvh4::build` numbers them) or of an inner node. An unused lane has an empty
-/// box (lo = +∞, hi = −∞), which no ray enters. Two cache lines.
+/// Children of one node.
+const WIDTH: usize = 8;
+
+/// Stack entries kept on the call stack; a tree that may need more gets a heap stack.
+const LOCAL_STACK: usize = 32;
+
+/// Eight children: their boxes (`bounds[axis][0]` the lows, `[1]` the highs; lane = child), and
+/// for each the index of a leaf (as `Bvh8::build` numbers them) or of an inner node. An unused
+/// lane has an empty box (lo = +∞, hi = −∞), which no ray enters. Four cache lines.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 struct Node {
-    bounds: [[Vec4; 2]; 3],
-    child: [u32; 4],
+    bounds: [[f32x8; 2]; 3],
+    child: [u32; WIDTH],
     /// Bit `lane` set when that child is a leaf.
     leaf_lanes: u32,
 }
 
 const EMPTY: Node = Node {
-    bounds: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
-    child: [0; 4],
+    bounds: [[
+        f32x8::new([f32::INFINITY; WIDTH]),
+        f32x8::new([f32::NEG_INFINITY; WIDTH]),
+    ]; 3],
+    child: [0; WIDTH],
     leaf_lanes: 0,
 };
 
 /// Writes the lanes set in `mask` into `order`, farthest entry first; returns how many.
 #[inline(always)]
-fn sorted_lanes(mut mask: u32, t: &[f32; 4], order: &mut [usize; 4]) -> usize {
+fn sorted_lanes(mut mask: u32, t: &[f32; WIDTH], order: &mut [usize; WIDTH]) -> usize {
     let mut n = 0;
     while mask != 0 {
-        // (`& 3` lets the compiler drop the bounds checks.)
-        let lane = mask.trailing_zeros() as usize & 3;
+        // (`& 7` lets the compiler drop the bounds checks.)
+        let lane = mask.trailing_zeros() as usize & 7;
         mask &= mask - 1;
-        let mut at = n;
-        while at > 0 && t[order[at - 1] & 3] < t[lane] {
+        let mut at = n & 7;
+        while at > 0 && t[order[at - 1] & 7] < t[lane] {
             order[at] = order[at - 1];
             at -= 1;
         }
@@ -59,17 +71,18 @@ fn sorted_lanes(mut mask: u32, t: &[f32; 4], order: &mut [usize; 4]) -> usize {
 }
 
 #[derive(Debug, Clone)]
-pub struct Bvh4 {
+pub struct Bvh8 {
     nodes: Vec<Node>,
-    /// Stack entries a traversal may need (three per level plus one).
+    /// Stack entries a traversal may need: over the inner nodes on one path from the root, the
+    /// most of their inner children's counts less one each, summed (at least 1).
     stack_size: usize,
 }
 
-/// The per-ray part of the box test, splatted across the four lanes.
+/// The per-ray part of the box test, splatted across the eight lanes.
 #[derive(Debug, Clone, Copy)]
 pub struct BoxRay {
-    origin: [Vec4; 3],
-    inv_dir: [Vec4; 3],
+    origin: [f32x8; 3],
+    inv_dir: [f32x8; 3],
     /// Per axis, 1 when the ray runs towards −∞: it enters a box through its high side.
     negative: [usize; 3],
 }
@@ -84,62 +97,66 @@ impl BoxRay {
     pub fn with_recip(origin: Vec3A, dir: Vec3A, inv: Vec3A) -> BoxRay {
         let negative = |k: usize| dir[k].is_sign_negative() as usize;
         BoxRay {
-            origin: origin.to_array().map(Vec4::splat),
-            inv_dir: inv.to_array().map(Vec4::splat),
+            origin: origin.to_array().map(f32x8::splat),
+            inv_dir: inv.to_array().map(f32x8::splat),
             negative: [negative(0), negative(1), negative(2)],
         }
     }
 
-    /// Entry distances into the four boxes of `node` and which of them the ray enters before
-    /// `t_max` (as bits 0..4).
+    /// Entry distances into the eight boxes of `node` and which of them the ray enters before
+    /// `t_max` (as bits 0..8).
     #[inline(always)]
-    fn enter(&self, node: &Node, t_max: f32) -> (Vec4, u32) {
-        // `a.max(b)` (maxps) keeps b when a is NaN, so a NaN distance leaves its bound open.
-        let mut near = Vec4::ZERO;
-        let mut far = Vec4::INFINITY;
+    fn enter(&self, node: &Node, t_max: f32) -> (f32x8, u32) {
+        // `a.fast_max(b)` is one maxps, which keeps b when a is NaN, so a NaN distance leaves its
+        // bound open (`rays_in_a_face_plane_enter_the_box` checks it).
+        let mut near = f32x8::ZERO;
+        let mut far = f32x8::splat(f32::INFINITY);
         for k in 0..3 {
             let side = self.negative[k] & 1;
             let (o, inv) = (self.origin[k], self.inv_dir[k]);
-            near = ((node.bounds[k][side] - o) * inv).max(near);
-            far = ((node.bounds[k][side ^ 1] - o) * inv).min(far);
+            near = ((node.bounds[k][side] - o) * inv).fast_max(near);
+            far = ((node.bounds[k][side ^ 1] - o) * inv).fast_min(far);
         }
-        let far = (far * Vec4::splat(1.0 + 2.0 * gamma(3))).min(Vec4::splat(t_max));
-        (near, near.cmple(far).bitmask())
+        let far = (far * f32x8::splat(1.0 + 2.0 * gamma(3))).fast_min(f32x8::splat(t_max));
+        (near, near.cmp_le(far).move_mask() as u32)
     }
 }
 
-impl Bvh4 {
+impl Bvh8 {
     /// Builds over primitive boxes; `None` when there are none. Also returns each leaf's boxes
     /// (indices into `boxes`, at most `MAX_LEAF`): traversal names a leaf by its index there.
-    pub fn build(boxes: &[Aabb]) -> Option<(Bvh4, Vec<Vec<u32>>)> {
+    pub fn build(boxes: &[Aabb]) -> Option<(Bvh8, Vec<Vec<u32>>)> {
         if boxes.is_empty() {
             return None;
         }
-        // A leaf costs one 4-wide test whatever it holds, so fuller leaves are nearly free. Measured
-        // on the benchmark (closest-hit rays, against the medium build with a node cost of 1):
-        // a node cost of 2 and obvhs's most thorough reinsertion pass, 23 % fewer node visits and
-        // 2 % fewer leaf tests per ray; obvhs's default cost of 3 had shadow rays test four times
-        // as many leaves. The thorough build costs about 1 µs more per triangle (30 ms for the
-        // 29k triangles of cornell_ice_water), once per mesh and per change of the static part.
+        // A leaf costs one 8-wide test whatever it holds, so fuller leaves are nearly free. Measured
+        // on the benchmark with the earlier 4-wide tree (closest-hit rays, against the medium build
+        // with a node cost of 1): obvhs's most thorough reinsertion pass, 23 % fewer node visits and
+        // 2 % fewer leaf tests per ray; obvhs's default cost of 3 had shadow rays test four times as
+        // many leaves of up to 4. With this 8-wide tree and 8-wide leaves (callgrind, whole render):
+        // leaves of up to 8 and a node cost of 4 take 1.5 % fewer instructions than leaves of up to
+        // 4 and a cost of 2 (costs 3, 6 and 8: 0.1-0.2 % more than 4). The thorough build costs
+        // about 1 µs more per triangle (30 ms for the 29k triangles of cornell_ice_water), once
+        // per mesh and per change of the static part.
         let params = BvhBuildParams {
             max_prims_per_leaf: MAX_LEAF,
-            collapse_traversal_cost: 2.0,
+            collapse_traversal_cost: 4.0,
             ..BvhBuildParams::very_slow_build()
         };
         let bvh2 = build_bvh2(boxes, params, &mut Duration::default());
-        let mut bvh = Bvh4 {
+        let mut bvh = Bvh8 {
             nodes: vec![EMPTY],
             stack_size: 0,
         };
         let mut leaves = Vec::new();
         let root = &bvh2.nodes[0];
-        let depth = if root.is_leaf() {
+        let need = if root.is_leaf() {
             bvh.set_child(0, 0, &bvh2, 0, &mut leaves);
-            1
+            0
         } else {
             bvh.collapse(&bvh2, 0, 0, &mut leaves)
         };
-        bvh.stack_size = 3 * depth + 1;
+        bvh.stack_size = need.max(1);
         Some((bvh, leaves))
     }
 
@@ -159,17 +176,22 @@ impl Bvh4 {
         let b = from.aabb();
         let n = &mut self.nodes[node];
         for k in 0..3 {
-            n.bounds[k][0][lane] = b.min[k];
-            n.bounds[k][1][lane] = b.max[k];
+            let mut lo = n.bounds[k][0].to_array();
+            let mut hi = n.bounds[k][1].to_array();
+            lo[lane] = b.min[k];
+            hi[lane] = b.max[k];
+            n.bounds[k] = [f32x8::new(lo), f32x8::new(hi)];
         }
     }
 
-    /// Fills 4-wide node `node` with the children of binary inner node `inner`; returns the
-    /// depth of the subtree (in 4-wide levels).
+    /// Fills 8-wide node `node` with the children of binary inner node `inner`; returns the stack
+    /// entries a traversal of its subtree may add. A visit pushes its `k` inner children (`any`)
+    /// or all but the one it goes on into (`closest`); `any` then pops one of them, so the
+    /// subtree needs `k` entries, or `k − 1` plus the most that one child's subtree needs.
     fn collapse(&mut self, bvh2: &Bvh2, inner: usize, node: usize, leaves: &mut Vec<Vec<u32>>) -> usize {
         let first = bvh2.nodes[inner].first_index as usize;
         let mut group = vec![first, first + 1];
-        while group.len() < 4 {
+        while group.len() < WIDTH {
             // Open the inner child with the largest surface area.
             let Some((at, _)) = group
                 .iter()
@@ -184,17 +206,23 @@ impl Bvh4 {
             group[at] = c;
             group.push(c + 1);
         }
-        let mut depth = 1;
+        let mut below = 0;
+        let mut inner_children = 0;
         for (lane, &c) in group.iter().enumerate() {
             self.set_child(node, lane, bvh2, c, leaves);
             if !bvh2.nodes[c].is_leaf() {
                 let index = self.nodes.len();
                 self.nodes.push(EMPTY);
                 self.nodes[node].child[lane] = index as u32;
-                depth = depth.max(1 + self.collapse(bvh2, c, index, leaves));
+                inner_children += 1;
+                below = below.max(self.collapse(bvh2, c, index, leaves));
             }
         }
-        depth
+        if inner_children == 0 {
+            0
+        } else {
+            inner_children - 1 + below.max(1)
+        }
     }
 
     /// Visits the leaves the ray enters before its current `t_max`, nearer boxes first, skipping
@@ -207,7 +235,7 @@ impl Bvh4 {
         mut t_max: f32,
         mut leaf: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
-        let mut local = [(0u32, 0.0f32); 32];
+        let mut local = [(0u32, 0.0f32); LOCAL_STACK];
         // (Left unset on the usual path: no vector to make or drop per ray.)
         let mut heap;
         let stack: &mut [(u32, f32)] = if self.stack_size <= local.len() {
@@ -231,7 +259,7 @@ impl Bvh4 {
             let mut inner = mask & !node.leaf_lanes;
             if leaves != 0 {
                 while leaves != 0 {
-                    let lane = leaves.trailing_zeros() as usize & 3;
+                    let lane = leaves.trailing_zeros() as usize & 7;
                     leaves &= leaves - 1;
                     if t_near[lane] > t_max {
                         continue;
@@ -242,18 +270,18 @@ impl Bvh4 {
                     }
                 }
                 // Children entered beyond the closest hit need no visit.
-                inner &= t_near_v.cmple(Vec4::splat(t_max)).bitmask();
+                inner &= t_near_v.cmp_le(f32x8::splat(t_max)).move_mask() as u32;
             }
             // Then into the nearest inner child; the others wait on the stack, nearest on top.
             if inner != 0 {
-                let first = inner.trailing_zeros() as usize & 3;
+                let first = inner.trailing_zeros() as usize & 7;
                 let rest = inner & (inner - 1);
                 if rest == 0 {
                     current = node.child[first];
                     continue;
                 }
                 if rest & (rest - 1) == 0 {
-                    let second = rest.trailing_zeros() as usize & 3;
+                    let second = rest.trailing_zeros() as usize & 7;
                     let (near, far) = if t_near[second] < t_near[first] {
                         (second, first)
                     } else {
@@ -264,14 +292,14 @@ impl Bvh4 {
                     current = node.child[near];
                     continue;
                 }
-                let mut order = [0usize; 4];
+                let mut order = [0usize; WIDTH];
                 let n = sorted_lanes(inner, &t_near, &mut order);
                 for &lane in &order[..n - 1] {
-                    let lane = lane & 3;
+                    let lane = lane & 7;
                     stack[top & last] = (node.child[lane], t_near[lane]);
                     top += 1;
                 }
-                current = node.child[order[n - 1] & 3];
+                current = node.child[order[n - 1] & 7];
                 continue;
             }
             // Pop the nearest pending node that the ray still enters before `t_max`.
@@ -292,28 +320,36 @@ impl Bvh4 {
     /// True as soon as `leaf(index)` reports a hit in a leaf the ray enters before `t_max`.
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32) -> bool) -> bool {
-        let mut local = [0u32; 32];
+        let mut local = [0u32; LOCAL_STACK];
         let mut heap;
         let stack: &mut [u32] = if self.stack_size <= local.len() {
             &mut local
         } else {
-            heap = vec![0; self.stack_size];
+            heap = vec![0; self.stack_size.next_power_of_two()];
             &mut heap
         };
+        // As in `closest`: masked indices, no bounds checks.
+        let last = stack.len() - 1;
+        // The root waits in entry 0 (zero from the start).
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let node = &self.nodes[stack[top] as usize];
-            let (_, mut mask) = ray.enter(node, t_max);
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize & 3;
-                mask &= mask - 1;
-                if node.leaf_lanes & (1 << lane) == 0 {
-                    stack[top] = node.child[lane];
-                    top += 1;
-                } else if leaf(node.child[lane]) {
+            let node = &self.nodes[stack[top & last] as usize];
+            let (_, mask) = ray.enter(node, t_max);
+            let mut leaves = mask & node.leaf_lanes;
+            while leaves != 0 {
+                let lane = leaves.trailing_zeros() as usize & 7;
+                leaves &= leaves - 1;
+                if leaf(node.child[lane]) {
                     return true;
                 }
+            }
+            let mut inner = mask & !node.leaf_lanes;
+            while inner != 0 {
+                let lane = inner.trailing_zeros() as usize & 7;
+                inner &= inner - 1;
+                stack[top & last] = node.child[lane];
+                top += 1;
             }
         }
         false
@@ -342,7 +378,7 @@ mod tests {
     /// rays' leaves held in all.
     fn check_traversal(boxes: &[Aabb], rays: &[(Vec3A, Vec3A)]) -> usize {
         let n = boxes.len() as u32;
-        let (bvh, leaves) = Bvh4::build(boxes).unwrap();
+        let (bvh, leaves) = Bvh8::build(boxes).unwrap();
         let mut all: Vec<u32> = leaves.iter().flatten().copied().collect();
         all.sort();
         assert_eq!(all, (0..n).collect::<Vec<u32>>());
@@ -398,19 +434,26 @@ mod tests {
         assert!(visited < 300 * 60, "{visited} boxes visited by 300 rays");
     }
 
-    /// Boxes shrinking geometrically towards the origin make a chain-like tree too deep for the
-    /// traversal's 32-entry stack on the call stack: the heap stack must give the same answers.
+    /// Boxes shrinking geometrically towards the origin, each level with a cluster of small boxes
+    /// beside it (more than a leaf holds), make a tree whose nodes have several inner children
+    /// all the way down: too many waiting nodes for the traversal's stack on the call stack, so
+    /// the heap stack must give the same answers.
     #[test]
     fn a_tree_deeper_than_the_local_stack_is_traversed_from_the_heap() {
-        let boxes: Vec<Aabb> = (0..120)
-            .map(|k| {
+        let boxes: Vec<Aabb> = (0..60)
+            .flat_map(|k| {
                 let s = 0.5f32.powi(k);
-                Aabb::new(Vec3A::new(s, -s, -s) * 0.75, Vec3A::new(s, s, s))
+                let slab = Aabb::new(Vec3A::new(s, -s, -s) * 0.75, Vec3A::new(s, s, s));
+                let cluster = (0..2 * MAX_LEAF + 1).map(move |i| {
+                    let c = Vec3A::new(0.8 + 0.005 * i as f32, 0.0, 0.0) * s;
+                    Aabb::new(c - 0.002 * s, c + 0.002 * s)
+                });
+                std::iter::once(slab).chain(cluster)
             })
             .collect();
-        let (bvh, _) = Bvh4::build(&boxes).unwrap();
+        let (bvh, _) = Bvh8::build(&boxes).unwrap();
         assert!(
-            bvh.stack_size > 32,
+            bvh.stack_size > LOCAL_STACK,
             "stack of {} entries: not deep enough",
             bvh.stack_size
         );
@@ -425,14 +468,14 @@ mod tests {
             })
             .collect();
         let visited = check_traversal(&boxes, &rays);
-        assert!(visited > 200 * 30, "the rays met too few boxes: {visited}");
+        assert!(visited > 200 * 60, "the rays met too few boxes: {visited}");
     }
 
     /// A ray along a box face, with zero direction components (0·∞ = NaN in the slab test),
     /// still enters the box.
     #[test]
     fn rays_in_a_face_plane_enter_the_box() {
-        let (bvh, _) = Bvh4::build(&[Aabb::new(Vec3A::ZERO, Vec3A::ONE)]).unwrap();
+        let (bvh, _) = Bvh8::build(&[Aabb::new(Vec3A::ZERO, Vec3A::ONE)]).unwrap();
         for (o, d) in [
             (Vec3A::new(0.0, 0.5, -1.0), Vec3A::Z),
             (Vec3A::new(1.0, 1.0, -1.0), Vec3A::Z),
