@@ -179,3 +179,86 @@ impl Blas {
             })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::accel::test_util::random_point;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A bumpy grid of quads (triangles sharing edges and vertices) and loose triangles around it.
+    fn mesh(rng: &mut ChaCha8Rng) -> (Vec<[Vec3A; 3]>, Vec<Vec3A>) {
+        let n = 12;
+        let grid: Vec<Vec3A> = (0..=n)
+            .flat_map(|i| (0..=n).map(move |j| (i, j)))
+            .map(|(i, j)| Vec3A::new(i as f32 - 6.0, j as f32 - 6.0, rng.random_range(-0.3..0.3)))
+            .collect();
+        let at = |i: usize, j: usize| grid[i * (n + 1) + j];
+        let mut triangles = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        for _ in 0..200 {
+            let c = random_point(rng, 6.0);
+            triangles.push([c, c + random_point(rng, 0.5), c + random_point(rng, 0.5)]);
+        }
+        (triangles, grid)
+    }
+
+    /// The nearest hit over all triangles, tested one by one: (t, triangle).
+    fn brute_force(triangles: &[[Vec3A; 3]], o: Vec3A, d: Vec3A, skip: Option<u32>) -> Option<(f32, u32)> {
+        let ray = WatertightRay::new(o, d);
+        (0..triangles.len() as u32)
+            .filter(|&i| Some(i) != skip)
+            .filter_map(|i| {
+                ray.intersect(&triangles[i as usize], f32::INFINITY)
+                    .map(|h| (h.t, i))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    /// The 8-wide tree with 8-wide leaves finds what testing every triangle finds: the nearest
+    /// distance, on a triangle at that distance, with the hit's own vertices; the next one when
+    /// the nearest is ignored; and occlusion exactly when there is a hit.
+    #[test]
+    fn closest_and_occluded_match_testing_every_triangle() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (triangles, grid) = mesh(&mut rng);
+        let blas = Blas::from_triangles(triangles.clone()).unwrap();
+        let mut hits = 0;
+        for k in 0..3000 {
+            let o = random_point(&mut rng, 8.0);
+            // Every third ray is aimed exactly at a grid vertex.
+            let d = if k % 3 == 0 {
+                grid[rng.random_range(0..grid.len())] - o
+            } else {
+                random_point(&mut rng, 1.0)
+            };
+            let expected = brute_force(&triangles, o, d, None);
+            let found = blas.intersect(o, d, f32::INFINITY, |_, _| false);
+            assert_eq!(found.map(|h| h.hit.t), expected.map(|e| e.0), "ray {k}: {o} {d}");
+            assert_eq!(
+                blas.occluded(o, d, f32::INFINITY, |_, _| false),
+                expected.is_some()
+            );
+            let Some(h) = found else { continue };
+            hits += 1;
+            let tri = h.triangle as usize;
+            assert_eq!(h.vertices, triangles[tri]);
+            let alone = WatertightRay::new(o, d).intersect(&triangles[tri], f32::INFINITY);
+            assert_eq!(alone.map(|a| a.t), Some(h.hit.t));
+            let next = blas.intersect(o, d, f32::INFINITY, |t, _| t == h.triangle);
+            let next_expected = brute_force(&triangles, o, d, Some(h.triangle));
+            assert_eq!(
+                next.map(|n| n.hit.t),
+                next_expected.map(|e| e.0),
+                "ray {k}, second hit"
+            );
+        }
+        assert!(hits > 1000, "{hits} hits");
+    }
+}

@@ -8,8 +8,9 @@
 //! keeps opening the child with the largest surface area until it has eight (Wald's collapse).
 //!
 //! The box test is the slab test of pbrt-v4 §6.8.2 made conservative: the exit distance is
-//! rounded up by 1 + 2γ(3), so a ray grazing a box that holds an edge never culls it (the
-//! watertight triangle test then decides). A NaN lane (a ray exactly in a box's face plane with a
+//! rounded up by 1 + 2γ(3) and the entry distance down by 1 − 2γ(3), so a ray grazing a box that
+//! holds an edge never culls it (the watertight triangle test then decides), nor does a hit found
+//! a few ulps farther in another box. A NaN lane (a ray exactly in a box's face plane with a
 //! zero direction component: 0·∞) leaves its bound unconstrained, which again only keeps boxes.
 
 use std::time::Duration;
@@ -117,6 +118,10 @@ impl BoxRay {
             near = ((node.bounds[k][side] - o) * inv).fast_max(near);
             far = ((node.bounds[k][side ^ 1] - o) * inv).fast_min(far);
         }
+        // The entry distance is also compared with hits found so far (`t_max`, and the pruning in
+        // `closest`): rounded down, a box holding a hit a few ulps nearer than the current one
+        // (another triangle at a shared vertex) is still entered.
+        let near = near * f32x8::splat(1.0 - 2.0 * gamma(3));
         let far = (far * f32x8::splat(1.0 + 2.0 * gamma(3))).fast_min(f32x8::splat(t_max));
         (near, near.cmp_le(far).move_mask() as u32)
     }
