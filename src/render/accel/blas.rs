@@ -165,7 +165,7 @@ impl Blas {
         self.bvh
             .any(&BoxRay::with_recip(origin, dir, inv_dir), t_max, |index| {
                 let leaf = &self.leaves[index as usize];
-                let wray = wray.get_or_insert_with(|| WatertightRay::with_recip(origin, dir, inv_dir));
+                let wray = wray.get_or_insert_with(|| watertight_ray(origin, dir, inv_dir));
                 let hits = wray.intersect8(&leaf.triangles, leaf.lanes, t_max);
                 let mut mask = hits.mask;
                 while mask != 0 {
@@ -178,6 +178,13 @@ impl Blas {
                 false
             })
     }
+}
+
+/// `WatertightRay::with_recip` out of line, for shadow rays: most reach no leaf, and inlined,
+/// part of the set-up (the dominant axis) was hoisted out of the first leaf visit into every ray.
+#[inline(never)]
+fn watertight_ray(origin: Vec3A, dir: Vec3A, inv_dir: Vec3A) -> WatertightRay {
+    WatertightRay::with_recip(origin, dir, inv_dir)
 }
 
 #[cfg(test)]
