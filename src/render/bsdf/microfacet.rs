@@ -14,12 +14,12 @@
 //! when sampling D·cos, the seed paper's meaning). Both distributions are stretch-invariant: a
 //! roughness α is the α = 1 distribution with slopes scaled by α, which is how sampling works.
 
-use std::f32::consts::{FRAC_1_PI, TAU};
+use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec2, Vec3A};
 
 use super::erf::{erfc_scaled, erfinv};
-use super::frame::{cos_theta, sin2_theta, tan2_theta};
+use super::frame::{cos_theta, sin_cos_turn, sin2_theta, tan2_theta};
 use crate::scene::Distribution;
 
 /// Below this α a surface is treated as perfectly smooth (delta lobes): the distribution would
@@ -149,7 +149,7 @@ fn sample_ggx_visible_unit(ws: Vec3A, alpha: f32, u: Vec2) -> Vec3A {
     let t2 = ws.cross(t1);
     // Uniform point on the unit disk (polar mapping).
     let r = u.x.sqrt();
-    let (sin_phi, cos_phi) = (TAU * u.y).sin_cos();
+    let (sin_phi, cos_phi) = sin_cos_turn(u.y);
     let p1 = r * cos_phi;
     let mut p2 = r * sin_phi;
     // Warp the lower half of the disk into the visible part of the projected hemisphere.
