@@ -210,12 +210,6 @@ impl Body {
         self.calm_anchor.0.z += dz;
     }
 
-    /// Vertex offsets from the centre of mass in principal axes; [`Body::rotation`] turns them
-    /// into the current pose (world axes).
-    pub(crate) fn local_offsets(&self) -> &[DVec3] {
-        &self.vertices
-    }
-
     /// R(q_b): principal axes → world.
     pub(crate) fn rotation(&self) -> DMat3 {
         self.rot
@@ -246,6 +240,33 @@ impl Body {
         let depth = lower(lower(lo[0], lo[1]), lower(lo[2], lo[3]));
         self.lowest_memo.set((self.q_body, depth));
         self.x.z + depth
+    }
+
+    /// Calls `visit` with every vertex (index, offset in principal axes) whose height above the
+    /// centre of mass in the current pose is not above `reach`, in vertex order. The heights are
+    /// computed as [`Body::lowest_z`] does (the same products and sums as `row.dot(b)`, row the
+    /// vertical row of R(q_b)), four at a time: a group of four costs one vector comparison, and
+    /// only the vertices that pass are visited (padding lanes never are).
+    pub(crate) fn vertices_not_above(&self, reach: f64, mut visit: impl FnMut(u32, DVec3)) {
+        let r = self.rot;
+        let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
+        let n = self.vertices.len();
+        for (group, quad) in self.quads.iter().enumerate() {
+            let mut mask = 0u32;
+            for k in 0..4 {
+                let z = row.x * quad.x[k] + row.y * quad.y[k] + row.z * quad.z[k];
+                // Visited unless above, so a NaN height is visited, as a plain scan would.
+                let above = z > reach;
+                mask |= u32::from(!above) << k;
+            }
+            while mask != 0 {
+                let i = 4 * group + mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if i < n {
+                    visit(i as u32, self.vertices[i]);
+                }
+            }
+        }
     }
 
     /// Free flight over `h`: gravity on the centre of mass by `integrator`, torque-free rotation.

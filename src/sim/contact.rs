@@ -73,6 +73,12 @@ const ITERATIONS: usize = 50;
 /// shrunk between them for the sweeps to go on (0.8: the residual by more than ~10 %).
 const STALL_WINDOW: usize = 5;
 const STALL: f64 = 0.8;
+/// The smallest f64 c with 2·acos(c) ≤ 1e-3 (it is cos(5e-4) rounded), so that for every |q·q₀|
+/// (clamped to 1 or NaN), `|q·q₀| >= CALM_COS` is the same decision as
+/// `q.angle_between(q₀) <= 1e-3`: acos falls by ~2000 of its ulps per ulp of c near c, so an acos
+/// within a few ulps (glibc: 1) is monotone there, and the step at CALM_COS is checked by a test
+/// (and glibc's acos by an exhaustive scan of the 1.1e9 doubles on each side of it).
+const CALM_COS: f64 = 0.999_999_875_000_002_6;
 /// Time-of-impact refinements per step before a plain contact step takes over.
 const MAX_EVENTS: usize = 4;
 
@@ -118,9 +124,6 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     }
     // Gaps below a millionth of the piece's size count as touching.
     let slop = 1e-6 * body.radius();
-    // Approach speeds below what gravity builds in two steps are resting contact, not impacts
-    // (computed only for a piece touching the floor).
-    let resting_speed = || 2.0 * gravity.length() * h;
     let mut remaining = h;
     // Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
     // while the piece is high up.
@@ -136,7 +139,7 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     for event in 0..=MAX_EVENTS {
         let gap = gap_of(body);
         let touching_floor = gap <= slop;
-        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, resting_speed())) {
+        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, gravity, h)) {
             direct = event == 0;
             break;
         }
@@ -170,8 +173,12 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
 }
 
 /// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
-/// any of them approaches faster than `resting_speed`; returns whether it bounced.
-fn bounce(body: &mut Body, floor: &Floor, resting_speed: f64) -> bool {
+/// any of them approaches faster than gravity builds in two steps of `h` (slower approaches are
+/// resting contact, not impacts); returns whether it bounced. Kept out of line, so that the
+/// resting speed is computed only for a piece touching the floor, not hoisted into every step.
+#[inline(never)]
+fn bounce(body: &mut Body, floor: &Floor, gravity: DVec3, h: f64) -> bool {
+    let resting_speed = 2.0 * gravity.length() * h;
     // No vertex moves down faster than |v_z| + |ω|·radius: a piece resting or rolling slowly
     // cannot bounce, and its vertices need not be looked at (1e-9 of margin against rounding).
     let spin = body.angular_velocity().length() * body.radius();
@@ -245,24 +252,21 @@ fn touching(
 ) {
     let omega = body.angular_velocity();
     let rot = body.rotation();
-    // The vertical component of R·b alone decides whether a vertex is looked at.
-    let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
+    // The vertical component of R·b alone decides whether a vertex is looked at (four vertices
+    // at a time: most are far above the floor).
     let reach = floor_z + tolerance - body.x.z;
     contacts.clear();
-    for (vertex, &b) in (0u32..).zip(body.local_offsets()) {
-        if row.dot(b) > reach {
-            continue;
-        }
+    body.vertices_not_above(reach, |vertex, b| {
         let r = rot * b;
         let gap = body.x.z + r.z - floor_z;
         if gap > tolerance {
-            continue;
+            return;
         }
         let u = body.v.z + omega.cross(r).z;
         if let Some(target) = target(gap, u) {
             contacts.push(Contact { vertex, r, target });
         }
-    }
+    });
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
@@ -595,8 +599,9 @@ fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
         return;
     }
     let (x0, q0) = body.calm_anchor;
+    // Turned by at most 1e-3 rad: 2·acos(|q·q₀|) ≤ 1e-3, decided without the arc cosine.
     let still =
-        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body.angle_between(q0) <= 1e-3;
+        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body.dot(q0).abs() >= CALM_COS;
     if !still {
         body.calm_anchor = (body.x, body.q_body);
         body.calm = h;
@@ -707,6 +712,69 @@ mod tests {
                 "case {case}: {exact} exact, {repeated} repeated"
             );
         }
+    }
+
+    #[test]
+    fn the_four_wide_scan_visits_what_a_plain_scan_would() {
+        // Eleven vertices: the last group of four is padded (with copies of vertex 0, which
+        // must not be visited twice).
+        let (p, t) = box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1));
+        let mut vertices = p.clone();
+        vertices.extend([
+            DVec3::new(0.1, 0.0, -0.12),
+            DVec3::new(-0.1, 0.1, 0.0),
+            DVec3::ZERO,
+        ]);
+        let solid = PieceSolid {
+            node: 0,
+            name: "box".into(),
+            props: MassProperties::of_mesh(&p, &t),
+            vertices,
+        };
+        let mut body = Body::new(&solid, 917.0);
+        body.set_velocity(DVec3::ZERO, DVec3::new(3.0, -1.0, 2.0));
+        body.rotate(0.1);
+        let rot = body.rotation();
+        let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
+        let scan = |reach: f64| {
+            let mut seen = Vec::new();
+            body.vertices_not_above(reach, |i, b| seen.push((i, b)));
+            seen
+        };
+        // Everything, once each and in order.
+        let all = scan(f64::INFINITY);
+        assert_eq!(
+            all.iter().map(|s| s.0).collect::<Vec<_>>(),
+            (0..11).collect::<Vec<_>>()
+        );
+        let low = all.iter().map(|&(_, b)| row.dot(b)).fold(f64::INFINITY, f64::min);
+        for reach in [low - 1e-9, low, low + 1e-3, 0.0, 0.05, f64::NEG_INFINITY] {
+            let plain: Vec<_> = all
+                .iter()
+                .copied()
+                .filter(|&(_, b)| row.dot(b) <= reach)
+                .collect();
+            assert_eq!(scan(reach), plain, "reach {reach}");
+        }
+        // Not trivial: the lowest vertex is found at its own height, and a mid reach splits.
+        assert!(!scan(low).is_empty() && scan(low - 1e-9).is_empty());
+        assert!((1..11).contains(&scan(0.0).len()));
+    }
+
+    #[test]
+    fn the_calm_cosine_is_the_angle_threshold() {
+        // glam's angle_between is 2·acos(clamp(|q·q₀|, −1, 1)): the same decision on both sides
+        // of the threshold (and at |q·q₀| rounded above 1, and NaN).
+        let angle_ok = |c: f64| c.clamp(-1.0, 1.0).acos() * 2.0 <= 1e-3;
+        let at = CALM_COS.to_bits();
+        for bits in at - 100_000..at + 100_000 {
+            let c = f64::from_bits(bits);
+            assert_eq!(c >= CALM_COS, angle_ok(c), "{c:e}");
+        }
+        for c in [0.0, 0.5, 0.999, 1.0, 1.0 + f64::EPSILON, f64::NAN] {
+            assert_eq!(c >= CALM_COS, angle_ok(c), "{c:e}");
+        }
+        assert!(!angle_ok(f64::from_bits(at - 1)) && angle_ok(CALM_COS));
     }
 
     #[test]
