@@ -110,7 +110,7 @@ pub fn water_material() -> Material {
 }
 
 /// Adds a root node instancing `mesh` (all its triangles in one group bound to `material`).
-fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize, world: DMat4) {
+pub fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: usize, world: DMat4) {
     mesh.groups = vec![scene.materials[material].id.clone()];
     mesh.triangle_group = vec![0; mesh.triangles.len()];
     scene.geometries.push(Geometry {
