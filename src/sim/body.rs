@@ -98,6 +98,13 @@ impl Quad {
             })
             .collect()
     }
+
+    /// The heights `row·b` of the four vertices, each with the same products and sums in the
+    /// same order as `row.dot(b)` (so the same value), as four independent lanes.
+    #[inline(always)]
+    fn heights(&self, row: DVec3) -> [f64; 4] {
+        std::array::from_fn(|k| row.x * self.x[k] + row.y * self.y[k] + row.z * self.z[k])
+    }
 }
 
 impl Body {
@@ -232,8 +239,7 @@ impl Body {
         let lower = |lo: f64, z: f64| if z < lo { z } else { lo };
         let mut lo = [f64::INFINITY; 4];
         for quad in &self.quads {
-            for (k, lo) in lo.iter_mut().enumerate() {
-                let z = row.x * quad.x[k] + row.y * quad.y[k] + row.z * quad.z[k];
+            for (lo, z) in lo.iter_mut().zip(quad.heights(row)) {
                 *lo = lower(*lo, z);
             }
         }
@@ -253,8 +259,7 @@ impl Body {
         let n = self.vertices.len();
         for (group, quad) in self.quads.iter().enumerate() {
             let mut mask = 0u32;
-            for k in 0..4 {
-                let z = row.x * quad.x[k] + row.y * quad.y[k] + row.z * quad.z[k];
+            for (k, z) in quad.heights(row).into_iter().enumerate() {
                 // Visited unless above, so a NaN height is visited, as a plain scan would.
                 let above = z > reach;
                 mask |= u32::from(!above) << k;
