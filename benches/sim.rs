@@ -6,27 +6,8 @@
 mod sim_support;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use glam::DVec3;
-use icefall::sim::{SimParams, World};
-
-fn thousand_pieces(floor: f64) -> World {
-    // Seeds on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
-    let mut rng = sim_support::Lcg(1);
-    let lo = DVec3::new(-0.5, -0.5, 1.2);
-    let seeds: Vec<DVec3> = (0..1000)
-        .map(|i| {
-            let cell = DVec3::new((i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64);
-            lo + (cell + 0.2 + 0.6 * DVec3::new(rng.next(), rng.next(), rng.next())) * 0.1
-        })
-        .collect();
-    let cells = sim_support::voronoi_cells_near(lo, lo + 1.0, &seeds, 0.25);
-    // Impact 1 m above the floor; with the floor far below, the pieces only fall.
-    let params = SimParams {
-        floor: Some(floor),
-        ..SimParams::default()
-    };
-    World::from_scene(&sim_support::pieces_scene(cells), &params).unwrap()
-}
+use icefall::sim::World;
+use sim_support::thousand_pieces;
 
 fn sixty_frames(c: &mut Criterion, name: &str, world: World) {
     c.bench_function(name, |b| {

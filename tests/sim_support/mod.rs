@@ -4,6 +4,7 @@
 
 use glam::{DMat4, DVec3};
 use icefall::scene::{Geometry, GeometryInstance, Node, Scene, Shape, TriMesh};
+use icefall::sim::{SimParams, World};
 
 /// A convex polyhedron as outward polygons (counter-clockwise seen from outside).
 #[derive(Debug, Clone)]
@@ -233,4 +234,26 @@ pub fn pieces_scene(meshes: Vec<TriMesh>) -> Scene {
             .map(|(i, m)| (format!("piece_{i:03}"), m, DMat4::IDENTITY))
             .collect(),
     )
+}
+
+/// The simulation benchmark's world: 1,000 Voronoi pieces of a 1 m ice cube whose bottom is
+/// 1.2 m above `floor`, with the default parameters (shared by `benches/sim.rs` and
+/// `examples/sim_profile.rs`).
+pub fn thousand_pieces(floor: f64) -> World {
+    // Seeds on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
+    let mut rng = Lcg(1);
+    let lo = DVec3::new(-0.5, -0.5, 1.2);
+    let seeds: Vec<DVec3> = (0..1000)
+        .map(|i| {
+            let cell = DVec3::new((i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64);
+            lo + (cell + 0.2 + 0.6 * DVec3::new(rng.next(), rng.next(), rng.next())) * 0.1
+        })
+        .collect();
+    let cells = voronoi_cells_near(lo, lo + 1.0, &seeds, 0.25);
+    // Impact 1 m above the floor; with the floor far below, the pieces only fall.
+    let params = SimParams {
+        floor: Some(floor),
+        ..SimParams::default()
+    };
+    World::from_scene(&pieces_scene(cells), &params).unwrap()
 }
