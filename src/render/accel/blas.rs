@@ -22,19 +22,32 @@ struct Leaf {
 pub struct Blas {
     bvh: Bvh8,
     leaves: Vec<Leaf>,
-    /// The vertices of lane `l` of leaf `i` at `LANES·i + l`, side by side, for the hit that is
-    /// returned (a gather from a `Triangle8`'s lanes costs a dozen instructions per ray).
-    vertices: Vec<[Vec3A; 3]>,
+    /// The vertices and unit normal of lane `l` of leaf `i` at `LANES·i + l`, side by side, for
+    /// the hit that is returned (a gather from a `Triangle8`'s lanes costs a dozen instructions
+    /// per ray).
+    hit_triangles: Vec<HitTriangle>,
     triangle_count: usize,
     pub bounds: (Vec3A, Vec3A),
 }
 
-/// A hit in mesh coordinates: the source triangle, its vertices and where on it.
+/// What a hit returns of its triangle: one cache line.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct HitTriangle {
+    vertices: [Vec3A; 3],
+    /// `(v₁ − v₀) × (v₂ − v₀)` normalized, worked out once at build time: the square root and
+    /// division at the end of every closest-hit query were on its critical path.
+    normal: Vec3A,
+}
+
+/// A hit in mesh coordinates: the source triangle, its vertices, its unit normal and where on it.
 #[derive(Debug, Clone, Copy)]
 pub struct BlasHit {
     pub hit: TriangleHit,
     pub triangle: u32,
     pub vertices: [Vec3A; 3],
+    /// The winding's unit normal, `(v₁ − v₀) × (v₂ − v₀)` normalized (bit for bit).
+    pub normal: Vec3A,
 }
 
 impl Blas {
@@ -73,13 +86,17 @@ impl Blas {
             })
             .collect();
         let (bvh, leaf_triangles) = Bvh8::build(&grown)?;
-        let vertices = leaf_triangles
+        let hit_triangles = leaf_triangles
             .iter()
             .flat_map(|prims| {
                 (0..LANES).map(|lane| {
-                    prims
+                    let v = prims
                         .get(lane)
-                        .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize])
+                        .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize]);
+                    HitTriangle {
+                        vertices: v,
+                        normal: (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
+                    }
                 })
             })
             .collect();
@@ -99,7 +116,7 @@ impl Blas {
         Some(Blas {
             bvh,
             leaves,
-            vertices,
+            hit_triangles,
             triangle_count: triangles.len(),
             bounds,
         })
@@ -126,7 +143,19 @@ impl Blas {
         t_max: f32,
         ignore: impl Fn(u32, f32) -> bool,
     ) -> Option<BlasHit> {
-        let inv_dir = dir.recip();
+        self.intersect_recip(origin, dir, dir.recip(), t_max, ignore)
+    }
+
+    /// `intersect` given `inv_dir = dir.recip()`, for a caller that needs it too.
+    #[inline]
+    pub fn intersect_recip(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        inv_dir: Vec3A,
+        t_max: f32,
+        ignore: impl Fn(u32, f32) -> bool,
+    ) -> Option<BlasHit> {
         let wray = WatertightRay::with_recip(origin, dir, inv_dir);
         let mut best: Option<(TriangleHit, u32, usize)> = None;
         self.bvh.closest(
@@ -149,19 +178,35 @@ impl Blas {
                 closer
             },
         )?;
-        best.map(|(hit, index, lane)| BlasHit {
-            hit,
-            triangle: self.leaves[index as usize].source[lane],
-            vertices: self.vertices[LANES * index as usize + lane],
+        best.map(|(hit, index, lane)| {
+            let h = &self.hit_triangles[LANES * index as usize + lane];
+            BlasHit {
+                hit,
+                triangle: self.leaves[index as usize].source[lane],
+                vertices: h.vertices,
+                normal: h.normal,
+            }
         })
     }
 
     /// True when anything not ignored lies on `origin + t·dir` for `t` in `(0, t_max)`.
     #[inline]
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, ignore: impl Fn(u32, f32) -> bool) -> bool {
+        self.occluded_recip(origin, dir, dir.recip(), t_max, ignore)
+    }
+
+    /// `occluded` given `inv_dir = dir.recip()`.
+    #[inline]
+    pub fn occluded_recip(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        inv_dir: Vec3A,
+        t_max: f32,
+        ignore: impl Fn(u32, f32) -> bool,
+    ) -> bool {
         // Most shadow rays reach no leaf: the triangle test's set-up waits for the first.
         let mut wray = None;
-        let inv_dir = dir.recip();
         self.bvh
             .any(&BoxRay::with_recip(origin, dir, inv_dir), t_max, |index| {
                 let leaf = &self.leaves[index as usize];
@@ -256,6 +301,8 @@ mod tests {
             hits += 1;
             let tri = h.triangle as usize;
             assert_eq!(h.vertices, triangles[tri]);
+            let v = h.vertices;
+            assert_eq!(h.normal, (v[1] - v[0]).cross(v[2] - v[0]).normalize());
             let alone = WatertightRay::new(o, d).intersect(&triangles[tri], f32::INFINITY);
             assert_eq!(alone.map(|a| a.t), Some(h.hit.t));
             let next = blas.intersect(o, d, f32::INFINITY, |t, _| t == h.triangle);

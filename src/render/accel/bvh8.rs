@@ -262,20 +262,18 @@ impl Bvh8 {
             // Leaves first: a hit shortens the ray before the inner children are entered.
             let mut leaves = mask & node.leaf_lanes;
             let mut inner = mask & !node.leaf_lanes;
-            if leaves != 0 {
-                while leaves != 0 {
-                    let lane = leaves.trailing_zeros() as usize & 7;
-                    leaves &= leaves - 1;
-                    if t_near[lane] > t_max {
-                        continue;
-                    }
-                    if let Some(t) = leaf(node.child[lane], t_max) {
-                        t_max = t;
-                        found = Some(t);
-                    }
+            while leaves != 0 {
+                let lane = leaves.trailing_zeros() as usize & 7;
+                leaves &= leaves - 1;
+                if let Some(t) = leaf(node.child[lane], t_max) {
+                    t_max = t;
+                    found = Some(t);
+                    // Children entered beyond the closest hit need no visit (`enter` kept only
+                    // boxes entered before the old `t_max`: without a hit the masks stand).
+                    let open = t_near_v.cmp_le(f32x8::splat(t_max)).move_mask() as u32;
+                    leaves &= open;
+                    inner &= open;
                 }
-                // Children entered beyond the closest hit need no visit.
-                inner &= t_near_v.cmp_le(f32x8::splat(t_max)).move_mask() as u32;
             }
             // Then into the nearest inner child; the others wait on the stack, nearest on top.
             if inner != 0 {

@@ -313,11 +313,13 @@ impl Accel {
     pub fn intersect(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
         let mut t_max = t_max;
         let mut static_hit = None;
+        // One division for the static part's box and triangle tests and the TLAS's boxes.
+        let inv_dir = dir.recip();
         if let Some(statics) = &self.statics {
             // One instance of the traversal for both cases (the test runs only on hits).
             let none = skip.is_empty();
             let ignore = |tri: u32, t: f32| !none && skip.ignores(statics.owner[tri as usize].0, t);
-            static_hit = statics.blas.intersect(origin, dir, t_max, ignore);
+            static_hit = statics.blas.intersect_recip(origin, dir, inv_dir, t_max, ignore);
             if let Some(h) = &static_hit {
                 t_max = h.hit.t;
             }
@@ -327,7 +329,7 @@ impl Accel {
         // A TLAS of one leaf (the area lights of a static scene) is visited in place: the same
         // instances in the same order as its traversal, without the call, and only when the ray
         // enters their box before the static hit.
-        let t = match self.tlas.single_leaf(origin, dir, t_max) {
+        let t = match self.tlas.single_leaf(origin, inv_dir, t_max) {
             Some(leaf) => {
                 let mut found = None;
                 for &i in leaf {
@@ -397,14 +399,12 @@ impl Accel {
     #[inline]
     fn static_hit(&self, h: blas::BlasHit) -> Hit {
         let (instance, triangle) = self.statics.as_ref().expect("static hit").owner[h.triangle as usize];
-        let v = h.vertices;
-        let (p, p_error) = hit_point(&v, h.hit.b);
-        let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        let (p, p_error) = hit_point(&h.vertices, h.hit.b);
         Hit {
             t: h.hit.t,
             p,
             p_error,
-            n,
+            n: h.normal,
             instance,
             triangle,
         }
@@ -412,11 +412,12 @@ impl Accel {
 
     /// True when any surface that `skip` does not leave out lies on the ray for `t` in `(0, t_max)`.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> bool {
+        let inv_dir = dir.recip();
         let static_hit = self.statics.as_ref().is_some_and(|s| {
             if skip.is_empty() {
-                s.blas.occluded(origin, dir, t_max, |_, _| false)
+                s.blas.occluded_recip(origin, dir, inv_dir, t_max, |_, _| false)
             } else {
-                s.blas.occluded(origin, dir, t_max, |tri, t| {
+                s.blas.occluded_recip(origin, dir, inv_dir, t_max, |tri, t| {
                     skip.ignores(s.owner[tri as usize].0, t)
                 })
             }
@@ -425,7 +426,7 @@ impl Accel {
             return true;
         }
         let ray = (origin, dir);
-        match self.tlas.single_leaf(origin, dir, t_max) {
+        match self.tlas.single_leaf(origin, inv_dir, t_max) {
             Some(leaf) => leaf.iter().any(|&i| self.visit_occluded(i, ray, t_max, skip)),
             None => self
                 .tlas

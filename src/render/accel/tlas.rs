@@ -56,10 +56,11 @@ impl Tlas {
     /// piece or two), the instances the ray may meet before `t_max`: all of them, or none when
     /// it misses their common box. A caller can then visit them without a traversal. `None`
     /// when the tree has more than one node.
+    /// `inv_dir` is the ray direction's reciprocal.
     #[inline]
-    pub fn single_leaf(&self, origin: Vec3A, dir: Vec3A, t_max: f32) -> Option<&[u32]> {
+    pub fn single_leaf(&self, origin: Vec3A, inv_dir: Vec3A, t_max: f32) -> Option<&[u32]> {
         match self.nodes.as_slice() {
-            [leaf] => Some(match slab(leaf, origin, dir.recip(), t_max) {
+            [leaf] => Some(match slab(leaf, origin, inv_dir, t_max) {
                 Some(_) => &self.order[leaf.start as usize..(leaf.start + leaf.count) as usize],
                 None => &[],
             }),
@@ -122,7 +123,8 @@ impl Tlas {
         mut t_max: f32,
         mut visit: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<f32> {
-        if let Some(leaf) = self.single_leaf(origin, dir, t_max) {
+        let inv = dir.recip();
+        if let Some(leaf) = self.single_leaf(origin, inv, t_max) {
             let mut found = None;
             for &i in leaf {
                 if let Some(t) = visit(i, t_max) {
@@ -132,7 +134,6 @@ impl Tlas {
             }
             return found;
         }
-        let inv = dir.recip();
         let mut found = None;
         let mut stack = [0u32; STACK];
         let mut top = 0;
@@ -184,10 +185,10 @@ impl Tlas {
     /// True as soon as `hit(instance)` reports an occluder on the ray before `t_max`.
     #[inline]
     pub fn any(&self, origin: Vec3A, dir: Vec3A, t_max: f32, mut hit: impl FnMut(u32) -> bool) -> bool {
-        if let Some(leaf) = self.single_leaf(origin, dir, t_max) {
+        let inv = dir.recip();
+        if let Some(leaf) = self.single_leaf(origin, inv, t_max) {
             return leaf.iter().any(|&i| hit(i));
         }
-        let inv = dir.recip();
         let mut stack = [0u32; STACK];
         let mut top = 0;
         if !self.nodes.is_empty() {

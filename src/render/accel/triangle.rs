@@ -113,9 +113,16 @@ impl WatertightRay {
         // The two axes after kz, cyclically.
         let kx = if kz == 2 { 0 } else { kz + 1 };
         let ky = if kx == 2 { 0 } else { kx + 1 };
-        let (dx, dy, inv_dz) = (dir[kx], dir[ky], inv_dir[kz]);
+        // Coordinates picked by index from four-entry arrays (indices masked to 0..4): a load
+        // each, where indexing a `Vec3A` is a chain of branches per pick.
+        let (o, d, inv) = (
+            origin.extend(0.0).to_array(),
+            dir.extend(0.0).to_array(),
+            inv_dir.extend(0.0).to_array(),
+        );
+        let (dx, dy, inv_dz) = (d[kx & 3], d[ky & 3], inv[kz & 3]);
         WatertightRay {
-            o: [origin[kx], origin[ky], origin[kz]].map(f32x8::splat),
+            o: [o[kx & 3], o[ky & 3], o[kz & 3]].map(f32x8::splat),
             k: [kx, ky, kz],
             sx: f32x8::splat(-dx * inv_dz),
             sy: f32x8::splat(-dy * inv_dz),
