@@ -155,7 +155,13 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         }
         // Redo the step: fly to the estimated time of impact (the next pass bounces there).
         body.set_state(start);
-        let gap = body.lowest_z() - floor.z;
+        // The gap at the start is the one measured before the flight (a bounce changes only
+        // velocities), unless the bounding sphere spared that scan.
+        let gap = if gap.is_finite() {
+            gap
+        } else {
+            body.lowest_z() - floor.z
+        };
         let s = gap / (gap - end_gap);
         body.fly(integrator, gravity, s * remaining);
         remaining -= s * remaining;
