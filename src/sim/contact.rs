@@ -382,12 +382,13 @@ fn rest(body: &mut Body, contacts: &[Contact], friction: f64, tolerance: f64) ->
     false
 }
 
-/// One contact's solver data: the effective mass matrix K (the vertex's velocity change per unit
-/// impulse, 1/m − [r]× I⁻¹ [r]×) and its inverse, the reciprocals of K's diagonal (the scalar
-/// effective masses along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the
-/// accumulated impulse (x, y tangential, z normal).
+/// One contact's solver data: of the effective mass matrix K (the vertex's velocity change per
+/// unit impulse, 1/m − [r]× I⁻¹ [r]×) its inverse and its normal column (the vertex's velocity
+/// change per unit normal impulse), the reciprocals of K's diagonal (the scalar effective masses
+/// along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the accumulated
+/// impulse (x, y tangential, z normal).
 struct Row {
-    k: DMat3,
+    k_normal: DVec3,
     k_inv: DMat3,
     inv_k: DVec3,
     response: DMat3,
@@ -426,7 +427,7 @@ fn sweep(
         k.y_axis.y += inv_m;
         k.z_axis.z += inv_m;
         Row {
-            k,
+            k_normal: k.z_axis,
             k_inv: k.inverse(),
             inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
             response,
@@ -457,15 +458,22 @@ fn sweep(
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
+            // (A plain comparison keeps the largest: the squares are never NaN unless the
+            // state is, and then neither form stops the sweeps early.)
+            let raise = |residual2: &mut f64, e2: f64| {
+                if e2 > *residual2 {
+                    *residual2 = e2;
+                }
+            };
             if row.j.z > 0.0 || error > 0.0 {
-                residual2 = residual2.max(error * error);
+                raise(&mut residual2, error * error);
             }
             // A contact whose friction is on the cone's edge slides; the margin keeps the
             // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
             // sticking, and its sliding speed as an error no sweep can remove.
             let limit2 = friction2 * row.j.z * row.j.z;
             if row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9) {
-                residual2 = residual2.max(u.truncate().length_squared());
+                raise(&mut residual2, u.truncate().length_squared());
             }
             // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
             let stick = row.j + row.k_inv * DVec3::new(-u.x, -u.y, error);
@@ -475,8 +483,8 @@ fn sweep(
                 // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
                 // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
                 let normal = (row.j.z + error * row.inv_k.z).max(0.0);
-                let u = u + row.k.z_axis * (normal - row.j.z);
-                let wanted = row.j.truncate() - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
+                let u = u.truncate() + row.k_normal.truncate() * (normal - row.j.z);
+                let wanted = row.j.truncate() - u * row.inv_k.truncate();
                 let limit = friction * normal;
                 let length = wanted.length();
                 let tangent = if length > limit {
