@@ -25,7 +25,7 @@
 //! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
 //! perfectly inelastic.
 //! The sweeps stop once the velocity errors are within tolerance, after at most [`ITERATIONS`],
-//! or when they stall: a solve whose largest error has not shrunk by ~10 % over [`STALL_WINDOW`]
+//! or when they stall: a solve whose largest error has not shrunk by ~30 % over [`STALL_WINDOW`]
 //! sweeps stops there. Stalls are common and do not end by themselves: two contacts of an edge
 //! that both stick cannot both be given exactly the velocity (0, 0, target) when their targets
 //! differ (the body cannot do it), and the impulses then drift along the edge, squeezing it,
@@ -33,6 +33,12 @@
 //! targets pass a large impulse from one to the other a thousandth at a time. In the benchmark,
 //! solves that never reached the tolerance took 40 % of the contact updates, most of them with
 //! an error that stayed put (1 to 1e5 times the tolerance) from the tenth sweep to the fiftieth.
+//! A solve still converging but slower than ~7 % a sweep would need more than the cap to gain
+//! another factor of ten, so it is stopped too; so is every solve at 25 sweeps (the last
+//! quarter of the solves that went on to 50 sweeps took 15 % of the contact updates). What
+//! they leave, typically 1e2 to 1e3 times the tolerance (1e-4 to 1e-3 of the resting speed),
+//! moves a vertex by ~1e-8 to 1e-7 m in a step: within the floor's slop or lifted out, and the
+//! energy checks below still hold.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
 //! **Exact rest.** Before Gauss–Seidel, a contact step asks whether the piece can simply stop:
@@ -68,11 +74,11 @@ use super::mass_properties::outer;
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
 /// Most Gauss–Seidel sweeps over the contacts (they stop once velocities are within tolerance).
-const ITERATIONS: usize = 50;
+const ITERATIONS: usize = 25;
 /// Sweeps between two stall checks, and the factor by which the squared residual must have
-/// shrunk between them for the sweeps to go on (0.8: the residual by more than ~10 %).
+/// shrunk between them for the sweeps to go on (0.5: the residual by more than ~30 %).
 const STALL_WINDOW: usize = 5;
-const STALL: f64 = 0.8;
+const STALL: f64 = 0.5;
 /// The smallest f64 c with 2·acos(c) ≤ 1e-3 (it is cos(5e-4) rounded), so that for every |q·q₀|
 /// (clamped to 1 or NaN), `|q·q₀| >= CALM_COS` is the same decision as
 /// `q.angle_between(q₀) <= 1e-3`: acos falls by ~2000 of its ulps per ulp of c near c, so an acos
