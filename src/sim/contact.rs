@@ -25,7 +25,7 @@
 //! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
 //! perfectly inelastic.
 //! The sweeps stop once the velocity errors are within tolerance, after at most [`ITERATIONS`],
-//! or when they stall: a solve whose largest error has not shrunk by ~10 % over [`STALL_WINDOW`]
+//! or when they stall: a solve whose largest error has not shrunk by ~30 % over [`STALL_WINDOW`]
 //! sweeps stops there. Stalls are common and do not end by themselves: two contacts of an edge
 //! that both stick cannot both be given exactly the velocity (0, 0, target) when their targets
 //! differ (the body cannot do it), and the impulses then drift along the edge, squeezing it,
@@ -33,6 +33,12 @@
 //! targets pass a large impulse from one to the other a thousandth at a time. In the benchmark,
 //! solves that never reached the tolerance took 40 % of the contact updates, most of them with
 //! an error that stayed put (1 to 1e5 times the tolerance) from the tenth sweep to the fiftieth.
+//! A solve still converging but slower than ~7 % a sweep would need more than the cap to gain
+//! another factor of ten, so it is stopped too; so is every solve at 25 sweeps (the last
+//! quarter of the solves that went on to 50 sweeps took 15 % of the contact updates). What
+//! they leave, typically 1e2 to 1e3 times the tolerance (1e-4 to 1e-3 of the resting speed),
+//! moves a vertex by ~1e-8 to 1e-7 m in a step: within the floor's slop or lifted out, and the
+//! energy checks below still hold.
 //! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
 //!
 //! **Exact rest.** Before Gauss–Seidel, a contact step asks whether the piece can simply stop:
@@ -68,11 +74,11 @@ use super::mass_properties::outer;
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
 /// Most Gauss–Seidel sweeps over the contacts (they stop once velocities are within tolerance).
-const ITERATIONS: usize = 50;
+const ITERATIONS: usize = 25;
 /// Sweeps between two stall checks, and the factor by which the squared residual must have
-/// shrunk between them for the sweeps to go on (0.8: the residual by more than ~10 %).
+/// shrunk between them for the sweeps to go on (0.5: the residual by more than ~30 %).
 const STALL_WINDOW: usize = 5;
-const STALL: f64 = 0.8;
+const STALL: f64 = 0.5;
 /// The smallest f64 c with 2·acos(c) ≤ 1e-3 (it is cos(5e-4) rounded), so that for every |q·q₀|
 /// (clamped to 1 or NaN), `|q·q₀| >= CALM_COS` is the same decision as
 /// `q.angle_between(q₀) <= 1e-3`: acos falls by ~2000 of its ulps per ulp of c near c, so an acos
@@ -388,12 +394,13 @@ fn rest(body: &mut Body, contacts: &[Contact], friction: f64, tolerance: f64) ->
     false
 }
 
-/// One contact's solver data: the effective mass matrix K (the vertex's velocity change per unit
-/// impulse, 1/m − [r]× I⁻¹ [r]×) and its inverse, the reciprocals of K's diagonal (the scalar
-/// effective masses along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the
-/// accumulated impulse (x, y tangential, z normal).
+/// One contact's solver data: of the effective mass matrix K (the vertex's velocity change per
+/// unit impulse, 1/m − [r]× I⁻¹ [r]×) its inverse and its normal column (the vertex's velocity
+/// change per unit normal impulse), the reciprocals of K's diagonal (the scalar effective masses
+/// along x, y, z), the angular-velocity response I⁻¹[r]× to an impulse, and the accumulated
+/// impulse (x, y tangential, z normal).
 struct Row {
-    k: DMat3,
+    k_normal: DVec3,
     k_inv: DMat3,
     inv_k: DVec3,
     response: DMat3,
@@ -432,7 +439,7 @@ fn sweep(
         k.y_axis.y += inv_m;
         k.z_axis.z += inv_m;
         Row {
-            k,
+            k_normal: k.z_axis,
             k_inv: k.inverse(),
             inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
             response,
@@ -463,15 +470,22 @@ fn sweep(
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
+            // (A plain comparison keeps the largest: the squares are never NaN unless the
+            // state is, and then neither form stops the sweeps early.)
+            let raise = |residual2: &mut f64, e2: f64| {
+                if e2 > *residual2 {
+                    *residual2 = e2;
+                }
+            };
             if row.j.z > 0.0 || error > 0.0 {
-                residual2 = residual2.max(error * error);
+                raise(&mut residual2, error * error);
             }
             // A contact whose friction is on the cone's edge slides; the margin keeps the
             // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
             // sticking, and its sliding speed as an error no sweep can remove.
             let limit2 = friction2 * row.j.z * row.j.z;
             if row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9) {
-                residual2 = residual2.max(u.truncate().length_squared());
+                raise(&mut residual2, u.truncate().length_squared());
             }
             // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
             let stick = row.j + row.k_inv * DVec3::new(-u.x, -u.y, error);
@@ -481,8 +495,8 @@ fn sweep(
                 // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
                 // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
                 let normal = (row.j.z + error * row.inv_k.z).max(0.0);
-                let u = u + row.k.z_axis * (normal - row.j.z);
-                let wanted = row.j.truncate() - DVec2::new(u.x * row.inv_k.x, u.y * row.inv_k.y);
+                let u = u.truncate() + row.k_normal.truncate() * (normal - row.j.z);
+                let wanted = row.j.truncate() - u * row.inv_k.truncate();
                 let limit = friction * normal;
                 let length = wanted.length();
                 let tangent = if length > limit {
