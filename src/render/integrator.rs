@@ -145,10 +145,15 @@ impl PathTracer<'_> {
         for e in &mut local.entries {
             e.1 -= start;
         }
-        match self
-            .accel
-            .intersect(origin + start * dir, dir, hit.t + margin - start, &local)
-        {
+        // The face left is usually the one the entered face coincides with: found among the
+        // triangles around it, without a traversal.
+        match self.accel.intersect_near(
+            (hit.instance, hit.triangle),
+            origin + start * dir,
+            dir,
+            hit.t + margin - start,
+            &local,
+        ) {
             Some(other) if dir.dot(other.n) > 0.0 && self.is_dielectric(&other) => Hit {
                 t: other.t + start,
                 ..other
@@ -176,7 +181,13 @@ impl PathTracer<'_> {
         let mut skip = Skip::NONE;
         // How many dielectric surfaces the path has entered and not left (camera in the air).
         let mut nesting = 0u32;
-        while let Some(hit) = self.accel.intersect(origin, dir, f32::INFINITY, &skip) {
+        // The dielectric surface the ray just left towards its outside: at a crack, the
+        // coincident face is met there next, at t ≈ 0⁺, and is found around it (same answer).
+        let mut crossed: Option<(u32, u32)> = None;
+        while let Some(hit) = match crossed.take() {
+            Some(left) => self.accel.intersect_near(left, origin, dir, f32::INFINITY, &skip),
+            None => self.accel.intersect(origin, dir, f32::INFINITY, &skip),
+        } {
             // Only a ray inside some piece can be at a crack it has to leave first.
             let hit = if nesting > 0 {
                 self.leave_before_enter(origin, dir, hit, &skip)
@@ -260,7 +271,11 @@ impl PathTracer<'_> {
                 break;
             }
             dir = frame.to_world(bs.wi).normalize();
-            (origin, skip) = spawn(&hit, dir.dot(hit.n), cos_wo, &skip, !opaque);
+            let cos_wi = dir.dot(hit.n);
+            (origin, skip) = spawn(&hit, cos_wi, cos_wo, &skip, !opaque);
+            if !opaque && cos_wi > 0.0 {
+                crossed = Some((hit.instance, hit.triangle));
+            }
             if !opaque && bs.wi.z * wo_local.z < 0.0 {
                 nesting = if wo_local.z > 0.0 {
                     nesting + 1

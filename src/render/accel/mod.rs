@@ -3,6 +3,7 @@
 
 pub mod blas;
 pub mod bvh8;
+pub mod crack;
 pub mod tlas;
 pub mod triangle;
 
@@ -11,7 +12,7 @@ mod test_util;
 
 use glam::{Affine3A, Mat3A, Vec3A};
 
-use self::{blas::Blas, tlas::Tlas, triangle::hit_point};
+use self::{blas::Blas, crack::Cracks, tlas::Tlas, triangle::hit_point};
 use crate::render::{lights::AreaEmitter, ray::gamma, sphere::Sphere};
 
 /// What one instance is.
@@ -43,6 +44,11 @@ struct StaticPart {
     owner: Vec<(u32, u32)>,
     /// Members and the transforms they were merged with.
     members: Vec<(u32, Affine3A)>,
+    /// Per shape, the index in `blas` of its first triangle (`u32::MAX` for a non-member): a
+    /// member's triangles are merged in their source order.
+    first: Vec<u32>,
+    /// The crack faces among the triangles and what lies around them.
+    cracks: Cracks,
 }
 
 /// The closest surface a ray met.
@@ -207,19 +213,25 @@ impl Accel {
     fn merge_static(&self, shapes: &[Shape], members: Vec<(u32, Affine3A)>) -> Option<StaticPart> {
         let mut triangles = Vec::new();
         let mut owner = Vec::new();
+        let mut first = vec![u32::MAX; shapes.len()];
         for &(i, to_world) in &members {
             let Shape::Mesh { blas, .. } = shapes[i as usize] else {
                 continue;
             };
+            first[i as usize] = owner.len() as u32;
             for (t, v) in self.blas_triangles[blas as usize].iter().enumerate() {
                 triangles.push(v.map(|p| to_world.transform_point3a(p)));
                 owner.push((i, t as u32));
             }
         }
+        let instance: Vec<u32> = owner.iter().map(|o| o.0).collect();
+        let cracks = Cracks::build(&triangles, &instance);
         Some(StaticPart {
             blas: Blas::from_triangles(triangles)?,
             owner,
             members,
+            first,
+            cracks,
         })
     }
 
@@ -393,6 +405,52 @@ impl Accel {
                 Shape::Mesh { .. } => unreachable!("mesh hits carry their triangle"),
             },
         })
+    }
+
+    /// The same answer as `intersect(origin, dir, t_max, skip)`, found without a traversal when
+    /// the ray starts at `near` (instance and source triangle of a surface just met) on a crack
+    /// face of the static part and meets something right there: the coincident face beyond a
+    /// crack it crosses, or the face it leaves before the one it enters (see `crack`).
+    #[inline]
+    pub fn intersect_near(
+        &self,
+        near: (u32, u32),
+        origin: Vec3A,
+        dir: Vec3A,
+        t_max: f32,
+        skip: &Skip,
+    ) -> Option<Hit> {
+        match self.crack_hit(near, origin, dir, t_max, skip) {
+            Some(hit) => Some(hit),
+            None => self.intersect(origin, dir, t_max, skip),
+        }
+    }
+
+    /// The static part and the index in it of an instance's source triangle, when the instance
+    /// is a member.
+    fn static_index(&self, (instance, triangle): (u32, u32)) -> Option<(&StaticPart, u32)> {
+        let statics = self.statics.as_ref()?;
+        let first = *statics.first.get(instance as usize)?;
+        (first != u32::MAX).then_some((statics, first + triangle))
+    }
+
+    /// `intersect_near`'s answer from the triangles around `near`'s crack face, when they tell it.
+    #[inline(never)]
+    fn crack_hit(&self, near: (u32, u32), origin: Vec3A, dir: Vec3A, t_max: f32, skip: &Skip) -> Option<Hit> {
+        let (statics, face) = self.static_index(near)?;
+        let ignore = |tri: u32, t: f32| skip.ignores(statics.owner[tri as usize].0, t);
+        let h = statics.cracks.closest(face, origin, dir, t_max, ignore)?;
+        // Nothing of the top level may come closer: its bounds stay clear of the segment (the
+        // segment's box grown well beyond rounding).
+        if let Some((lo, hi)) = self.tlas.bounds() {
+            let end = origin + h.hit.t * dir;
+            let slack = Vec3A::splat(1e-4) * (Vec3A::ONE + origin.abs().max(end.abs()));
+            let (a, b) = (origin.min(end) - slack, origin.max(end) + slack);
+            if !(a.cmpgt(hi).any() || b.cmplt(lo).any()) {
+                return None;
+            }
+        }
+        Some(self.static_hit(h))
     }
 
     /// The surface point of a hit on the static part (world coordinates already).
