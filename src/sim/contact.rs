@@ -463,6 +463,13 @@ fn sweep(
     let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
     // The squared residual at the last stall check.
     let mut checked = f64::INFINITY;
+    // Keeps the largest squared error by a plain comparison (cheaper than f64::max's NaN rule:
+    // the squares are never NaN unless the state is, and then neither form stops the sweeps early).
+    let raise = |residual2: &mut f64, e2: f64| {
+        if e2 > *residual2 {
+            *residual2 = e2;
+        }
+    };
     for pass in 1..=ITERATIONS {
         // Largest squared velocity error met in this sweep: a normal speed off its target (or
         // below it, for a contact not pushing), or a sticking contact still sliding.
@@ -470,13 +477,6 @@ fn sweep(
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
-            // (A plain comparison keeps the largest: the squares are never NaN unless the
-            // state is, and then neither form stops the sweeps early.)
-            let raise = |residual2: &mut f64, e2: f64| {
-                if e2 > *residual2 {
-                    *residual2 = e2;
-                }
-            };
             if row.j.z > 0.0 || error > 0.0 {
                 raise(&mut residual2, error * error);
             }

@@ -376,9 +376,8 @@ impl Cracks {
 
     /// The closest hit of `origin + t·dir` with `t` in `(0, t_max)` among all triangles, leaving
     /// out those `ignore(triangle, t)` names, when it can be told from the triangles around crack
-    /// face `face` alone; `None`
-    /// when it cannot (no crack face, the ray starts or ends outside the face's region, no hit
-    /// there, or a near-tie).
+    /// face `face` alone; `None` when it cannot (no crack face, the ray starts or ends outside
+    /// the face's region, no hit there, or a near-tie).
     pub fn closest(
         &self,
         face: u32,
