@@ -33,11 +33,32 @@ pub struct Blas {
 /// What a hit returns of its triangle: one cache line.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
-struct HitTriangle {
-    vertices: [Vec3A; 3],
+pub(super) struct HitTriangle {
+    pub vertices: [Vec3A; 3],
     /// `(v₁ − v₀) × (v₂ − v₀)` normalized, worked out once at build time: the square root and
     /// division at the end of every closest-hit query were on its critical path.
-    normal: Vec3A,
+    pub normal: Vec3A,
+}
+
+impl HitTriangle {
+    /// The one place this normal is computed, so that every query that returns the triangle
+    /// (the BLAS's, the crack lists') gives it bit for bit the same.
+    pub fn new(vertices: [Vec3A; 3]) -> HitTriangle {
+        let v = vertices;
+        HitTriangle {
+            vertices,
+            normal: (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
+        }
+    }
+
+    pub fn hit(&self, hit: TriangleHit, triangle: u32) -> BlasHit {
+        BlasHit {
+            hit,
+            triangle,
+            vertices: self.vertices,
+            normal: self.normal,
+        }
+    }
 }
 
 /// A hit in mesh coordinates: the source triangle, its vertices, its unit normal and where on it.
@@ -90,13 +111,11 @@ impl Blas {
             .iter()
             .flat_map(|prims| {
                 (0..LANES).map(|lane| {
-                    let v = prims
-                        .get(lane)
-                        .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize]);
-                    HitTriangle {
-                        vertices: v,
-                        normal: (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
-                    }
+                    HitTriangle::new(
+                        prims
+                            .get(lane)
+                            .map_or([Vec3A::ZERO; 3], |&i| triangles[i as usize]),
+                    )
                 })
             })
             .collect();
@@ -179,13 +198,8 @@ impl Blas {
             },
         )?;
         best.map(|(hit, index, lane)| {
-            let h = &self.hit_triangles[LANES * index as usize + lane];
-            BlasHit {
-                hit,
-                triangle: self.leaves[index as usize].source[lane],
-                vertices: h.vertices,
-                normal: h.normal,
-            }
+            self.hit_triangles[LANES * index as usize + lane]
+                .hit(hit, self.leaves[index as usize].source[lane])
         })
     }
 

@@ -16,7 +16,7 @@
 
 use glam::Vec3A;
 
-use super::blas::BlasHit;
+use super::blas::{BlasHit, HitTriangle};
 use super::triangle::{LANES, Triangle8, WatertightRay};
 
 /// The region's margin, relative to the magnitude of the coordinates (plus 1 m, for faces near
@@ -34,7 +34,7 @@ struct Pack {
     triangles: Triangle8,
     source: [u32; LANES],
     /// Lane by lane, for the hit that is returned.
-    vertices: [[Vec3A; 3]; LANES],
+    hit_triangles: [HitTriangle; LANES],
     lanes: u32,
 }
 
@@ -360,12 +360,14 @@ impl Cracks {
                 let tris: Vec<[Vec3A; 3]> = chunk.iter().map(|&j| triangles[j as usize]).collect();
                 let mut source = [0; LANES];
                 source[..chunk.len()].copy_from_slice(chunk);
-                let mut vertices = [[Vec3A::ZERO; 3]; LANES];
-                vertices[..chunk.len()].copy_from_slice(&tris);
+                let mut hit_triangles = [HitTriangle::new([Vec3A::ZERO; 3]); LANES];
+                for (h, &v) in hit_triangles.iter_mut().zip(&tris) {
+                    *h = HitTriangle::new(v);
+                }
                 cracks.packs.push(Pack {
                     triangles: Triangle8::new(&tris),
                     source,
-                    vertices,
+                    hit_triangles,
                     lanes: (1 << chunk.len()) - 1,
                 });
             }
@@ -410,25 +412,17 @@ impl Cracks {
                         if let Some((_, bt)) = best {
                             runner_up = runner_up.min(bt);
                         }
-                        best = Some(((hits.get(lane), pack.source[lane], pack.vertices[lane]), t));
+                        best = Some((pack.hit_triangles[lane].hit(hits.get(lane), pack.source[lane]), t));
                     }
                 }
             }
         }
-        let ((hit, triangle, vertices), t) = best?;
+        let (hit, t) = best?;
         // A traversal breaks (near-)ties by the order it meets the leaves: leave those to it.
         if runner_up <= t * (1.0 + 1e-5) || !region.contains(origin + t * dir) {
             return None;
         }
-        Some(BlasHit {
-            hit,
-            triangle,
-            vertices,
-            // As the BLAS has it (bit for bit).
-            normal: (vertices[1] - vertices[0])
-                .cross(vertices[2] - vertices[0])
-                .normalize(),
-        })
+        Some(hit)
     }
 }
 
