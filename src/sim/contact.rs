@@ -25,21 +25,28 @@
 //! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
 //! perfectly inelastic.
 //! The sweeps stop once the velocity errors are within tolerance, after at most [`ITERATIONS`],
-//! or when they stall: a solve whose largest error has not shrunk by ~30 % over [`STALL_WINDOW`]
-//! sweeps stops there. Stalls are common and do not end by themselves: two contacts of an edge
+//! or when they stall. The tolerance is what the poses can resolve ([`tolerance_of`]): a velocity
+//! error that moves a vertex by half the floor's slop in a step (for the benchmark's 5 to 8 cm
+//! pieces at 240 steps/s, ~1e-5 m/s, 1.3e-4 of the resting speed), and never so much that a
+//! piece held by friction could creep out of its calm window before it sleeps. Gauss–Seidel
+//! converges linearly, each factor of ten costing a fixed number of sweeps: a millionth of the
+//! resting speed, the tolerance before, took 36 % more contact updates in the benchmark, for
+//! differences of 1e-8 m a step that no pose shows. A solve stalls when its largest error has not
+//! shrunk by ~30 % over [`STALL_WINDOW`] sweeps, and stops there. Stalls are common and do not end by themselves: two contacts of an edge
 //! that both stick cannot both be given exactly the velocity (0, 0, target) when their targets
 //! differ (the body cannot do it), and the impulses then drift along the edge, squeezing it,
 //! sweep after sweep without moving the piece; two nearly coincident vertices with different
-//! targets pass a large impulse from one to the other a thousandth at a time. In the benchmark,
-//! solves that never reached the tolerance took 40 % of the contact updates, most of them with
-//! an error that stayed put (1 to 1e5 times the tolerance) from the tenth sweep to the fiftieth.
+//! targets pass a large impulse from one to the other a thousandth at a time. With the old
+//! tolerance, solves that never reached it took 40 % of the contact updates, most of them with
+//! an error that stayed put (1 to 1e5 times it) from the tenth sweep to the fiftieth.
 //! A solve still converging but slower than ~7 % a sweep would need more than the cap to gain
 //! another factor of ten, so it is stopped too; so is every solve at 25 sweeps (the last
 //! quarter of the solves that went on to 50 sweeps took 15 % of the contact updates). What
-//! they leave, typically 1e2 to 1e3 times the tolerance (1e-4 to 1e-3 of the resting speed),
-//! moves a vertex by ~1e-8 to 1e-7 m in a step: within the floor's slop or lifted out, and the
-//! energy checks below still hold.
-//! Whatever rounding leaves below the floor is lifted out (a position fix of order 1e-12 m).
+//! the capped ones leave, typically 1e-4 to 1e-3 of the resting speed (the stalled ones: 1e-3 to
+//! 1e-1, an edge squeezed), moves a vertex by ~1e-8 to 1e-6 m in a step: within the floor's slop
+//! or lifted out, and the energy checks below still hold.
+//! Whatever the tolerance or rounding leaves below the floor is lifted out (a position fix of at
+//! most half the slop for a converged solve).
 //!
 //! **Exact rest.** Before Gauss–Seidel, a contact step asks whether the piece can simply stop:
 //! every contact sticking and the piece ending the step with v = 0 and L = 0. That is static
@@ -52,8 +59,8 @@
 //! share gives the same new state (only the total impulse moves the piece), so a cheap one is
 //! tried: the least-squares share ([`rest`]), with pulling contacts dropped and the others shared
 //! again; if it fails, Gauss–Seidel runs as before. The piece then stops exactly, where
-//! Gauss–Seidel would leave velocities within its tolerance (~1e-7 m/s) that make it creep and
-//! turn by ~1e-10 m and rad.
+//! Gauss–Seidel would leave velocities within its tolerance (~1e-5 m/s) that make it creep and
+//! turn by ~1e-8 m and rad a step.
 //! A step that starts at rest, takes the exact path and leaves the pose as it was, is a fixed
 //! point: the next step from the same inputs (state, gravity, dt, floor, compared bit for bit)
 //! gives the same bytes, so it is not computed again; only the calm clock below advances. A piece
@@ -73,6 +80,10 @@ use super::mass_properties::outer;
 
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
+/// The floor's slop, relative to the piece's radius: gaps below it count as touching.
+const SLOP: f64 = 1e-6;
+/// How far (relative to the radius, and in radians) a calm piece may move from its anchor pose.
+const CALM_DISTANCE: f64 = 1e-3;
 /// Most Gauss–Seidel sweeps over the contacts (they stop once velocities are within tolerance).
 const ITERATIONS: usize = 25;
 /// Sweeps between two stall checks, and the factor by which the squared residual must have
@@ -129,7 +140,7 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         return;
     }
     // Gaps below a millionth of the piece's size count as touching.
-    let slop = 1e-6 * body.radius();
+    let slop = SLOP * body.radius();
     let mut remaining = h;
     // Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
     // while the piece is high up.
@@ -173,7 +184,7 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         remaining -= s * remaining;
         lift(body, floor.z);
     }
-    let gap = contact_step(body, gravity, remaining, floor, slop);
+    let gap = contact_step(body, gravity, remaining, h, floor, slop);
     // A step that began at rest, took the exact resting path and left the pose as it was will
     // repeat itself bit for bit as long as nothing changes: remember it.
     if let (Some(gap), Some(key)) = (gap, key)
@@ -207,16 +218,23 @@ fn bounce(body: &mut Body, floor: &Floor, gravity: DVec3, h: f64) -> bool {
             .iter()
             .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
         if impact {
-            solve(body, contacts, rows, floor, false, tolerance_of(resting_speed));
+            solve(
+                body,
+                contacts,
+                rows,
+                floor,
+                false,
+                tolerance_of(resting_speed, body, h),
+            );
         }
         impact
     })
 }
 
 /// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,
-/// perfectly inelastic impulses, move). Returns the lowest vertex's final gap if the impulses
-/// were those of exact rest ([`rest`]).
-fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f64) -> Option<f64> {
+/// perfectly inelastic impulses, move), over `h`, the end of a step of `step`. Returns the lowest
+/// vertex's final gap if the impulses were those of exact rest ([`rest`]).
+fn contact_step(body: &mut Body, gravity: DVec3, h: f64, step: f64, floor: &Floor, slop: f64) -> Option<f64> {
     // Kinetic plus potential energy (J); the end of the step reuses its kinetic part.
     let before = body.kinetic_energy() - body.mass * gravity.dot(body.x);
     body.v += gravity * h;
@@ -229,7 +247,7 @@ fn contact_step(body: &mut Body, gravity: DVec3, h: f64, floor: &Floor, slop: f6
             // close it may arrive at the floor, not pass it.
             (gap + h * u < slop).then(|| -gap.max(0.0) / h)
         });
-        let tolerance = tolerance_of(2.0 * gravity.length() * h);
+        let tolerance = tolerance_of(2.0 * gravity.length() * h, body, step);
         let at_rest = rest(body, contacts, floor.friction, tolerance);
         if !at_rest {
             solve(body, contacts, rows, floor, true, tolerance);
@@ -592,10 +610,20 @@ fn memo_enabled() -> bool {
     MEMO.get()
 }
 
-/// Velocity accuracy of the impulse solve: a millionth of the resting speed (what gravity adds
-/// in two steps), so what is left penetrates by ~1e-6·g·dt² per step.
-fn tolerance_of(resting_speed: f64) -> f64 {
-    (1e-6 * resting_speed).max(1e-12)
+/// Velocity accuracy of the impulse solve in a step of `step`: what the poses can tell. A vertex
+/// whose velocity is off by it moves by at most half the floor's slop in the step, so a vertex
+/// the solve brings to the floor ends the step touching it, and by at most a tenth of the calm
+/// distance over [`SLEEP_TIME`], so a piece that friction holds cannot creep out of its calm
+/// window before it sleeps. It is never finer than a millionth of the resting speed (what
+/// gravity adds in two steps: the accuracy before, which the smallest pieces keep). Gauss–Seidel
+/// converges linearly, each factor of ten of accuracy costing it a fixed number of sweeps: the
+/// benchmark's 5 to 8 cm pieces at 240 steps/s get ~1.3e-4 of the resting speed, not 1e-6.
+fn tolerance_of(resting_speed: f64, body: &Body, step: f64) -> f64 {
+    let within_slop = 0.5 * SLOP * body.radius() / step;
+    let within_calm = 0.1 * CALM_DISTANCE * body.radius() / SLEEP_TIME;
+    (1e-6 * resting_speed)
+        .max(within_slop.min(within_calm))
+        .max(1e-12)
 }
 
 /// Moves the piece up so that no vertex is below the floor; returns the lowest vertex's height
@@ -613,7 +641,7 @@ fn lift(body: &mut Body, floor_z: f64) -> f64 {
 /// the floor (lowered by that gap at most). Judging rest by displacement, not by velocity, makes it
 /// immune to the g·dt a single step of gravity puts into the velocity.
 fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
-    let tolerance = 1e-3 * body.radius();
+    let tolerance = CALM_DISTANCE * body.radius();
     if gap > tolerance {
         body.calm = 0.0;
         return;
@@ -795,6 +823,31 @@ mod tests {
             assert_eq!(c >= CALM_COS, angle_ok(c), "{c:e}");
         }
         assert!(!angle_ok(f64::from_bits(at - 1)) && angle_ok(CALM_COS));
+    }
+
+    #[test]
+    fn the_solver_tolerance_is_what_the_poses_resolve() {
+        let g = 9.81;
+        for size in [1e-3, 0.05, 1.0, 100.0] {
+            let body = tilted_box(DVec3::splat(size / 2.0), DQuat::IDENTITY, 0.0);
+            let r = body.radius();
+            for step in [1e-5, 1.0 / 2400.0, 1.0 / 240.0, 1.0 / 24.0] {
+                let resting = 2.0 * g * step;
+                let tolerance = tolerance_of(resting, &body, step);
+                // Never finer than before, and where it is coarser, a vertex off by it stays
+                // within half the slop in a step and within a tenth of the calm distance over
+                // the calm window.
+                assert!(tolerance >= 1e-6 * resting, "{size} m, {step} s");
+                if tolerance > 1e-6 * resting {
+                    assert!(tolerance * step <= 0.5 * SLOP * r * (1.0 + 1e-12));
+                    assert!(tolerance * SLEEP_TIME <= 0.1 * CALM_DISTANCE * r * (1.0 + 1e-12));
+                }
+            }
+        }
+        // The benchmark's pieces (radius ~6 cm) at 240 steps/s: ~1e-4 of the resting speed.
+        let body = tilted_box(DVec3::splat(0.04), DQuat::IDENTITY, 0.0);
+        let ratio = tolerance_of(2.0 * g / 240.0, &body, 1.0 / 240.0) / (2.0 * g / 240.0);
+        assert!((5e-5..5e-4).contains(&ratio), "{ratio:e}");
     }
 
     #[test]
