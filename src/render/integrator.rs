@@ -227,6 +227,13 @@ impl PathTracer<'_> {
             // Four dimensions for the BSDF sample and roulette; four more for light sampling only
             // where it happens (the count still depends on the path alone, not on the thread).
             let u_bsdf = sampler.next_4d();
+            // The direction the path continues in is sampled before the light is: it depends on
+            // neither the light sample nor the shadow ray, so its chain of square roots and
+            // divisions runs while the shadow ray is traced, not after it, in front of the next
+            // closest-hit query that waits for it.
+            let sampled = bsdf
+                .sample(wo_local, u_bsdf[0], Vec2::new(u_bsdf[1], u_bsdf[2]))
+                .map(|bs| (bs, frame.to_world(bs.wi).normalize()));
 
             if !bsdf.is_specular() {
                 let u_light = sampler.next_4d();
@@ -263,14 +270,14 @@ impl PathTracer<'_> {
                 }
             }
 
-            let Some(bs) = bsdf.sample(wo_local, u_bsdf[0], Vec2::new(u_bsdf[1], u_bsdf[2])) else {
+            let Some((bs, next_dir)) = sampled else {
                 break;
             };
             beta *= bs.weight;
             if beta.max_element() <= 0.0 || !beta.is_finite() {
                 break;
             }
-            dir = frame.to_world(bs.wi).normalize();
+            dir = next_dir;
             let cos_wi = dir.dot(hit.n);
             (origin, skip) = spawn(&hit, cos_wi, cos_wo, &skip, !opaque);
             if !opaque && cos_wi > 0.0 {
