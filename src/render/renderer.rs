@@ -312,15 +312,27 @@ impl Renderer {
                 for x in x0..x1 {
                     let mut sum = glam::DVec3::ZERO;
                     let stream = PixelStream::new(x, y, settings.seed);
-                    for s in 0..spp {
+                    // A sample's sample stream and camera ray: a chain of hashes, divisions and a
+                    // square root that the first closest-hit query waits for.
+                    let camera_ray = |s: u32| {
                         let mut sampler = stream.sample(s);
                         let u = sampler.next_4d();
-                        let dir = camera.direction(x, y, Vec2::new(u[0], u[1]));
-                        let l = tracer.radiance(camera.origin(), dir, &mut sampler);
+                        (sampler, camera.direction(x, y, Vec2::new(u[0], u[1])))
+                    };
+                    let mut current = camera_ray(0);
+                    for s in 0..spp {
+                        // The next sample's ray is set up before this one is traced: it depends on
+                        // nothing this path computes, so its latency hides behind the path's work.
+                        let next = (s + 1 < spp).then(|| camera_ray(s + 1));
+                        let (sampler, dir) = &mut current;
+                        let l = tracer.radiance(camera.origin(), *dir, sampler);
                         // A non-finite sample is a bug; keep it out of the image in release.
                         debug_assert!(l.is_finite(), "non-finite radiance at ({x}, {y}) sample {s}");
                         if l.is_finite() {
                             sum += l.as_dvec3();
+                        }
+                        if let Some(next) = next {
+                            current = next;
                         }
                     }
                     let p = (sum / spp as f64).as_vec3();
