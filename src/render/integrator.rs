@@ -184,10 +184,18 @@ impl PathTracer<'_> {
         // The dielectric surface the ray just left towards its outside: at a crack, the
         // coincident face is met there next, at t ≈ 0⁺, and is found around it (same answer).
         let mut crossed: Option<(u32, u32)> = None;
-        while let Some(hit) = match crossed.take() {
-            Some(left) => self.accel.intersect_near(left, origin, dir, f32::INFINITY, &skip),
-            None => self.accel.intersect(origin, dir, f32::INFINITY, &skip),
-        } {
+        loop {
+            // Four dimensions for the BSDF sample and roulette at the vertex the ray is about to
+            // find; four more for light sampling only where it happens (the count still depends
+            // on the path alone, not on the thread). They depend on nothing the ray finds, so
+            // they are drawn first: their hashing runs while the ray is traced.
+            let u_bsdf = sampler.next_4d();
+            let Some(hit) = (match crossed.take() {
+                Some(left) => self.accel.intersect_near(left, origin, dir, f32::INFINITY, &skip),
+                None => self.accel.intersect(origin, dir, f32::INFINITY, &skip),
+            }) else {
+                break;
+            };
             // Only a ray inside some piece can be at a crack it has to leave first.
             let hit = if nesting > 0 {
                 self.leave_before_enter(origin, dir, hit, &skip)
@@ -224,9 +232,6 @@ impl PathTracer<'_> {
             }
             let frame = Frame::from_normal(n);
             let wo_local = frame.to_local(wo);
-            // Four dimensions for the BSDF sample and roulette; four more for light sampling only
-            // where it happens (the count still depends on the path alone, not on the thread).
-            let u_bsdf = sampler.next_4d();
             // The direction the path continues in is sampled before the light is: it depends on
             // neither the light sample nor the shadow ray, so its chain of square roots and
             // divisions runs while the shadow ray is traced, not after it, in front of the next
