@@ -184,12 +184,15 @@ impl PathTracer<'_> {
         // The dielectric surface the ray just left towards its outside: at a crack, the
         // coincident face is met there next, at t ≈ 0⁺, and is found around it (same answer).
         let mut crossed: Option<(u32, u32)> = None;
+        // The sampler is read one set of dimensions ahead: the sets depend on nothing the path
+        // finds, so each is hashed while the work before its use runs (a ray's traversal, or a
+        // vertex's light sampling), not in front of its use. The order of the sets is unchanged.
+        let mut ahead = sampler.next_4d();
         loop {
             // Four dimensions for the BSDF sample and roulette at the vertex the ray is about to
             // find; four more for light sampling only where it happens (the count still depends
-            // on the path alone, not on the thread). They depend on nothing the ray finds, so
-            // they are drawn first: their hashing runs while the ray is traced.
-            let u_bsdf = sampler.next_4d();
+            // on the path alone, not on the thread).
+            let u_bsdf = std::mem::replace(&mut ahead, sampler.next_4d());
             let Some(hit) = (match crossed.take() {
                 Some(left) => self.accel.intersect_near(left, origin, dir, f32::INFINITY, &skip),
                 None => self.accel.intersect(origin, dir, f32::INFINITY, &skip),
@@ -241,7 +244,7 @@ impl PathTracer<'_> {
                 .map(|bs| (bs, frame.to_world(bs.wi).normalize()));
 
             if !bsdf.is_specular() {
-                let u_light = sampler.next_4d();
+                let u_light = std::mem::replace(&mut ahead, sampler.next_4d());
                 if let Some((ls, delta)) =
                     self.lights
                         .sample(hit.p, u_light[0], Vec2::new(u_light[1], u_light[2]))
