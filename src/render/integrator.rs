@@ -239,9 +239,13 @@ impl PathTracer<'_> {
             // neither the light sample nor the shadow ray, so its chain of square roots and
             // divisions runs while the shadow ray is traced, not after it, in front of the next
             // closest-hit query that waits for it.
+            // The sampled wi is unit and the frame orthonormal, both to within a few ulps, so the
+            // world direction is unit to within a few ulps too: renormalising it (a square root
+            // and a division on the way to the next query) would only trade that rounding error
+            // for its own.
             let sampled = bsdf
                 .sample(wo_local, u_bsdf[0], Vec2::new(u_bsdf[1], u_bsdf[2]))
-                .map(|bs| (bs, frame.to_world(bs.wi).normalize()));
+                .map(|bs| (bs, frame.to_world(bs.wi)));
 
             if !bsdf.is_specular() {
                 let u_light = std::mem::replace(&mut ahead, sampler.next_4d());
