@@ -28,10 +28,12 @@ render that pays its JIT compilation. With --lock, the timed renders hold that f
 that changes what icefall converges to must not reuse them).
 """
 import argparse
+import atexit
 import contextlib
 import fcntl
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -68,6 +70,7 @@ class Icefall:
 
     def __init__(self, exe):
         self.exe, self.tmp = exe, tempfile.mkdtemp()
+        atexit.register(shutil.rmtree, self.tmp, ignore_errors=True)
 
     def render(self, spp, seed):
         out = os.path.join(self.tmp, f"{spp}_{seed}.exr")
@@ -84,7 +87,7 @@ class Mitsuba:
         import mitsuba as mi
         self.mi, self.name = mi, f"mitsuba {variant}"
         overrides = tomllib.load(open(MATERIALS, "rb"))
-        self.scene = mi.load_dict(mc.mitsuba_scene(mc.read_dae(str(SCENE)), W, H, MAX_DEPTH, overrides))
+        self.scene = mc.load_scene(mc.mitsuba_scene(mc.read_dae(str(SCENE)), W, H, MAX_DEPTH, overrides))
         np.array(mi.render(self.scene, spp=4, seed=0))  # warm-up: JIT compilation
 
     def render(self, spp, seed):

@@ -11,7 +11,7 @@ runs `icefall render` to an EXR and compares 16x16-pixel block averages where th
 halves agree (the reference has converged there). With --time-spp it also times both renderers at
 that sample count (Mitsuba after a warm-up render that pays its JIT) and prints Msamples/s.
 """
-import argparse, math, os, subprocess, sys, tempfile, time, tomllib, xml.etree.ElementTree as ET
+import argparse, atexit, math, os, shutil, subprocess, sys, tempfile, time, tomllib, xml.etree.ElementTree as ET
 import numpy as np
 
 NS = {"c": "http://www.collada.org/2005/11/COLLADASchema"}
@@ -173,6 +173,17 @@ def mitsuba_scene(scene, w, h, max_depth, overrides):
     return d
 
 
+def load_scene(d):
+    """mi.load_dict(d); the temporary PLY files the dict names are removed once Mitsuba has read them."""
+    import mitsuba as mi
+    try:
+        return mi.load_dict(d)
+    finally:
+        for v in d.values():
+            if isinstance(v, dict) and v.get("type") == "ply":
+                os.remove(v["filename"])
+
+
 def block_means(img, b=16):
     h, w = img.shape[0] // b * b, img.shape[1] // b * b
     return img[:h, :w].reshape(h // b, b, w // b, b, 3).mean(axis=(1, 3))
@@ -199,12 +210,14 @@ def main():
     mi.set_variant(a.variant)
     w, h = map(int, a.size.split("x"))
     overrides = tomllib.load(open(a.materials, "rb")) if a.materials else {}
-    scene = mi.load_dict(mitsuba_scene(read_dae(a.scene), w, h, a.max_depth, overrides))
+    scene = load_scene(mitsuba_scene(read_dae(a.scene), w, h, a.max_depth, overrides))
     half = max(a.ref_spp // 2, 1)
     ref_a = np.array(mi.render(scene, spp=half, seed=11))
     ref_b = np.array(mi.render(scene, spp=half, seed=12))
     ref = 0.5 * (ref_a + ref_b)
     tmp = a.keep or tempfile.mkdtemp()
+    if not a.keep:
+        atexit.register(shutil.rmtree, tmp, ignore_errors=True)
     ours_path = os.path.join(tmp, "icefall.exr")
     line = run_icefall(a.icefall, a, ours_path, a.spp)
     ours = np.array(mi.Bitmap(ours_path))[..., :3].astype(np.float64)

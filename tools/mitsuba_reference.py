@@ -47,7 +47,7 @@ def render(mi, folder, entry, seed_base=1000):
     scene_file = folder / entry.get("mitsuba_scene", entry["scene"])
     overrides = tomllib.load(open(folder / entry["materials"], "rb"))
     d = mc.mitsuba_scene(mc.read_dae(scene_file), entry["width"], entry["height"], entry["max_depth"], overrides)
-    scene = mi.load_dict(d)
+    scene = mc.load_scene(d)
     spp = entry["reference_spp"] // BATCHES
     start = time.perf_counter()
     batches = np.stack([np.array(mi.render(scene, spp=spp, seed=seed_base + i))[..., :3].astype(np.float64)
