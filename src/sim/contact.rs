@@ -32,11 +32,12 @@
 //! converges linearly, each factor of ten costing a fixed number of sweeps: a millionth of the
 //! resting speed, the tolerance before, took 36 % more contact updates in the benchmark, for
 //! differences of 1e-8 m a step that no pose shows. A solve stalls when its largest error has not
-//! shrunk by ~30 % over [`STALL_WINDOW`] sweeps, and stops there. Stalls are common and do not end by themselves: two contacts of an edge
-//! that both stick cannot both be given exactly the velocity (0, 0, target) when their targets
-//! differ (the body cannot do it), and the impulses then drift along the edge, squeezing it,
-//! sweep after sweep without moving the piece; two nearly coincident vertices with different
-//! targets pass a large impulse from one to the other a thousandth at a time. With the old
+//! shrunk by ~30 % over [`STALL_WINDOW`] sweeps, and stops there. Stalls are common and do not
+//! end by themselves: two contacts of an edge that both stick cannot both be given exactly the
+//! velocity (0, 0, target) when their targets differ (the body cannot do it), and the impulses
+//! then drift along the edge, squeezing it, sweep after sweep without moving the piece; two
+//! nearly coincident vertices with different targets pass a large impulse from one to the other
+//! a thousandth at a time. With the old
 //! tolerance, solves that never reached it took 40 % of the contact updates, most of them with
 //! an error that stayed put (1 to 1e5 times it) from the tenth sweep to the fiftieth.
 //! A solve still converging but slower than ~7 % a sweep would need more than the cap to gain
