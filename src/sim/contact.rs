@@ -18,14 +18,26 @@
 //! Impulses are solved by projected Gauss–Seidel over the contact vertices (accumulated impulses
 //! kept ≥ 0, friction projected onto the cone). Each vertex is updated as a 3×3 block: first the
 //! impulse that makes it stick exactly (K⁻¹ times its velocity error, K its effective mass
-//! matrix), kept if it pushes and lies inside the cone; otherwise the normal impulse alone, then
+//! matrix), kept if it pushes and lies inside the cone; otherwise the normal impulse, then
 //! friction clamped to the cone. A lone sticking vertex is so solved in one pass, where separate
-//! normal and tangential updates needed tens of passes to undo their coupling. A single-point
+//! normal and tangential updates needed tens of passes to undo their coupling. A sliding vertex
+//! gets the normal impulse that meets its target together with the friction it brings (friction
+//! moves the vertex vertically too, through K's tangential-normal coupling: with the normal
+//! impulse alone, a lone sliding vertex took ~6 passes), and a vertex that slid in the last
+//! sweep is not offered the sticking impulse first (most updates in the benchmark slide: pieces
+//! rolling, tumbling and sliding on the floor). The sweeps are accelerated (Anderson's mixing
+//! of depth one: the next sweep starts from the secant extrapolation of the last two; see
+//! [`sweep`]), which leaves the fixed point as it was and, on the benchmark, takes a third of
+//! the contact updates away. A single-point
 //! impulse with 0 ≤ e < 1 and a friction impulse that only stops sliding remove kinetic energy;
 //! if a multi-point solve ever ends with more kinetic energy than it started with, it is redone
 //! perfectly inelastic.
 //! The sweeps stop once the velocity errors are within tolerance, after at most [`ITERATIONS`],
-//! or when they stall. The tolerance is what the poses can resolve ([`tolerance_of`]): a velocity
+//! or when they stall. A sliding vertex's error includes the turn of its friction (the velocity
+//! that the change of its friction impulse makes at it): the friction's direction is part of the
+//! solution, and without it the sweeps stopped where the normal speeds were met, with some
+//! friction directions still turning (~3 % of the solves off by more than ten times the
+//! tolerance). The tolerance is what the poses can resolve ([`tolerance_of`]): a velocity
 //! error that moves a vertex by half the floor's slop in a step (for the benchmark's 5 to 8 cm
 //! pieces at 240 steps/s, ~1e-5 m/s, 1.3e-4 of the resting speed), and never so much that a
 //! piece held by friction could creep out of its calm window before it sleeps. Gauss–Seidel
@@ -91,6 +103,11 @@ const ITERATIONS: usize = 25;
 /// shrunk between them for the sweeps to go on (0.5: the residual by more than ~30 %).
 const STALL_WINDOW: usize = 5;
 const STALL: f64 = 0.5;
+/// The largest extrapolation of the sweeps' acceleration: γ = ρ/(ρ − 1) for a steady
+/// convergence factor ρ, here 0.9.
+const GAMMA_MAX: f64 = 9.0;
+/// The first sweep after which the acceleration mixes (it needs the steps of two sweeps).
+const FIRST_MIX: usize = 4;
 /// The smallest f64 c with 2·acos(c) ≤ 1e-3 (it is cos(5e-4) rounded), so that for every |q·q₀|
 /// (clamped to 1 or NaN), `|q·q₀| >= CALM_COS` is the same decision as
 /// `q.angle_between(q₀) <= 1e-3`: acos falls by ~2000 of its ulps per ulp of c near c, so an acos
@@ -301,9 +318,10 @@ fn touching(
 }
 
 /// Projected Gauss–Seidel on the contact impulses; falls back to inelastic targets if the
-/// restitution solve would add kinetic energy. `warm` starts from the impulses the same vertices
-/// took in the previous step (resting contact then converges in a sweep or two) and keeps the new
-/// ones for the next step. `rows` is scratch space.
+/// restitution solve would add kinetic energy, and to unaccelerated sweeps if that still would.
+/// `warm` starts from the impulses the same vertices took in the previous step (resting contact
+/// then converges in a sweep or two) and keeps the new ones for the next step. `rows` is scratch
+/// space.
 fn solve(
     body: &mut Body,
     contacts: &mut [Contact],
@@ -317,13 +335,19 @@ fn solve(
         return;
     }
     let before = (body.v, body.l, body.kinetic_energy());
-    sweep(body, contacts, rows, floor.friction, warm, tolerance);
-    if body.kinetic_energy() > before.2 * (1.0 + 1e-12) {
+    let gained = |body: &Body| body.kinetic_energy() > before.2 * (1.0 + 1e-12);
+    sweep(body, contacts, rows, floor.friction, warm, tolerance, true);
+    if gained(body) {
         (body.v, body.l) = (before.0, before.1);
         for c in contacts.iter_mut() {
             c.target = c.target.min(0.0);
         }
-        sweep(body, contacts, rows, floor.friction, false, tolerance);
+        sweep(body, contacts, rows, floor.friction, false, tolerance, true);
+        if gained(body) {
+            // The acceleration extrapolates; plain sweeps are the last resort.
+            (body.v, body.l) = (before.0, before.1);
+            sweep(body, contacts, rows, floor.friction, false, tolerance, false);
+        }
     }
 }
 
@@ -424,8 +448,16 @@ struct Row {
     inv_k: DVec3,
     response: DMat3,
     j: DVec3,
+    /// For the acceleration of the sweeps: the last sweep's result, its step (the result minus
+    /// the impulse it started from) and how far its result moved from the sweep's before.
+    last_sweep: DVec3,
+    last_step: DVec3,
+    moved: DVec3,
 }
 
+/// Projected Gauss–Seidel sweeps over the contacts, from the warm start if `warm`, accelerated
+/// (Anderson's mixing, see below) if `accelerated`; the body gets the new velocities and
+/// angular momentum.
 fn sweep(
     body: &mut Body,
     contacts: &[Contact],
@@ -433,6 +465,7 @@ fn sweep(
     friction: f64,
     warm: bool,
     tolerance: f64,
+    accelerated: bool,
 ) {
     let inv_m = 1.0 / body.mass;
     let inv_i = body.inv_inertia();
@@ -463,6 +496,9 @@ fn sweep(
             inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
             response,
             j: DVec3::ZERO,
+            last_sweep: DVec3::ZERO,
+            last_step: DVec3::ZERO,
+            moved: DVec3::ZERO,
         }
     }));
     // An impulse j at r changes v by j/m and ω by I⁻¹(r × j); L (changed by r × j) is not needed
@@ -482,6 +518,10 @@ fn sweep(
     let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
     // The squared residual at the last stall check.
     let mut checked = f64::INFINITY;
+    // The velocities (v, ω) at the end of the last sweep, before the acceleration's mixing.
+    let mut last_velocity = (DVec3::ZERO, DVec3::ZERO);
+    // The largest squared error of the last sweep.
+    let mut last_residual2 = f64::INFINITY;
     // Keeps the largest squared error by a plain comparison (cheaper than f64::max's NaN rule:
     // the squares are never NaN unless the state is, and then neither form stops the sweeps early).
     let raise = |residual2: &mut f64, e2: f64| {
@@ -493,6 +533,8 @@ fn sweep(
         // Largest squared velocity error met in this sweep: a normal speed off its target (or
         // below it, for a contact not pushing), or a sticking contact still sliding.
         let mut residual2: f64 = 0.0;
+        // Σ ΔF·F and Σ |ΔF|² over the contacts (ΔF the change of the step since the last sweep).
+        let mut secant = (0.0, 0.0);
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
             let u = body.v + omega.cross(c.r);
             let error = c.target - u.z;
@@ -503,12 +545,22 @@ fn sweep(
             // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
             // sticking, and its sliding speed as an error no sweep can remove.
             let limit2 = friction2 * row.j.z * row.j.z;
-            if row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9) {
+            let inside = row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9);
+            if inside {
                 raise(&mut residual2, u.truncate().length_squared());
             }
             // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
-            let stick = row.j + row.k_inv * DVec3::new(-u.x, -u.y, error);
-            let j = if stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z {
+            // Not tried for a contact that slid in the last sweep (most updates: the pieces
+            // slide and roll on the floor): it slides again, and the sliding update below
+            // finds it sticking when friction inside the cone would stop it (the next sweep
+            // then tries the exact sticking impulse).
+            let sliding = row.j.z > 0.0 && !inside;
+            let stick = (!sliding)
+                .then(|| row.j + row.k_inv * DVec3::new(-u.x, -u.y, error))
+                .filter(|stick| {
+                    stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z
+                });
+            let j = if let Some(stick) = stick {
                 stick
             } else {
                 // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
@@ -516,21 +568,51 @@ fn sweep(
                 let normal = (row.j.z + error * row.inv_k.z).max(0.0);
                 let u = u.truncate() + row.k_normal.truncate() * (normal - row.j.z);
                 let wanted = row.j.truncate() - u * row.inv_k.truncate();
-                let limit = friction * normal;
                 let length = wanted.length();
-                let tangent = if length > limit {
-                    // normalize_or_zero() · limit, with the length computed once.
+                if length > friction * normal {
+                    // Sliding along s = wanted/|wanted|, with friction μ n s. Friction moves
+                    // the vertex vertically too (K's tangential-normal coupling K_nt), so the
+                    // normal impulse alone would leave it off its target by μ n K_nt·s, for
+                    // the next sweep to find again: n is solved with the friction it brings,
+                    // u_z + K_nn (n − j_z) + K_nt·(μ n s − j_t) = target (both sides times
+                    // |wanted|, so that the division by |wanted| is not on the way), if that
+                    // pushes; else the normal impulse alone.
+                    let (k_nt, k_nn) = (row.k_normal.truncate(), row.k_normal.z);
+                    let den = k_nn * length + friction * k_nt.dot(wanted);
+                    let coupled = (error + k_nn * row.j.z + k_nt.dot(row.j.truncate())) * length / den;
+                    let normal = if den > 0.0 && coupled >= 0.0 {
+                        coupled
+                    } else {
+                        normal
+                    };
+                    // normalize_or_zero() · μ n, with the length computed once.
                     let recip = 1.0 / length;
-                    if recip.is_finite() {
-                        wanted * recip * limit
+                    let tangent = if recip.is_finite() {
+                        wanted * (recip * (friction * normal))
                     } else {
                         DVec2::ZERO
-                    }
+                    };
+                    // The friction's direction is part of the solution: a sliding contact
+                    // whose friction still turns is not solved. The change, as the velocity
+                    // it makes at the vertex (K's diagonal times it), counts as its error.
+                    let turn = (tangent - row.j.truncate()) / row.inv_k.truncate();
+                    raise(&mut residual2, turn.length_squared());
+                    tangent.extend(normal)
                 } else {
-                    wanted
-                };
-                tangent.extend(normal)
+                    wanted.extend(normal)
+                }
             };
+            // For the acceleration: this sweep's step, how it differs from the last sweep's,
+            // and how far the sweep's result moved from the last one.
+            if pass + 1 >= FIRST_MIX {
+                let step = j - row.j;
+                let change = step - row.last_step;
+                secant.0 += change.dot(step);
+                secant.1 += change.length_squared();
+                row.last_step = step;
+                row.moved = j - row.last_sweep;
+                row.last_sweep = j;
+            }
             apply(body, &mut omega, row, j - row.j);
             row.j = j;
         }
@@ -542,6 +624,36 @@ fn sweep(
                 break; // stalled: more sweeps would not make it better
             }
             checked = residual2;
+        }
+        // Anderson acceleration (of depth one) of the sweeps. Gauss–Seidel is a map x ↦ G(x) of
+        // the impulses whose fixed point is the solution, and it converges linearly, each
+        // sweep taking about the same fraction of the error off (0.6 to 0.8 here). With the
+        // steps F = G(x) − x of this sweep and the last, the next sweep starts from
+        // G(x) − γ (G(x) − G(x_prev)), γ minimising |F − γ (F − F_prev)| (the secant through
+        // the two steps): where the error shrinks by a steady factor, that extrapolates it
+        // away. The fixed point is the same (there F = 0), and the sweep that follows projects
+        // the impulses onto the cones again (the solve's result is always a sweep's: none
+        // follows the last). The velocities are affine in the impulses, so they are mixed the
+        // same way, without going through the contacts.
+        if pass < ITERATIONS {
+            let gamma = secant.0 / secant.1;
+            let sweep_velocity = (body.v, omega);
+            // Not before [`FIRST_MIX`] sweeps (most solves end sooner: they need none), nor
+            // when the step did not change (γ is then NaN or infinite). A contact changing from
+            // sticking to sliding or leaving the floor makes the map nonsmooth and the secant
+            // meaningless: the mixing is skipped where the sweep did not shrink the error, and
+            // γ is kept within what a steady convergence factor of 0.9 (γ = −9) or an
+            // oscillation (0 < γ < 0.5) would give.
+            let progress = residual2 < last_residual2;
+            last_residual2 = residual2;
+            if accelerated && pass >= FIRST_MIX && progress && (-GAMMA_MAX..=0.5).contains(&gamma) {
+                for row in rows.iter_mut() {
+                    row.j -= row.moved * gamma;
+                }
+                body.v -= (sweep_velocity.0 - last_velocity.0) * gamma;
+                omega -= (sweep_velocity.1 - last_velocity.1) * gamma;
+            }
+            last_velocity = sweep_velocity;
         }
     }
     body.l += contacts
