@@ -13,6 +13,7 @@ use std::cell::Cell;
 
 use glam::{DMat3, DMat4, DQuat, DVec3};
 
+use super::flight::{Flock, Turn};
 use super::mass_properties::MassProperties;
 use super::pieces::PieceSolid;
 use super::{Integrator, integrator, rotation};
@@ -289,6 +290,41 @@ impl Body {
             self.q_body = self.gyro.rotate(self.q_body, l_body, h);
             self.rot = DMat3::from_quat(self.q_body);
         }
+    }
+
+    /// Joins `flock` as piece `who` if the body turns (L ≠ 0), for its next torque-free turn
+    /// to be computed there; returns whether the flock is now full.
+    #[inline]
+    pub(crate) fn join(&self, who: usize, flock: &mut Flock) -> bool {
+        // The flock turns R(q_b) computed from q_b, as `rot` always is.
+        debug_assert!(self.rot == DMat3::from_quat(self.q_body));
+        self.l != DVec3::ZERO && flock.push(who)
+    }
+
+    /// What [`Flock::turn`] needs of the body: q_b, L and the rotation's constants.
+    #[inline]
+    pub(crate) fn turn_inputs(&self) -> (&DQuat, &DVec3, &rotation::Gyro) {
+        (&self.q_body, &self.l, &self.gyro)
+    }
+
+    /// [`Body::fly`] over `h` with `turn`, the torque-free turn over `h` computed (in a
+    /// [`Flock`] the body joined) from the state it is in.
+    #[inline]
+    pub(crate) fn fly_turned(&mut self, integrator: Integrator, gravity: DVec3, h: f64, turn: Turn) {
+        (self.x, self.v) = integrator::step(integrator, self.x, self.v, h, |_, _| gravity);
+        (self.q_body, self.rot) = (turn.q(), turn.rot());
+    }
+
+    /// Position, velocity, orientation with its matrix and angular momentum, bit for bit.
+    #[cfg(test)]
+    pub(crate) fn flight_bits(&self) -> Vec<u64> {
+        [self.x.to_array(), self.v.to_array(), self.l.to_array()]
+            .concat()
+            .into_iter()
+            .chain(self.q_body.to_array())
+            .chain(self.rot.to_cols_array())
+            .map(f64::to_bits)
+            .collect()
     }
 
     pub(crate) fn state(&self) -> State {

@@ -77,6 +77,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::Integrator;
 use super::body::Body;
+use super::flight::Turn;
 use super::mass_properties::outer;
 
 /// Seconds of calm contact after which a piece is put to rest.
@@ -125,6 +126,20 @@ struct Contact {
 
 /// Advances a flying piece by `h` under `gravity`, with the floor.
 pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, floor: &Floor) {
+    advance_turned(body, integrator, gravity, h, floor, None);
+}
+
+/// [`advance`], with the piece's torque-free turn over the whole step from its present state
+/// computed ahead if `turn` is given (for a piece that [`starts_in_flight`]): the step's
+/// free-flight trial takes it instead of computing its own (the same bits).
+pub(crate) fn advance_turned(
+    body: &mut Body,
+    integrator: Integrator,
+    gravity: DVec3,
+    h: f64,
+    floor: &Floor,
+    mut turn: Option<Turn>,
+) {
     if body.asleep {
         return;
     }
@@ -140,18 +155,9 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
         update_calm(body, h, rest.gap, floor.z);
         return;
     }
-    // Gaps below a millionth of the piece's size count as touching.
-    let slop = SLOP * body.radius();
+    let slop = slop_of(body);
     let mut remaining = h;
-    // Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
-    // while the piece is high up.
-    let gap_of = |body: &Body| {
-        if body.x.z - body.radius() > floor.z + slop {
-            f64::INFINITY
-        } else {
-            body.lowest_z() - floor.z
-        }
-    };
+    let gap_of = |body: &Body| gap_of(body, floor, slop);
     // Whether the step went straight to the contact step (no flight, no bounce).
     let mut direct = false;
     for event in 0..=MAX_EVENTS {
@@ -162,7 +168,12 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
             break;
         }
         let start = body.state();
-        body.fly(integrator, gravity, remaining);
+        // The turn computed ahead is the first flight's, over the whole step from the state
+        // the step began in (only a bounce, here skipped, changes it before).
+        match turn.take().filter(|_| event == 0 && !touching_floor) {
+            Some(turn) => body.fly_turned(integrator, gravity, remaining, turn),
+            None => body.fly(integrator, gravity, remaining),
+        }
         let end_gap = gap_of(body);
         if end_gap >= 0.0 {
             if end_gap > slop {
@@ -194,6 +205,31 @@ pub fn advance(body: &mut Body, integrator: Integrator, gravity: DVec3, h: f64, 
     {
         body.rest = Some(Rest { key, gap });
     }
+}
+
+/// Gaps below a millionth of the piece's size count as touching.
+fn slop_of(body: &Body) -> f64 {
+    SLOP * body.radius()
+}
+
+/// Height of the lowest vertex above the floor; the bounding sphere spares the vertex scan
+/// while the piece is high up (the gap is then infinite).
+#[inline]
+fn gap_of(body: &Body, floor: &Floor, slop: f64) -> f64 {
+    if body.x.z - body.radius() > floor.z + slop {
+        f64::INFINITY
+    } else {
+        body.lowest_z() - floor.z
+    }
+}
+
+/// Whether [`advance`] begins the step of `body` with a free-flight trial over the whole step:
+/// the piece is awake and clear of the floor. (A step that repeats the last one at rest does
+/// not: but the piece is still, and a still piece does not turn.)
+#[inline]
+pub(crate) fn starts_in_flight(body: &Body, floor: &Floor) -> bool {
+    let slop = slop_of(body);
+    !body.asleep && gap_of(body, floor, slop) > slop
 }
 
 /// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if

@@ -20,9 +20,9 @@
 //!
 //! The pipeline, one file per stage: [`pieces`] picks the piece nodes, [`mass_properties`] gives
 //! each its volume, centre and inertia, [`floor`] finds the floor, [`body`] holds a rigid body's
-//! state, [`integrator`] and [`rotation`] advance it in free flight, [`impact`] applies the
-//! burst, [`contact`] resolves the floor, [`world`] steps them all, [`trajectory`] and [`run`]
-//! write the results. Pieces meet the floor only: they do not collide with each other.
+//! state, [`integrator`] and [`rotation`] advance it in free flight ([`flight`]: many turns at
+//! once), [`impact`] applies the burst, [`contact`] resolves the floor, [`world`] steps them
+//! all, [`trajectory`] and [`run`] write the results. Pieces meet the floor only: they do not collide with each other.
 //!
 //! For measurements (error against run time, stability): build
 //! `World::from_scene(&scene, &SimParams { integrator, fps, substeps, .. })`, set a state by hand
@@ -33,6 +33,7 @@
 
 pub mod body;
 pub mod contact;
+mod flight;
 pub mod floor;
 pub mod impact;
 pub mod integrator;

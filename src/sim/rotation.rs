@@ -53,6 +53,19 @@ impl Gyro {
         }
     }
 
+    /// J, the inverse principal moments.
+    pub(crate) fn j(&self) -> DVec3 {
+        self.j
+    }
+    /// Δ = (J_z − J_y, J_x − J_z, J_y − J_x).
+    pub(crate) fn delta(&self) -> DVec3 {
+        self.delta
+    }
+    /// J_max − J_min.
+    pub(crate) fn spread(&self) -> f64 {
+        self.spread
+    }
+
     /// [`free_rotation`] of this body.
     #[inline]
     pub fn rotate(&self, q: DQuat, l_body: DVec3, h: f64) -> DQuat {
@@ -144,7 +157,7 @@ pub fn midpoint_step(l0: DVec3, j: DVec3, h: f64) -> (DQuat, DVec3) {
 }
 
 /// Relative tolerance of the solve for L_m (a few ulps of |L|).
-const TOLERANCE: f64 = 4.0 * f64::EPSILON;
+pub(crate) const TOLERANCE: f64 = 4.0 * f64::EPSILON;
 
 /// (L_y L_z, L_z L_x, L_x L_y): L × J L = Δ ∘ this.
 #[inline(always)]

@@ -6,7 +6,9 @@
 //! floor + impact height, or after which any piece touches the floor, whichever comes first (if a
 //! piece went below the floor in that step, the whole object is first lifted back onto it). Then
 //! [`impact::apply`] gives each piece its rebound, burst and spin, and from then on each piece flies
-//! on its own and meets the floor through [`contact::advance`].
+//! on its own and meets the floor through [`contact::advance`]. The torque-free turns of the
+//! pieces whose step begins in free flight are computed ahead, several pieces at a time in the
+//! lanes of vector registers ([`super::flight`]), bit for bit as each piece's own.
 //!
 //! Pieces that start below the floor are lifted together onto it before frame 0 (with a
 //! warning), and duplicate piece names get `#2`, `#3`, … so every output names one piece.
@@ -15,6 +17,7 @@ use glam::{DMat4, DVec3};
 
 use super::body::Body;
 use super::contact::{self, Floor};
+use super::flight::{Flock, Turn};
 use super::impact::{self, Burst};
 use super::{SimError, SimParams, floor, pieces};
 use crate::scene::Scene;
@@ -92,17 +95,27 @@ impl World {
 
     /// One step of length [`World::dt`].
     pub fn step(&mut self) {
-        let (integrator, h) = (self.params.integrator, self.dt);
+        let (integrator, gravity, h) = (self.params.integrator, self.gravity, self.dt);
         if self.impact.is_some() {
-            for body in &mut self.bodies {
-                contact::advance(body, integrator, self.gravity, h, &self.floor);
-            }
+            let floor = self.floor;
+            each_turned_ahead(
+                &mut self.bodies,
+                h,
+                |body| contact::starts_in_flight(body, &floor),
+                |body, turn| contact::advance_turned(body, integrator, gravity, h, &floor, turn),
+            );
             self.steps += 1;
             return;
         }
-        for body in &mut self.bodies {
-            body.fly(integrator, self.gravity, h);
-        }
+        each_turned_ahead(
+            &mut self.bodies,
+            h,
+            |_| true,
+            |body, turn| match turn {
+                Some(turn) => body.fly_turned(integrator, gravity, h, turn),
+                None => body.fly(integrator, gravity, h),
+            },
+        );
         self.steps += 1;
         self.detect_impact();
     }
@@ -214,6 +227,144 @@ fn lift_onto_floor(bodies: &mut [Body], floor_z: f64, warnings: &mut Vec<String>
         ));
         for body in bodies {
             body.lift_initial(depth);
+        }
+    }
+}
+
+/// `step(body, turn)` for every body in order, where `turn` is the body's torque-free turn over
+/// `h` from the state it is in, computed ahead [`LANES`](super::flight::LANES) bodies at a time
+/// ([`Flock`]), for the bodies for which `flies` says that their step begins with one (and
+/// whose turn is the usual step); the step takes it instead of computing its own, the same bits.
+/// The bodies do not interact, so computing their turns before their steps changes nothing else.
+/// Each flock is turned as soon as it is full and its bodies step right after, while they are
+/// still in the cache.
+fn each_turned_ahead(
+    bodies: &mut [Body],
+    h: f64,
+    flies: impl Fn(&Body) -> bool,
+    mut step: impl FnMut(&mut Body, Option<Turn>),
+) {
+    let mut flock = Flock::default();
+    // The bodies before `next` have stepped.
+    let mut next = 0;
+    for i in 0..bodies.len() {
+        if flies(&bodies[i]) && bodies[i].join(i, &mut flock) {
+            flock.turn(h, |i| bodies[i].turn_inputs());
+            step_with(&mut bodies[..=i], next, &flock, &mut step);
+            flock.clear();
+            next = i + 1;
+        }
+    }
+    if flock.len() > 0 {
+        flock.turn(h, |i| bodies[i].turn_inputs());
+    }
+    step_with(bodies, next, &flock, &mut step);
+}
+
+/// `step(body, turn)` for `bodies[next..]`, with the turns of `flock`'s members (all of them
+/// in that range, in order).
+fn step_with(
+    bodies: &mut [Body],
+    next: usize,
+    flock: &Flock,
+    step: &mut impl FnMut(&mut Body, Option<Turn>),
+) {
+    let mut lane = 0;
+    for (i, body) in bodies.iter_mut().enumerate().skip(next) {
+        let mut turn = None;
+        if lane < flock.len() && flock.who(lane) == i {
+            turn = flock.turn_of(lane);
+            lane += 1;
+        }
+        step(body, turn);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::flight::LANES;
+    use crate::sim::flight::tests::bodies;
+
+    /// Everything a step can change, bit for bit.
+    fn bits(bodies: &[Body]) -> Vec<Vec<u64>> {
+        bodies
+            .iter()
+            .map(|b| {
+                let mut out = b.flight_bits();
+                out.extend([b.calm, b.calm_anchor.0.z].map(f64::to_bits));
+                out.extend(b.calm_anchor.1.to_array().map(f64::to_bits));
+                out.push(u64::from(b.asleep));
+                for &(vertex, n, t) in &b.warm {
+                    out.extend([u64::from(vertex), n.to_bits(), t.x.to_bits(), t.y.to_bits()]);
+                }
+                out
+            })
+            .collect()
+    }
+
+    fn world(bodies: Vec<Body>, impact: bool) -> World {
+        let params = SimParams {
+            integrator: super::super::Integrator::SemiImplicitEuler,
+            ..SimParams::default()
+        };
+        World {
+            floor: Floor {
+                z: if impact { 0.0 } else { -100.0 },
+                restitution: params.restitution,
+                friction: params.friction,
+            },
+            gravity: DVec3::new(0.0, 0.0, -params.gravity),
+            dt: params.dt(),
+            nodes: (0..bodies.len()).collect(),
+            bodies,
+            params,
+            steps: 0,
+            impact: impact.then_some(Impact {
+                time: 0.0,
+                frame: 0,
+                step: 0,
+                speed: 1.0,
+            }),
+            warnings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn steps_with_turns_computed_ahead_give_the_bits_of_steps_one_by_one() {
+        // Before the impact every piece flies; after it, pieces in the air (flying, the turn
+        // computed ahead), landing (the trial flight redone to the time of impact), bouncing,
+        // sliding and resting on the floor, and asleep.
+        for impact in [false, true] {
+            let mut lanes = world(bodies(3 * LANES + 3), impact);
+            let mut alone = lanes.clone();
+            let (integrator, gravity, h, floor) =
+                (alone.params.integrator, alone.gravity, alone.dt, alone.floor);
+            // Steps at which some pieces were asleep and others not.
+            let mut mixed = 0;
+            for step in 0..600 {
+                lanes.step();
+                if impact {
+                    for body in &mut alone.bodies {
+                        contact::advance(body, integrator, gravity, h, &floor);
+                    }
+                } else {
+                    for body in &mut alone.bodies {
+                        body.fly(integrator, gravity, h);
+                    }
+                }
+                assert_eq!(
+                    bits(&lanes.bodies),
+                    bits(&alone.bodies),
+                    "impact {impact}, step {step}"
+                );
+                let asleep = lanes.bodies.iter().filter(|b| b.asleep).count();
+                mixed += usize::from(asleep > 0 && asleep < lanes.bodies.len());
+            }
+            // No impact is detected with the floor far below; with it, the pieces land and go
+            // to sleep one after the other.
+            assert_eq!(lanes.impact.is_some(), impact);
+            assert!((mixed > 100) == impact, "{mixed}");
         }
     }
 }
