@@ -9,21 +9,24 @@
 //! bound by its ~180 floating-point operations, not by their latency: spreading them over lanes
 //! is what makes it cheaper.
 //!
-//! Each lane does what [`super::body::Body::rotate`] does with [`Gyro::rotate`]'s usual step,
-//! with the same IEEE operations in the same order, so it gives the same bits:
+//! Each lane does what [`super::body::Body::rotate`] does with [`Gyro::rotate`]'s fixed-point
+//! steps, with the same IEEE operations in the same order, so it gives the same bits:
 //!
 //! 1. R(q), as `DMat3::from_quat` (the body keeps this matrix with q, always computed so), and
 //!    the body-frame momentum L₀ = R(q)ᵀ·L, each component a column of R dotted with L;
-//! 2. the tests of the usual step: |ω|² = |J L₀|² ≠ 0, h²|ω|² ≤ [`MAX_ANGLE`]², and the
-//!    contraction bound k² below 0.05² (the fixed-point branch of the midpoint solve);
-//! 3. the fixed-point passes L_m ← L₀ + D ∘ pairs(L_m) while the lane's error bound is above its
-//!    tolerance: each lane stops after exactly as many passes as its scalar solve would make,
-//!    and is left as it is (a select, not a further pass) while the others go on;
+//! 2. |ω|² = |J L₀|² ≠ 0, and the lane's sub-steps: one of length h if h²|ω|² ≤ [`MAX_ANGLE`]²,
+//!    else n = ⌈h·|ω|/MAX_ANGLE⌉ of length h/n ([`Gyro::rotate`]'s split step), at most
+//!    [`MAX_SPLIT`]; each lane steps its own n times (and is left as it is while others go on);
+//! 3. in each sub-step, the contraction bound k² below 0.05² (the fixed-point branch of the
+//!    midpoint solve) and the passes L_m ← L₀ + D ∘ pairs(L_m) while the lane's error bound is
+//!    above its tolerance: each lane stops after exactly as many passes as its scalar solve
+//!    would make, and is left as it is (a select, not a further pass) while the others go on;
 //! 4. q ⊗ (a/2, 1), a/2 = (h/2)·J·L_m, without glam's products by the Cayley factor's w = 1
-//!    (exact), normalised as glam normalises (times 1/|q|, |q|² summed x, y, z, w), and R(q₁).
+//!    (exact), normalised as glam normalises (times 1/|q|, |q|² summed x, y, z, w), and the next
+//!    sub-step's L₀ = 2 L_m − L₀; after the last, R(q₁).
 //!
-//! A lane that fails a test of step 2 (no turn, a split step, Newton's method) has no turn
-//! ([`Flock::turn_of`]), and its piece takes the scalar step.
+//! A lane that fails a test (no turn, more than [`MAX_SPLIT`] sub-steps, Newton's method in any
+//! sub-step) has no turn ([`Flock::turn_of`]), and its piece takes the scalar step.
 //!
 //! What it costs is mostly moving numbers: a flock holds only its pieces' indices, the inputs
 //! are read from the bodies when it turns (not copied in one by one as pieces join, whose
@@ -37,6 +40,15 @@ use super::rotation::{Gyro, MAX_ANGLE, TOLERANCE};
 
 /// Pieces turned together.
 pub const LANES: usize = 8;
+
+/// Most sub-steps a lane takes (more: the scalar step): every lane of a flock costs as many
+/// sub-steps as its longest one.
+const MAX_SPLIT: f64 = 8.0;
+
+/// How many split lanes a flock's extra sub-step must carry to take it (else they take the
+/// scalar step): a flock's sub-step costs about as much as a scalar split step (callgrind, the
+/// benchmark: 1 counted fewer instructions than 4 or none).
+const SPLIT_COST: f64 = 1.0;
 
 /// One number per lane.
 type Lanes = [f64; LANES];
@@ -121,7 +133,7 @@ pub struct Flock {
     len: usize,
     /// The caller's name for each piece (its index), in the order they joined.
     who: [usize; LANES],
-    /// The turns: whether lane k took the usual step, and if so q₁ and R(q₁) (by column).
+    /// The turns: whether lane k turned here, and if so q₁ and R(q₁) (by column).
     usual: [bool; LANES],
     q1: [Lanes; 4],
     rot1: [Lanes3; 3],
@@ -183,7 +195,7 @@ impl Flock {
         self.who[lane]
     }
 
-    /// The turn of that piece, if it is the usual step (else the piece takes the scalar step).
+    /// The turn of that piece, if the flock made it (else the piece takes the scalar step).
     #[inline]
     pub fn turn_of(&self, lane: usize) -> Option<Turn<'_>> {
         self.usual[lane].then_some(Turn { flock: self, lane })
@@ -221,73 +233,148 @@ impl Flock {
     fn compute(&mut self, h: f64, q: &[Lanes; 4], l: &Lanes3, j: &Lanes3, delta: &Lanes3, spread: &Lanes) {
         // 1. L₀ = R(q)ᵀ·L.
         let rot = matrix(q);
-        let l0 = [dot(&rot[0], l), dot(&rot[1], l), dot(&rot[2], l)];
-        // 2. The usual step's tests, and the solve's constants.
+        let mut l0 = [dot(&rot[0], l), dot(&rot[1], l), dot(&rot[2], l)];
+        // 2. The sub-steps, as [`Gyro::rotate`] counts them: one if h²|ω|² ≤ MAX_ANGLE², else
+        // ⌈h·|ω|/MAX_ANGLE⌉ of length h/n. A lane with no turn or more than MAX_SPLIT
+        // sub-steps takes the scalar step (`usual` false; as does NaN, failing both tests).
         let omega = each3(|c, k| j[c][k] * l0[c][k]);
         let omega2 = dot(&omega, &omega);
-        let half = 0.5 * h;
-        let d = each3(|c, k| half * delta[c][k]);
-        let l2 = dot(&l0, &l0);
-        let k2 = each(|k| {
-            let s = half * spread[k];
-            s * s * l2[k]
-        });
-        // (`&`, not `&&`: all three tests in every lane, without branches.)
-        let usual: [bool; LANES] = std::array::from_fn(|k| {
-            (omega2[k] != 0.0) & (h * h * omega2[k] <= MAX_ANGLE * MAX_ANGLE) & (k2[k] < 0.05 * 0.05)
-        });
-        // 3. The predictor and the fixed-point passes, each lane until its own bound is below
-        // its tolerance ([`Gyro`]'s solve).
-        let f0 = pairs(&l0);
-        let f0 = each3(|c, k| d[c][k] * f0[c][k]);
-        let mut lm = each3(|c, k| l0[c][k] + f0[c][k]);
-        let f02 = dot(&f0, &f0);
-        let mut error2 = each(|k| 1.18 * k2[k] * f02[k]);
-        let contraction2 = each(|k| 1.06 * k2[k]);
-        // Lanes outside the usual step never pass (an infinite tolerance): their bound need
-        // not fall.
-        let tolerance2 = each(|k| {
-            if usual[k] {
-                TOLERANCE * TOLERANCE * l2[k]
+        let n = each(|k| {
+            if h * h * omega2[k] <= MAX_ANGLE * MAX_ANGLE {
+                1.0
             } else {
-                f64::INFINITY
+                (h * omega2[k].sqrt() / MAX_ANGLE).ceil().clamp(1.0, 1e6)
             }
         });
-        // Whether lane k passes again, computed in every lane, then whether any does.
-        let passes = |error2: &Lanes, k: usize| error2[k] > tolerance2[k];
-        while (0..LANES).fold(false, |any, k| any | passes(&error2, k)) {
-            let p = pairs(&lm);
-            lm = each3(|c, k| {
-                let next = l0[c][k] + d[c][k] * p[c][k];
-                if passes(&error2, k) { next } else { lm[c][k] }
-            });
-            error2 = each(|k| {
-                if passes(&error2, k) {
-                    error2[k] * contraction2[k]
-                } else {
-                    error2[k]
-                }
-            });
+        // The sub-steps lane k takes here, 0 for none (masks as numbers: compared where
+        // needed, they stay vector masks).
+        let mut live = each(|k| {
+            if (omega2[k] != 0.0) & (n[k] <= MAX_SPLIT) {
+                n[k]
+            } else {
+                0.0
+            }
+        });
+        let step = each(|k| if n[k] == 1.0 { h } else { h / n[k] });
+        let half = each(|k| 0.5 * step[k]);
+        let d = each3(|c, k| half[k] * delta[c][k]);
+        let mut steps = live.iter().fold(0.0, |most: f64, &n| most.max(n));
+        // The split lanes are worth their extra sub-steps only if there are enough of them, else
+        // they take the scalar step and the flock one sub-step.
+        let splits = live.iter().filter(|&&n| n > 1.0).count() as f64;
+        if splits < SPLIT_COST * (steps - 1.0) {
+            live = each(|k| if live[k] > 1.0 { 0.0 } else { live[k] });
+            steps = steps.min(1.0);
         }
-        // 4. q ⊗ (a/2, 1), normalised, and its matrix.
-        let a = each3(|c, k| half * j[c][k] * lm[c][k]);
-        let [x0, y0, z0, w0] = q;
-        let [x1, y1, z1] = &a;
-        let x = each(|k| w0[k] * x1[k] + x0[k] + y0[k] * z1[k] - z0[k] * y1[k]);
-        let y = each(|k| w0[k] * y1[k] - x0[k] * z1[k] + y0[k] + z0[k] * x1[k]);
-        let z = each(|k| w0[k] * z1[k] + x0[k] * y1[k] - y0[k] * x1[k] + z0[k]);
-        let w = each(|k| w0[k] - x0[k] * x1[k] - y0[k] * y1[k] - z0[k] * z1[k]);
-        let recip = each(|k| 1.0 / (x[k] * x[k] + y[k] * y[k] + z[k] * z[k] + w[k] * w[k]).sqrt());
-        let q1 = [
-            each(|k| x[k] * recip[k]),
-            each(|k| y[k] * recip[k]),
-            each(|k| z[k] * recip[k]),
-            each(|k| w[k] * recip[k]),
-        ];
-        self.rot1 = matrix(&q1);
-        self.q1 = q1;
-        self.usual = usual;
+        let mut q = *q;
+        // The first sub-step, in every lane that turns here, then the split lanes' others.
+        sub_step(&mut q, &mut l0, &mut live, 0.0, &half, &d, j, spread);
+        if steps > 1.0 {
+            more_sub_steps(&mut q, &mut l0, &mut live, steps, &half, &d, j, spread);
+        }
+        // R(q₁).
+        self.rot1 = matrix(&q);
+        self.q1 = q;
+        self.usual = std::array::from_fn(|k| live[k] > 0.0);
     }
+}
+
+/// Sub-steps 2 to `steps` of the lanes that take that many ([`Flock::compute`]'s `n`).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn more_sub_steps(
+    q: &mut [Lanes; 4],
+    l0: &mut Lanes3,
+    live: &mut Lanes,
+    steps: f64,
+    half: &Lanes,
+    d: &Lanes3,
+    j: &Lanes3,
+    spread: &Lanes,
+) {
+    let mut sub = 1.0;
+    while sub < steps {
+        sub_step(q, l0, live, sub, half, d, j, spread);
+        sub += 1.0;
+    }
+}
+
+/// Sub-step `sub` (from 0), of length 2·`half`, of the lanes that take more than `sub` (`live`;
+/// the others are left as they are): `q` becomes q ⊗ (a/2, 1) normalised and `l0` the next
+/// sub-step's L₀; a lane whose k² is not below 0.05² takes none (Newton's method: the scalar
+/// step).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sub_step(
+    q: &mut [Lanes; 4],
+    l0_out: &mut Lanes3,
+    live: &mut Lanes,
+    sub: f64,
+    half: &Lanes,
+    d: &Lanes3,
+    j: &Lanes3,
+    spread: &Lanes,
+) {
+    let l0 = *l0_out;
+    // 3. The contraction bound k² below 0.05² (else Newton's method: the scalar step),
+    // the predictor and the fixed-point passes, each lane until its own bound is below
+    // its tolerance ([`Gyro`]'s solve).
+    let l2 = dot(&l0, &l0);
+    let k2 = each(|k| {
+        let s = half[k] * spread[k];
+        s * s * l2[k]
+    });
+    *live = each(|k| if k2[k] < 0.05 * 0.05 { live[k] } else { 0.0 });
+    let on = |k: usize| sub < live[k];
+    let f0 = pairs(&l0);
+    let f0 = each3(|c, k| d[c][k] * f0[c][k]);
+    let mut lm = each3(|c, k| l0[c][k] + f0[c][k]);
+    let f02 = dot(&f0, &f0);
+    let mut error2 = each(|k| 1.18 * k2[k] * f02[k]);
+    let contraction2 = each(|k| 1.06 * k2[k]);
+    // Lanes not stepping never pass (an infinite tolerance): their bound need not fall.
+    let tolerance2 = each(|k| {
+        if on(k) {
+            TOLERANCE * TOLERANCE * l2[k]
+        } else {
+            f64::INFINITY
+        }
+    });
+    // Whether lane k passes again, computed in every lane, then whether any does.
+    let passes = |error2: &Lanes, k: usize| error2[k] > tolerance2[k];
+    while (0..LANES).fold(false, |any, k| any | passes(&error2, k)) {
+        let p = pairs(&lm);
+        lm = each3(|c, k| {
+            let next = l0[c][k] + d[c][k] * p[c][k];
+            if passes(&error2, k) { next } else { lm[c][k] }
+        });
+        error2 = each(|k| {
+            if passes(&error2, k) {
+                error2[k] * contraction2[k]
+            } else {
+                error2[k]
+            }
+        });
+    }
+    // 4. q ⊗ (a/2, 1), normalised, and the next sub-step's L₀ = 2 L_m − L₀.
+    let a = each3(|c, k| half[k] * j[c][k] * lm[c][k]);
+    let [x0, y0, z0, w0] = *q;
+    let [x1, y1, z1] = &a;
+    let x = each(|k| w0[k] * x1[k] + x0[k] + y0[k] * z1[k] - z0[k] * y1[k]);
+    let y = each(|k| w0[k] * y1[k] - x0[k] * z1[k] + y0[k] + z0[k] * x1[k]);
+    let z = each(|k| w0[k] * z1[k] + x0[k] * y1[k] - y0[k] * x1[k] + z0[k]);
+    let w = each(|k| w0[k] - x0[k] * x1[k] - y0[k] * y1[k] - z0[k] * z1[k]);
+    let recip = each(|k| 1.0 / (x[k] * x[k] + y[k] * y[k] + z[k] * z[k] + w[k] * w[k]).sqrt());
+    let next = [x, y, z, w];
+    let turned = |c: usize| each(|k| if on(k) { next[c][k] * recip[k] } else { q[c][k] });
+    *q = [turned(0), turned(1), turned(2), turned(3)];
+    *l0_out = each3(|c, k| {
+        if on(k) {
+            2.0 * lm[c][k] - l0[c][k]
+        } else {
+            l0[c][k]
+        }
+    });
 }
 
 #[cfg(test)]
@@ -353,10 +440,19 @@ pub(crate) mod tests {
         // Full and short flocks, repeated so that the pieces turn into ever new orientations.
         let mut lanes = bodies(2 * LANES + 5);
         let mut alone = lanes.clone();
-        let mut kinds = [0; 2];
+        // Turns in lanes in one sub-step and in several, scalar turns.
+        let mut kinds = [0; 3];
         for step in 0..300 {
-            // Steps of varied length; every fourth one long enough for more spins to be split.
-            let h = if step % 4 == 3 { 1.0 / 60.0 } else { 1.0 / 240.0 };
+            // Steps of varied length; every fourth one long enough for more spins to be split,
+            // some into more sub-steps than a lane takes.
+            let h = [
+                1.0 / 240.0,
+                1.0 / 240.0,
+                1.0 / 120.0,
+                1.0 / 60.0,
+                1.0 / 240.0,
+                1.0 / 20.0,
+            ][step % 6];
             for group in (0..lanes.len()).collect::<Vec<_>>().chunks(LANES) {
                 let mut flock = Flock::default();
                 for &i in group {
@@ -371,12 +467,14 @@ pub(crate) mod tests {
                     });
                     match turn.flatten() {
                         Some(turn) => {
+                            let (q, l, gyro) = lanes[i].turn_inputs();
+                            let omega = gyro.j() * (DMat3::from_quat(*q).transpose() * *l);
+                            kinds[usize::from(h * omega.length() > MAX_ANGLE)] += 1;
                             lanes[i].fly_turned(crate::sim::Integrator::Rk4, DVec3::ZERO, h, turn);
-                            kinds[0] += 1;
                         }
                         None => {
                             lanes[i].fly(crate::sim::Integrator::Rk4, DVec3::ZERO, h);
-                            kinds[1] += 1;
+                            kinds[2] += 1;
                         }
                     }
                 }
@@ -388,8 +486,10 @@ pub(crate) mod tests {
                 assert_eq!(a.flight_bits(), b.flight_bits(), "body {i}, step {step}");
             }
         }
-        // Both kinds of turn happened often (the scalar ones: no spin, split steps, and the
-        // slivers' Newton steps).
-        assert!(kinds[0] > 2000 && kinds[1] > 2000, "{kinds:?}");
+        // Every kind of turn happened often, in groups that mix them (the scalar ones: no spin,
+        // long split steps, and the slivers' Newton steps).
+        // (Split lanes are fewer: a flock takes them only with enough of them to fill its
+        // extra sub-steps.)
+        assert!(kinds[0] > 2000 && kinds[1] > 200 && kinds[2] > 2000, "{kinds:?}");
     }
 }
