@@ -107,15 +107,11 @@ impl World {
             self.steps += 1;
             return;
         }
-        each_turned_ahead(
-            &mut self.bodies,
-            h,
-            |_| true,
-            |body, turn| match turn {
-                Some(turn) => body.fly_turned(integrator, gravity, h, turn),
-                None => body.fly(integrator, gravity, h),
-            },
-        );
+        // Before the impact the pieces fall together without turning (unless a state was set by
+        // hand): there are no turns to compute ahead, and looking for them would cost a pass.
+        for body in &mut self.bodies {
+            body.fly(integrator, gravity, h);
+        }
         self.steps += 1;
         self.detect_impact();
     }
@@ -303,14 +299,15 @@ mod tests {
             .collect()
     }
 
-    fn world(bodies: Vec<Body>, impact: bool) -> World {
+    /// A world of `bodies` on the floor z = 0, after its impact.
+    fn world_after_impact(bodies: Vec<Body>) -> World {
         let params = SimParams {
             integrator: super::super::Integrator::SemiImplicitEuler,
             ..SimParams::default()
         };
         World {
             floor: Floor {
-                z: if impact { 0.0 } else { -100.0 },
+                z: 0.0,
                 restitution: params.restitution,
                 friction: params.friction,
             },
@@ -320,7 +317,7 @@ mod tests {
             bodies,
             params,
             steps: 0,
-            impact: impact.then_some(Impact {
+            impact: Some(Impact {
                 time: 0.0,
                 frame: 0,
                 step: 0,
@@ -332,39 +329,24 @@ mod tests {
 
     #[test]
     fn steps_with_turns_computed_ahead_give_the_bits_of_steps_one_by_one() {
-        // Before the impact every piece flies; after it, pieces in the air (flying, the turn
-        // computed ahead), landing (the trial flight redone to the time of impact), bouncing,
-        // sliding and resting on the floor, and asleep.
-        for impact in [false, true] {
-            let mut lanes = world(bodies(3 * LANES + 3), impact);
-            let mut alone = lanes.clone();
-            let (integrator, gravity, h, floor) =
-                (alone.params.integrator, alone.gravity, alone.dt, alone.floor);
-            // Steps at which some pieces were asleep and others not.
-            let mut mixed = 0;
-            for step in 0..600 {
-                lanes.step();
-                if impact {
-                    for body in &mut alone.bodies {
-                        contact::advance(body, integrator, gravity, h, &floor);
-                    }
-                } else {
-                    for body in &mut alone.bodies {
-                        body.fly(integrator, gravity, h);
-                    }
-                }
-                assert_eq!(
-                    bits(&lanes.bodies),
-                    bits(&alone.bodies),
-                    "impact {impact}, step {step}"
-                );
-                let asleep = lanes.bodies.iter().filter(|b| b.asleep).count();
-                mixed += usize::from(asleep > 0 && asleep < lanes.bodies.len());
+        // After the impact: pieces in the air (flying, the turn computed ahead), landing (the
+        // trial flight redone to the time of impact), bouncing, sliding and resting on the
+        // floor, and asleep. (Before it, World::step flies each piece by itself.)
+        let mut lanes = world_after_impact(bodies(3 * LANES + 3));
+        let mut alone = lanes.clone();
+        let (integrator, gravity, h, floor) = (alone.params.integrator, alone.gravity, alone.dt, alone.floor);
+        // Steps at which some pieces were asleep and others not.
+        let mut mixed = 0;
+        for step in 0..600 {
+            lanes.step();
+            for body in &mut alone.bodies {
+                contact::advance(body, integrator, gravity, h, &floor);
             }
-            // No impact is detected with the floor far below; with it, the pieces land and go
-            // to sleep one after the other.
-            assert_eq!(lanes.impact.is_some(), impact);
-            assert!((mixed > 100) == impact, "{mixed}");
+            assert_eq!(bits(&lanes.bodies), bits(&alone.bodies), "step {step}");
+            let asleep = lanes.bodies.iter().filter(|b| b.asleep).count();
+            mixed += usize::from(asleep > 0 && asleep < lanes.bodies.len());
         }
+        // The pieces land and go to sleep one after the other.
+        assert!(mixed > 100, "{mixed}");
     }
 }
