@@ -818,26 +818,16 @@ mod tests {
     use glam::DQuat;
 
     use super::*;
+    use crate::sim::flight::tests::cuboid;
     use crate::sim::mass_properties::MassProperties;
     use crate::sim::mass_properties::tests::box_mesh;
     use crate::sim::pieces::PieceSolid;
 
     /// A box of half-size `half`, turned by `tilt`, its lowest vertex `height` above z = 0.
     fn tilted_box(half: DVec3, tilt: DQuat, height: f64) -> Body {
-        let (p, t) = box_mesh(-half, half);
-        let p: Vec<DVec3> = p.iter().map(|&v| tilt * v).collect();
-        let low = p.iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
-        let p: Vec<DVec3> = p
-            .iter()
-            .map(|&v| v + DVec3::new(0.3, -0.2, height - low))
-            .collect();
-        let solid = PieceSolid {
-            node: 0,
-            name: "box".into(),
-            props: MassProperties::of_mesh(&p, &t),
-            vertices: p,
-        };
-        Body::new(&solid, 917.0)
+        let (p, _) = box_mesh(-half, half);
+        let low = p.iter().map(|&v| (tilt * v).z).fold(f64::INFINITY, f64::min);
+        cuboid(half, tilt, DVec3::new(0.3, -0.2, height - low))
     }
 
     /// Everything a step can change, bit for bit.
