@@ -230,7 +230,8 @@ fn lift_onto_floor(bodies: &mut [Body], floor_z: f64, warnings: &mut Vec<String>
 /// `step(body, turn)` for every body in order, where `turn` is the body's torque-free turn over
 /// `h` from the state it is in, computed ahead [`LANES`](super::flight::LANES) bodies at a time
 /// ([`Flock`]), for the bodies for which `flies` says that their step begins with one (and
-/// whose turn is the usual step); the step takes it instead of computing its own, the same bits.
+/// whose turn the flock can make: see [`Flock::turn_of`]); the step takes it instead of
+/// computing its own, the same bits.
 /// The bodies do not interact, so computing their turns before their steps changes nothing else.
 /// Each flock is turned as soon as it is full and its bodies step right after, while they are
 /// still in the cache.
