@@ -443,7 +443,7 @@ pub(crate) mod tests {
         // Turns in lanes in one sub-step and in several, scalar turns.
         let mut kinds = [0; 3];
         for step in 0..300 {
-            // Steps of varied length; every fourth one long enough for more spins to be split,
+            // Steps of varied length: the longer ones split more spins, the longest (1/20 s)
             // some into more sub-steps than a lane takes.
             let h = [
                 1.0 / 240.0,
