@@ -79,6 +79,15 @@
 //! gives the same bytes, so it is not computed again; only the calm clock below advances. A piece
 //! resting on a face so spends its calm window at almost no cost.
 //!
+//! **Many pieces at once.** A solve's sweeps are one long dependent chain of contact updates, so
+//! a core sweeping one solve mostly waits on the chain's latency. The world steps its pieces
+//! through a [`Batch`]: each piece's step runs up to the Gauss–Seidel solve of its contact step,
+//! which waits; then the waiting solves sweep side by side in the lanes of vector registers
+//! ([`lanes`]), and their steps end (the energy fallbacks of [`solve`], the move, the calm clock).
+//! The pieces do not interact and each solve does the operations of its own sweeps in the same
+//! order, so every piece gets the bits of [`advance`] (the benchmark, 1,000 pieces: 60.7 →
+//! 55.6 ms, best of seven interleaved runs).
+//!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
 //! not moved again, so resting pieces do not jitter.
@@ -91,6 +100,8 @@ use super::Integrator;
 use super::body::Body;
 use super::flight::Turn;
 use super::mass_properties::outer;
+
+mod lanes;
 
 /// Seconds of calm contact after which a piece is put to rest.
 pub const SLEEP_TIME: f64 = 0.3;
@@ -127,9 +138,11 @@ pub struct Floor {
 }
 
 thread_local! {
-    /// The contact list and solver rows, reused from step to step so that a step allocates
-    /// nothing (one pair per thread; a step of one piece never nests in another's).
+    /// The contact list and solver rows of a bounce, reused from step to step so that a step
+    /// allocates nothing (one pair per thread; a step of one piece never nests in another's).
     static SCRATCH: RefCell<(Vec<Contact>, Vec<Row>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+    /// The same for the contact step of [`advance_turned`].
+    static STEP: RefCell<(Vec<Contact>, Vec<Row>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// One contact vertex: offset from the centre of mass (world axes) and the normal speed the
@@ -155,10 +168,34 @@ pub(crate) fn advance_turned(
     gravity: DVec3,
     h: f64,
     floor: &Floor,
-    mut turn: Option<Turn>,
+    turn: Option<Turn>,
 ) {
     if body.asleep {
         return;
+    }
+    STEP.with_borrow_mut(|(contacts, rows)| {
+        if let Some(solving) = begin_step(body, integrator, gravity, h, floor, turn, contacts) {
+            solve(body, contacts, rows, floor, true, solving.tolerance);
+            solving.end(body, floor);
+        }
+    });
+}
+
+/// The step of [`advance_turned`] up to the impulse solve of its contact step: returns what
+/// the rest of that step needs ([`Solving::end`], after [`solve`] on the contacts left in
+/// `contacts`) if it has one, else the whole step is done.
+#[inline(always)]
+fn begin_step(
+    body: &mut Body,
+    integrator: Integrator,
+    gravity: DVec3,
+    h: f64,
+    floor: &Floor,
+    mut turn: Option<Turn>,
+    contacts: &mut Vec<Contact>,
+) -> Option<Solving> {
+    if body.asleep {
+        return None;
     }
     // Only a step that starts at rest can repeat the last one.
     let still = body.v == DVec3::ZERO && body.l == DVec3::ZERO;
@@ -170,7 +207,7 @@ pub(crate) fn advance_turned(
         // The step would repeat the last one exactly: only the calm clock moves.
         body.rest = Some(rest);
         update_calm(body, h, rest.gap, floor.z);
-        return;
+        return None;
     }
     let slop = slop_of(body);
     let mut remaining = h;
@@ -197,7 +234,7 @@ pub(crate) fn advance_turned(
                 body.warm.clear();
             }
             update_calm(body, remaining, end_gap, floor.z);
-            return;
+            return None;
         }
         // Redo the step: fly to the estimated time of impact (the next pass bounces there).
         body.set_state(start);
@@ -213,7 +250,10 @@ pub(crate) fn advance_turned(
         remaining -= s * remaining;
         lift(body, floor.z);
     }
-    let gap = contact_step(body, gravity, remaining, h, floor, slop);
+    let gap = match contact_step(body, gravity, remaining, h, floor, slop, contacts) {
+        Ok(solving) => return Some(solving),
+        Err(gap) => gap,
+    };
     // A step that began at rest, took the exact resting path and left the pose as it was will
     // repeat itself bit for bit as long as nothing changes: remember it.
     if let (Some(gap), Some(key)) = (gap, key)
@@ -221,6 +261,89 @@ pub(crate) fn advance_turned(
         && RestKey::new(body, gravity, h, floor) == key
     {
         body.rest = Some(Rest { key, gap });
+    }
+    None
+}
+
+/// The steps of many pieces, their Gauss–Seidel solves done together ([`lanes`]): each piece's
+/// step is begun ([`Batch::begin`], everything up to the solve of its contact step, if it has
+/// one, which then waits here), and [`Batch::finish`] solves the waiting ones and ends their
+/// steps. Each piece gets the bits [`advance_turned`] would give it: the pieces do not interact,
+/// and each solve does the same operations in the same order. The batch keeps its buffers from
+/// step to step (a step allocates nothing once they have grown).
+#[derive(Default)]
+pub(crate) struct Batch {
+    /// The waiting solves (the first `len`; the others are buffers to reuse).
+    waiting: Vec<Waiting>,
+    len: usize,
+    lanes: lanes::Group,
+}
+
+/// A piece's contact step waiting for its solve: the piece, its contacts and rows, and what
+/// the step's end needs.
+#[derive(Default)]
+struct Waiting {
+    body: usize,
+    contacts: Vec<Contact>,
+    rows: Vec<Row>,
+    solving: Solving,
+}
+
+thread_local! {
+    /// The batch of [`with_batch`], one per thread.
+    static BATCH: RefCell<Batch> = RefCell::new(Batch::default());
+}
+
+/// `f` with this thread's [`Batch`], which `f` must leave finished (else the solves of two
+/// steps would mix).
+pub(crate) fn with_batch<R>(f: impl FnOnce(&mut Batch) -> R) -> R {
+    BATCH.with_borrow_mut(|batch| {
+        debug_assert_eq!(batch.len, 0);
+        f(batch)
+    })
+}
+
+impl Batch {
+    /// Begins [`advance_turned`] for `body`, piece `index` of the bodies later given to
+    /// [`Batch::finish`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn begin(
+        &mut self,
+        index: usize,
+        body: &mut Body,
+        integrator: Integrator,
+        gravity: DVec3,
+        h: f64,
+        floor: &Floor,
+        turn: Option<Turn>,
+    ) {
+        if body.asleep {
+            return; // nothing to do (most pieces, late in a run), at no cost
+        }
+        if self.len == self.waiting.len() {
+            self.waiting.push(Waiting::default());
+        }
+        let waiting = &mut self.waiting[self.len];
+        if let Some(solving) = begin_step(body, integrator, gravity, h, floor, turn, &mut waiting.contacts) {
+            waiting.body = index;
+            waiting.solving = solving;
+            self.len += 1;
+        }
+    }
+
+    /// Solves the waiting contact steps of `bodies` and ends them.
+    pub(crate) fn finish(&mut self, bodies: &mut [Body], floor: &Floor) {
+        let waiting = &mut self.waiting[..self.len];
+        self.len = 0;
+        // Solves of as many contacts side by side: no lane waits for a longer one.
+        waiting.sort_unstable_by_key(|w| w.contacts.len());
+        lanes::sweep_all(&mut self.lanes, bodies, waiting, floor.friction);
+        for w in waiting {
+            let body = &mut bodies[w.body];
+            w.solving
+                .end_after_sweep(body, &mut w.contacts, &mut w.rows, floor);
+        }
     }
 }
 
@@ -286,43 +409,98 @@ fn bounce(body: &mut Body, floor: &Floor, gravity: DVec3, h: f64) -> bool {
 }
 
 /// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,
-/// perfectly inelastic impulses, move), over `h`, the end of a step of `step`. Returns the lowest
-/// vertex's final gap if the impulses were those of exact rest ([`rest`]).
-fn contact_step(body: &mut Body, gravity: DVec3, h: f64, step: f64, floor: &Floor, slop: f64) -> Option<f64> {
+/// perfectly inelastic impulses, move), over `h`, the end of a step of `step`, with `contacts` as
+/// scratch space. Returns what the step's end needs if the impulses are to be solved by
+/// Gauss–Seidel (on the contacts then left in `contacts`: [`Solving`]); else the step is done,
+/// and the lowest vertex's final gap is returned if the impulses were those of exact rest
+/// ([`rest`]).
+fn contact_step(
+    body: &mut Body,
+    gravity: DVec3,
+    h: f64,
+    step: f64,
+    floor: &Floor,
+    slop: f64,
+    contacts: &mut Vec<Contact>,
+) -> Result<Solving, Option<f64>> {
     // Kinetic plus potential energy (J); the end of the step reuses its kinetic part.
     let before = body.kinetic_energy() - body.mass * gravity.dot(body.x);
     body.v += gravity * h;
-    let at_rest = SCRATCH.with_borrow_mut(|(contacts, rows)| {
-        // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
-        // are not looked at (1e-9 of margin against rounding).
-        let reach = slop + h * (body.v.z.abs() + body.angular_velocity().length() * body.radius());
-        touching(body, floor.z, reach * (1.0 + 1e-9), contacts, |gap, u| {
-            // A vertex whose gap stays open over the step is not in contact; one that would
-            // close it may arrive at the floor, not pass it.
-            (gap + h * u < slop).then(|| -gap.max(0.0) / h)
-        });
-        let tolerance = tolerance_of(2.0 * gravity.length() * h, body, step);
-        let at_rest = rest(body, contacts, floor.friction, tolerance);
-        if !at_rest {
-            solve(body, contacts, rows, floor, true, tolerance);
-        }
-        at_rest
+    // A vertex can close at most h·(|v_z| + |ω|·radius) of its gap in the step: the others
+    // are not looked at (1e-9 of margin against rounding).
+    let reach = slop + h * (body.v.z.abs() + body.angular_velocity().length() * body.radius());
+    touching(body, floor.z, reach * (1.0 + 1e-9), contacts, |gap, u| {
+        // A vertex whose gap stays open over the step is not in contact; one that would
+        // close it may arrive at the floor, not pass it.
+        (gap + h * u < slop).then(|| -gap.max(0.0) / h)
     });
-    body.x += body.v * h;
-    body.rotate(h);
-    let gap = lift(body, floor.z);
-    // The first-order position update and the lift may raise the piece by a hair more than its
-    // velocity paid for; take any such excess out of the kinetic energy, so contact never adds
-    // energy.
-    let kinetic = body.kinetic_energy();
-    let excess = (kinetic - body.mass * gravity.dot(body.x)) - before;
-    if excess > 0.0 && kinetic > 0.0 {
-        let scale = ((kinetic - excess).max(0.0) / kinetic).sqrt();
-        body.v *= scale;
-        body.l *= scale;
+    let tolerance = tolerance_of(2.0 * gravity.length() * h, body, step);
+    let at_rest = rest(body, contacts, floor.friction, tolerance);
+    let mut solving = Solving {
+        h,
+        gravity,
+        before,
+        start: (DVec3::ZERO, DVec3::ZERO, 0.0),
+        tolerance,
+    };
+    if !at_rest && !contacts.is_empty() {
+        solving.start = (body.v, body.l, body.kinetic_energy());
+        return Ok(solving);
     }
-    update_calm(body, h, gap, floor.z);
-    at_rest.then_some(gap)
+    if !at_rest {
+        body.warm.clear(); // no contacts: no impulses to keep
+    }
+    let gap = solving.move_on(body, floor.z);
+    Err(at_rest.then_some(gap))
+}
+
+/// A contact step waiting for its Gauss–Seidel solve: what its end needs.
+#[derive(Debug, Clone, Copy, Default)]
+struct Solving {
+    /// The contact step's length, and gravity.
+    h: f64,
+    gravity: DVec3,
+    /// Kinetic plus potential energy at the step's start (J).
+    before: f64,
+    /// The velocity, angular momentum and kinetic energy the solve starts from.
+    start: (DVec3, DVec3, f64),
+    /// The solve's velocity tolerance ([`tolerance_of`]).
+    tolerance: f64,
+}
+
+impl Solving {
+    /// The end of the contact step after the first solve of its `contacts` (warm started, as
+    /// [`solve`] begins): [`solve`]'s fallbacks if that solve added energy, then the move.
+    fn end_after_sweep(&self, body: &mut Body, contacts: &mut [Contact], rows: &mut Vec<Row>, floor: &Floor) {
+        redo_if_gained(body, self.start, contacts, rows, floor.friction, self.tolerance);
+        self.move_on(body, floor.z);
+    }
+
+    /// The end of the contact step after [`solve`].
+    fn end(&self, body: &mut Body, floor: &Floor) {
+        self.move_on(body, floor.z);
+    }
+
+    /// The contact step's move with the new velocities, and what follows it; returns the
+    /// lowest vertex's gap after it.
+    fn move_on(&self, body: &mut Body, floor_z: f64) -> f64 {
+        let (h, gravity) = (self.h, self.gravity);
+        body.x += body.v * h;
+        body.rotate(h);
+        let gap = lift(body, floor_z);
+        // The first-order position update and the lift may raise the piece by a hair more than
+        // its velocity paid for; take any such excess out of the kinetic energy, so contact
+        // never adds energy.
+        let kinetic = body.kinetic_energy();
+        let excess = (kinetic - body.mass * gravity.dot(body.x)) - self.before;
+        if excess > 0.0 && kinetic > 0.0 {
+            let scale = ((kinetic - excess).max(0.0) / kinetic).sqrt();
+            body.v *= scale;
+            body.l *= scale;
+        }
+        update_calm(body, h, gap, floor_z);
+        gap
+    }
 }
 
 /// The vertices within `tolerance` of the floor for which `target(gap, normal speed)` gives a
@@ -370,19 +548,33 @@ fn solve(
         body.warm.clear();
         return;
     }
-    let before = (body.v, body.l, body.kinetic_energy());
-    let gained = |body: &Body| body.kinetic_energy() > before.2 * (1.0 + 1e-12);
+    let start = (body.v, body.l, body.kinetic_energy());
     sweep(body, contacts, rows, floor.friction, warm, tolerance, true);
+    redo_if_gained(body, start, contacts, rows, floor.friction, tolerance);
+}
+
+/// [`solve`]'s fallbacks, after its first sweeps from `start` (velocity, angular momentum and
+/// kinetic energy): if they added kinetic energy, the solve is redone with inelastic targets,
+/// and with unaccelerated sweeps if that still adds.
+fn redo_if_gained(
+    body: &mut Body,
+    start: (DVec3, DVec3, f64),
+    contacts: &mut [Contact],
+    rows: &mut Vec<Row>,
+    friction: f64,
+    tolerance: f64,
+) {
+    let gained = |body: &Body| body.kinetic_energy() > start.2 * (1.0 + 1e-12);
     if gained(body) {
-        (body.v, body.l) = (before.0, before.1);
+        (body.v, body.l) = (start.0, start.1);
         for c in contacts.iter_mut() {
             c.target = c.target.min(0.0);
         }
-        sweep(body, contacts, rows, floor.friction, false, tolerance, true);
+        sweep(body, contacts, rows, friction, false, tolerance, true);
         if gained(body) {
             // The acceleration extrapolates; plain sweeps are the last resort.
-            (body.v, body.l) = (before.0, before.1);
-            sweep(body, contacts, rows, floor.friction, false, tolerance, false);
+            (body.v, body.l) = (start.0, start.1);
+            sweep(body, contacts, rows, friction, false, tolerance, false);
         }
     }
 }
@@ -492,8 +684,8 @@ struct Row {
 }
 
 /// Projected Gauss–Seidel sweeps over the contacts, from the warm start if `warm`, accelerated
-/// (Anderson's mixing, see below) if `accelerated`; the body gets the new velocities and
-/// angular momentum.
+/// (Anderson's mixing, see [`Sweeps::end_sweep_with`]) if `accelerated`; the body gets the new
+/// velocities and angular momentum.
 fn sweep(
     body: &mut Body,
     contacts: &[Contact],
@@ -503,163 +695,245 @@ fn sweep(
     tolerance: f64,
     accelerated: bool,
 ) {
-    let inv_m = 1.0 / body.mass;
-    let inv_i = body.inv_inertia();
-    let mut omega = inv_i * body.l;
-    rows.clear();
-    rows.extend(contacts.iter().map(|c| {
-        // I⁻¹[r]×, column by column: column b of [r]× (the matrix of a ↦ r × a) is r × e_b,
-        // with two non-zero entries, so each column takes two products instead of three.
-        let r = c.r;
-        let response = DMat3::from_cols(
-            inv_i.y_axis * r.z - inv_i.z_axis * r.y,
-            inv_i.z_axis * r.x - inv_i.x_axis * r.z,
-            inv_i.x_axis * r.y - inv_i.y_axis * r.x,
-        );
-        // K = 1/m + [r]×ᵀ I⁻¹ [r]× (symmetric positive definite); [r]×ᵀ a = a × r, one cross
-        // product per column.
-        let mut k = DMat3::from_cols(
-            response.x_axis.cross(r),
-            response.y_axis.cross(r),
-            response.z_axis.cross(r),
-        );
-        k.x_axis.x += inv_m;
-        k.y_axis.y += inv_m;
-        k.z_axis.z += inv_m;
-        Row {
-            k_normal: k.z_axis,
-            k_inv: k.inverse(),
-            inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
-            response,
-            j: DVec3::ZERO,
-            last_sweep: DVec3::ZERO,
-            last_step: DVec3::ZERO,
-            moved: DVec3::ZERO,
-        }
-    }));
-    // An impulse j at r changes v by j/m and ω by I⁻¹(r × j); L (changed by r × j) is not needed
-    // during the sweeps and is updated once at the end from the total impulses.
-    let apply = |body: &mut Body, omega: &mut DVec3, row: &Row, j: DVec3| {
-        body.v += j * inv_m;
-        *omega += row.response * j;
-    };
-    if warm {
+    let mut sweeps = Sweeps::new(body, contacts, rows, friction, warm, tolerance, accelerated);
+    loop {
         for (c, row) in contacts.iter().zip(rows.iter_mut()) {
-            if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
-                row.j = DVec3::new(t.x, t.y, n);
-                apply(body, &mut omega, row, row.j);
-            }
+            sweeps.update(c, row);
         }
-    }
-    let (friction2, tolerance2) = (friction * friction, tolerance * tolerance);
-    // The squared residual at the last stall check.
-    let mut checked = f64::INFINITY;
-    // The velocities (v, ω) at the end of the last sweep, before the acceleration's mixing.
-    let mut last_velocity = (DVec3::ZERO, DVec3::ZERO);
-    // The largest squared error of the last sweep.
-    let mut last_residual2 = f64::INFINITY;
-    // Keeps the largest squared error by a plain comparison (cheaper than f64::max's NaN rule:
-    // the squares are never NaN unless the state is, and then neither form stops the sweeps early).
-    let raise = |residual2: &mut f64, e2: f64| {
-        if e2 > *residual2 {
-            *residual2 = e2;
-        }
-    };
-    for pass in 1..=ITERATIONS {
-        // Largest squared velocity error met in this sweep: a normal speed off its target (or
-        // below it, for a contact not pushing), or a sticking contact still sliding.
-        let mut residual2: f64 = 0.0;
-        // Σ ΔF·F and Σ |ΔF|² over the contacts (ΔF the change of the step since the last sweep).
-        let mut secant = (0.0, 0.0);
-        for (c, row) in contacts.iter().zip(rows.iter_mut()) {
-            let u = body.v + omega.cross(c.r);
-            let error = c.target - u.z;
-            if row.j.z > 0.0 || error > 0.0 {
-                raise(&mut residual2, error * error);
-            }
-            // A contact whose friction is on the cone's edge slides; the margin keeps the
-            // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
-            // sticking, and its sliding speed as an error no sweep can remove.
-            let limit2 = friction2 * row.j.z * row.j.z;
-            let inside = row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9);
-            if inside {
-                raise(&mut residual2, u.truncate().length_squared());
-            }
-            // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
-            // Not tried for a contact that slid in the last sweep (most updates: the pieces
-            // slide and roll on the floor): it slides again, and the sliding update below
-            // finds it sticking when friction inside the cone would stop it (the next sweep
-            // then tries the exact sticking impulse).
-            let sliding = row.j.z > 0.0 && !inside;
-            let stick = (!sliding)
-                .then(|| row.j + row.k_inv * DVec3::new(-u.x, -u.y, error))
-                .filter(|stick| {
-                    stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z
-                });
-            let j = if let Some(stick) = stick {
-                stick
-            } else {
-                // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
-                // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
-                let normal = (row.j.z + error * row.inv_k.z).max(0.0);
-                let u = u.truncate() + row.k_normal.truncate() * (normal - row.j.z);
-                let wanted = row.j.truncate() - u * row.inv_k.truncate();
-                let length = wanted.length();
-                if length > friction * normal {
-                    // Sliding along s = wanted/|wanted|, with friction μ n s. Friction moves
-                    // the vertex vertically too (K's tangential-normal coupling K_nt), so the
-                    // normal impulse alone would leave it off its target by μ n K_nt·s, for
-                    // the next sweep to find again: n is solved with the friction it brings,
-                    // u_z + K_nn (n − j_z) + K_nt·(μ n s − j_t) = target (both sides times
-                    // |wanted|, so that the division by |wanted| is not on the way), if that
-                    // pushes; else the normal impulse alone.
-                    let (k_nt, k_nn) = (row.k_normal.truncate(), row.k_normal.z);
-                    let den = k_nn * length + friction * k_nt.dot(wanted);
-                    let coupled = (error + k_nn * row.j.z + k_nt.dot(row.j.truncate())) * length / den;
-                    let normal = if den > 0.0 && coupled >= 0.0 {
-                        coupled
-                    } else {
-                        normal
-                    };
-                    // normalize_or_zero() · μ n, with the length computed once.
-                    let recip = 1.0 / length;
-                    let tangent = if recip.is_finite() {
-                        wanted * (recip * (friction * normal))
-                    } else {
-                        DVec2::ZERO
-                    };
-                    // The friction's direction is part of the solution: a sliding contact
-                    // whose friction still turns is not solved. The change, as the velocity
-                    // it makes at the vertex (K's diagonal times it), counts as its error.
-                    let turn = (tangent - row.j.truncate()) / row.inv_k.truncate();
-                    raise(&mut residual2, turn.length_squared());
-                    tangent.extend(normal)
-                } else {
-                    wanted.extend(normal)
-                }
-            };
-            // For the acceleration: this sweep's step, how it differs from the last sweep's,
-            // and how far the sweep's result moved from the last one.
-            if pass + 1 >= FIRST_MIX {
-                let step = j - row.j;
-                let change = step - row.last_step;
-                secant.0 += change.dot(step);
-                secant.1 += change.length_squared();
-                row.last_step = step;
-                row.moved = j - row.last_sweep;
-                row.last_sweep = j;
-            }
-            apply(body, &mut omega, row, j - row.j);
-            row.j = j;
-        }
-        if residual2 <= tolerance2 {
+        if sweeps.end_sweep(rows) {
             break;
         }
-        if pass % STALL_WINDOW == 0 {
-            if residual2 > STALL * checked {
-                break; // stalled: more sweeps would not make it better
+    }
+    sweeps.finish(body, contacts, rows, warm);
+}
+
+/// One solve's sweeps between two contact updates: the piece's velocities as the impulses so far
+/// leave them, and what the stopping rules and the acceleration keep from sweep to sweep.
+struct Sweeps {
+    v: DVec3,
+    omega: DVec3,
+    inv_m: f64,
+    friction: f64,
+    friction2: f64,
+    tolerance2: f64,
+    accelerated: bool,
+    /// The sweep under way (1-based).
+    pass: usize,
+    /// Largest squared velocity error met in this sweep: a normal speed off its target (or
+    /// below it, for a contact not pushing), or a sticking contact still sliding.
+    residual2: f64,
+    /// Σ ΔF·F and Σ |ΔF|² over the contacts (ΔF the change of the step since the last sweep).
+    secant: (f64, f64),
+    /// The squared residual at the last stall check.
+    checked: f64,
+    /// The velocities (v, ω) at the end of the last sweep, before the acceleration's mixing.
+    last_velocity: (DVec3, DVec3),
+    /// The largest squared error of the last sweep.
+    last_residual2: f64,
+}
+
+impl Sweeps {
+    /// The rows of `contacts` into `rows`, and the warm start (if `warm`) applied.
+    #[inline(always)]
+    fn new(
+        body: &Body,
+        contacts: &[Contact],
+        rows: &mut Vec<Row>,
+        friction: f64,
+        warm: bool,
+        tolerance: f64,
+        accelerated: bool,
+    ) -> Sweeps {
+        let inv_m = 1.0 / body.mass;
+        let inv_i = body.inv_inertia();
+        let omega = inv_i * body.l;
+        rows.clear();
+        rows.extend(contacts.iter().map(|c| {
+            // I⁻¹[r]×, column by column: column b of [r]× (the matrix of a ↦ r × a) is r × e_b,
+            // with two non-zero entries, so each column takes two products instead of three.
+            let r = c.r;
+            let response = DMat3::from_cols(
+                inv_i.y_axis * r.z - inv_i.z_axis * r.y,
+                inv_i.z_axis * r.x - inv_i.x_axis * r.z,
+                inv_i.x_axis * r.y - inv_i.y_axis * r.x,
+            );
+            // K = 1/m + [r]×ᵀ I⁻¹ [r]× (symmetric positive definite); [r]×ᵀ a = a × r, one cross
+            // product per column.
+            let mut k = DMat3::from_cols(
+                response.x_axis.cross(r),
+                response.y_axis.cross(r),
+                response.z_axis.cross(r),
+            );
+            k.x_axis.x += inv_m;
+            k.y_axis.y += inv_m;
+            k.z_axis.z += inv_m;
+            Row {
+                k_normal: k.z_axis,
+                k_inv: k.inverse(),
+                inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
+                response,
+                j: DVec3::ZERO,
+                last_sweep: DVec3::ZERO,
+                last_step: DVec3::ZERO,
+                moved: DVec3::ZERO,
             }
-            checked = residual2;
+        }));
+        let mut sweeps = Sweeps {
+            v: body.v,
+            omega,
+            inv_m,
+            friction,
+            friction2: friction * friction,
+            tolerance2: tolerance * tolerance,
+            accelerated,
+            pass: 1,
+            residual2: 0.0,
+            secant: (0.0, 0.0),
+            checked: f64::INFINITY,
+            last_velocity: (DVec3::ZERO, DVec3::ZERO),
+            last_residual2: f64::INFINITY,
+        };
+        if warm {
+            for (c, row) in contacts.iter().zip(rows.iter_mut()) {
+                if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
+                    row.j = DVec3::new(t.x, t.y, n);
+                    sweeps.apply(row, row.j);
+                }
+            }
+        }
+        sweeps
+    }
+
+    /// An impulse j at r changes v by j/m and ω by I⁻¹(r × j); L (changed by r × j) is not
+    /// needed during the sweeps and is updated once at the end from the total impulses.
+    #[inline(always)]
+    fn apply(&mut self, row: &Row, j: DVec3) {
+        self.v += j * self.inv_m;
+        self.omega += row.response * j;
+    }
+
+    /// Keeps the largest squared error by a plain comparison (cheaper than f64::max's NaN rule:
+    /// the squares are never NaN unless the state is, and then neither form stops the sweeps
+    /// early).
+    #[inline(always)]
+    fn raise(&mut self, e2: f64) {
+        if e2 > self.residual2 {
+            self.residual2 = e2;
+        }
+    }
+
+    /// The update of one contact in the sweep under way.
+    #[inline(always)]
+    fn update(&mut self, c: &Contact, row: &mut Row) {
+        let (friction, friction2) = (self.friction, self.friction2);
+        let u = self.v + self.omega.cross(c.r);
+        let error = c.target - u.z;
+        if row.j.z > 0.0 || error > 0.0 {
+            self.raise(error * error);
+        }
+        // A contact whose friction is on the cone's edge slides; the margin keeps the
+        // rounding of the projection below (|j_t| a hair under μ j_n) from counting it as
+        // sticking, and its sliding speed as an error no sweep can remove.
+        let limit2 = friction2 * row.j.z * row.j.z;
+        let inside = row.j.truncate().length_squared() < limit2 * (1.0 - 1e-9);
+        if inside {
+            self.raise(u.truncate().length_squared());
+        }
+        // Sticking: the impulse that gives the vertex exactly the velocity (0, 0, target).
+        // Not tried for a contact that slid in the last sweep (most updates: the pieces
+        // slide and roll on the floor): it slides again, and the sliding update below
+        // finds it sticking when friction inside the cone would stop it (the next sweep
+        // then tries the exact sticking impulse).
+        let sliding = row.j.z > 0.0 && !inside;
+        let stick = (!sliding)
+            .then(|| row.j + row.k_inv * DVec3::new(-u.x, -u.y, error))
+            .filter(|stick| {
+                stick.z >= 0.0 && stick.truncate().length_squared() <= friction2 * stick.z * stick.z
+            });
+        let j = if let Some(stick) = stick {
+            stick
+        } else {
+            // Sliding or separating: the normal impulse alone (kept ≥ 0), then friction
+            // that would stop the sliding, projected onto the cone |j_t| ≤ μ j_n.
+            let normal = (row.j.z + error * row.inv_k.z).max(0.0);
+            let u = u.truncate() + row.k_normal.truncate() * (normal - row.j.z);
+            let wanted = row.j.truncate() - u * row.inv_k.truncate();
+            let length = wanted.length();
+            if length > friction * normal {
+                // Sliding along s = wanted/|wanted|, with friction μ n s. Friction moves
+                // the vertex vertically too (K's tangential-normal coupling K_nt), so the
+                // normal impulse alone would leave it off its target by μ n K_nt·s, for
+                // the next sweep to find again: n is solved with the friction it brings,
+                // u_z + K_nn (n − j_z) + K_nt·(μ n s − j_t) = target (both sides times
+                // |wanted|, so that the division by |wanted| is not on the way), if that
+                // pushes; else the normal impulse alone.
+                let (k_nt, k_nn) = (row.k_normal.truncate(), row.k_normal.z);
+                let den = k_nn * length + friction * k_nt.dot(wanted);
+                let coupled = (error + k_nn * row.j.z + k_nt.dot(row.j.truncate())) * length / den;
+                let normal = if den > 0.0 && coupled >= 0.0 {
+                    coupled
+                } else {
+                    normal
+                };
+                // normalize_or_zero() · μ n, with the length computed once.
+                let recip = 1.0 / length;
+                let tangent = if recip.is_finite() {
+                    wanted * (recip * (friction * normal))
+                } else {
+                    DVec2::ZERO
+                };
+                // The friction's direction is part of the solution: a sliding contact
+                // whose friction still turns is not solved. The change, as the velocity
+                // it makes at the vertex (K's diagonal times it), counts as its error.
+                let turn = (tangent - row.j.truncate()) / row.inv_k.truncate();
+                self.raise(turn.length_squared());
+                tangent.extend(normal)
+            } else {
+                wanted.extend(normal)
+            }
+        };
+        // For the acceleration: this sweep's step, how it differs from the last sweep's,
+        // and how far the sweep's result moved from the last one.
+        if self.pass + 1 >= FIRST_MIX {
+            let step = j - row.j;
+            let change = step - row.last_step;
+            self.secant.0 += change.dot(step);
+            self.secant.1 += change.length_squared();
+            row.last_step = step;
+            row.moved = j - row.last_sweep;
+            row.last_sweep = j;
+        }
+        self.apply(row, j - row.j);
+        row.j = j;
+    }
+
+    /// Ends the sweep under way (every contact updated once): returns whether the sweeps stop
+    /// (within tolerance, stalled, or the last), else mixes and starts the next.
+    #[inline(always)]
+    fn end_sweep(&mut self, rows: &mut [Row]) -> bool {
+        self.end_sweep_with(|gamma| {
+            for row in rows.iter_mut() {
+                row.j -= row.moved * gamma;
+            }
+        })
+    }
+
+    /// [`Sweeps::end_sweep`], with the rows' impulses mixed by `mix(γ)`: each row's impulse
+    /// minus γ times how far it moved in the sweep.
+    #[inline(always)]
+    fn end_sweep_with(&mut self, mix: impl FnOnce(f64)) -> bool {
+        let (pass, residual2) = (self.pass, self.residual2);
+        if residual2 <= self.tolerance2 {
+            return true;
+        }
+        if pass % STALL_WINDOW == 0 {
+            if residual2 > STALL * self.checked {
+                return true; // stalled: more sweeps would not make it better
+            }
+            self.checked = residual2;
+        }
+        if pass == ITERATIONS {
+            return true;
         }
         // Anderson acceleration (of depth one) of the sweeps. Gauss–Seidel is a map x ↦ G(x) of
         // the impulses whose fixed point is the solution, and it converges linearly, each
@@ -671,37 +945,44 @@ fn sweep(
         // the impulses onto the cones again (the solve's result is always a sweep's: none
         // follows the last). The velocities are affine in the impulses, so they are mixed the
         // same way, without going through the contacts.
-        if pass < ITERATIONS {
-            let gamma = secant.0 / secant.1;
-            let sweep_velocity = (body.v, omega);
-            // Not before [`FIRST_MIX`] sweeps (most solves end sooner: they need none), nor
-            // when the step did not change (γ is then NaN or infinite). A contact changing from
-            // sticking to sliding or leaving the floor makes the map nonsmooth and the secant
-            // meaningless: the mixing is skipped where the sweep did not shrink the error, and
-            // γ is kept within what a steady convergence factor of 0.9 (γ = −9) or an
-            // oscillation (0 < γ < 0.5) would give.
-            let progress = residual2 < last_residual2;
-            last_residual2 = residual2;
-            if accelerated && pass >= FIRST_MIX && progress && (-GAMMA_MAX..=0.5).contains(&gamma) {
-                for row in rows.iter_mut() {
-                    row.j -= row.moved * gamma;
-                }
-                body.v -= (sweep_velocity.0 - last_velocity.0) * gamma;
-                omega -= (sweep_velocity.1 - last_velocity.1) * gamma;
-            }
-            last_velocity = sweep_velocity;
+        let gamma = self.secant.0 / self.secant.1;
+        let sweep_velocity = (self.v, self.omega);
+        // Not before [`FIRST_MIX`] sweeps (most solves end sooner: they need none), nor
+        // when the step did not change (γ is then NaN or infinite). A contact changing from
+        // sticking to sliding or leaving the floor makes the map nonsmooth and the secant
+        // meaningless: the mixing is skipped where the sweep did not shrink the error, and
+        // γ is kept within what a steady convergence factor of 0.9 (γ = −9) or an
+        // oscillation (0 < γ < 0.5) would give.
+        let progress = residual2 < self.last_residual2;
+        self.last_residual2 = residual2;
+        if self.accelerated && pass >= FIRST_MIX && progress && (-GAMMA_MAX..=0.5).contains(&gamma) {
+            mix(gamma);
+            self.v -= (sweep_velocity.0 - self.last_velocity.0) * gamma;
+            self.omega -= (sweep_velocity.1 - self.last_velocity.1) * gamma;
         }
+        self.last_velocity = sweep_velocity;
+        self.pass += 1;
+        self.residual2 = 0.0;
+        self.secant = (0.0, 0.0);
+        false
     }
-    body.l += contacts
-        .iter()
-        .zip(rows.iter())
-        .map(|(c, row)| c.r.cross(row.j))
-        .sum::<DVec3>();
-    body.warm.clear();
-    if warm {
-        let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.j.z > 0.0);
-        body.warm
-            .extend(kept.map(|(c, r)| (c.vertex, r.j.z, r.j.truncate())));
+
+    /// The body's new velocity and angular momentum from the sweeps' impulses, and (if `warm`)
+    /// the impulses kept for the next step's warm start.
+    #[inline(always)]
+    fn finish(&self, body: &mut Body, contacts: &[Contact], rows: &[Row], warm: bool) {
+        body.v = self.v;
+        body.l += contacts
+            .iter()
+            .zip(rows.iter())
+            .map(|(c, row)| c.r.cross(row.j))
+            .sum::<DVec3>();
+        body.warm.clear();
+        if warm {
+            let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.j.z > 0.0);
+            body.warm
+                .extend(kept.map(|(c, r)| (c.vertex, r.j.z, r.j.truncate())));
+        }
     }
 }
 

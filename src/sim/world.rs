@@ -8,7 +8,8 @@
 //! [`impact::apply`] gives each piece its rebound, burst and spin, and from then on each piece flies
 //! on its own and meets the floor through [`contact::advance`]. The torque-free turns of the
 //! pieces whose step begins in free flight are computed ahead, several pieces at a time in the
-//! lanes of vector registers ([`super::flight`]), bit for bit as each piece's own.
+//! lanes of vector registers ([`super::flight`]), bit for bit as each piece's own; so are the
+//! impulse solves of the pieces' contact steps ([`contact::Batch`]).
 //!
 //! Pieces that start below the floor are lifted together onto it before frame 0 (with a
 //! warning), and duplicate piece names get `#2`, `#3`, … so every output names one piece.
@@ -98,12 +99,17 @@ impl World {
         let (integrator, gravity, h) = (self.params.integrator, self.gravity, self.dt);
         if self.impact.is_some() {
             let floor = self.floor;
-            each_turned_ahead(
-                &mut self.bodies,
-                h,
-                |body| contact::starts_in_flight(body, &floor),
-                |body, turn| contact::advance_turned(body, integrator, gravity, h, &floor, turn),
-            );
+            // Each piece's step up to its contact solve, then the solves together, then the
+            // steps' ends (the pieces do not interact: the bits of one step after another).
+            contact::with_batch(|batch| {
+                each_turned_ahead(
+                    &mut self.bodies,
+                    h,
+                    |body| contact::starts_in_flight(body, &floor),
+                    |i, body, turn| batch.begin(i, body, integrator, gravity, h, &floor, turn),
+                );
+                batch.finish(&mut self.bodies, &floor);
+            });
             self.steps += 1;
             return;
         }
@@ -227,7 +233,7 @@ fn lift_onto_floor(bodies: &mut [Body], floor_z: f64, warnings: &mut Vec<String>
     }
 }
 
-/// `step(body, turn)` for every body in order, where `turn` is the body's torque-free turn over
+/// `step(index, body, turn)` for every body in order, where `turn` is the body's torque-free turn over
 /// `h` from the state it is in, computed ahead [`LANES`](super::flight::LANES) bodies at a time
 /// ([`Flock`]), for the bodies for which `flies` says that their step begins with one (and
 /// whose turn the flock can make: see [`Flock::turn_of`]); the step takes it instead of
@@ -239,7 +245,7 @@ fn each_turned_ahead(
     bodies: &mut [Body],
     h: f64,
     flies: impl Fn(&Body) -> bool,
-    mut step: impl FnMut(&mut Body, Option<Turn>),
+    mut step: impl FnMut(usize, &mut Body, Option<Turn>),
 ) {
     let mut flock = Flock::default();
     // The bodies before `next` have stepped.
@@ -258,13 +264,13 @@ fn each_turned_ahead(
     step_with(bodies, next, &flock, &mut step);
 }
 
-/// `step(body, turn)` for `bodies[next..]`, with the turns of `flock`'s members (all of them
+/// `step(index, body, turn)` for `bodies[next..]`, with the turns of `flock`'s members (all of them
 /// in that range, in order).
 fn step_with(
     bodies: &mut [Body],
     next: usize,
     flock: &Flock,
-    step: &mut impl FnMut(&mut Body, Option<Turn>),
+    step: &mut impl FnMut(usize, &mut Body, Option<Turn>),
 ) {
     let mut lane = 0;
     for (i, body) in bodies.iter_mut().enumerate().skip(next) {
@@ -273,7 +279,7 @@ fn step_with(
             turn = flock.turn_of(lane);
             lane += 1;
         }
-        step(body, turn);
+        step(i, body, turn);
     }
 }
 
@@ -332,7 +338,8 @@ mod tests {
     fn steps_with_turns_computed_ahead_give_the_bits_of_steps_one_by_one() {
         // After the impact: pieces in the air (flying, the turn computed ahead), landing (the
         // trial flight redone to the time of impact), bouncing, sliding and resting on the
-        // floor, and asleep. (Before it, World::step flies each piece by itself.)
+        // floor (their contact solves done together, in lanes), and asleep. (Before it,
+        // World::step flies each piece by itself.)
         let mut lanes = world_after_impact(bodies(3 * LANES + 3));
         let mut alone = lanes.clone();
         let (integrator, gravity, h, floor) = (alone.params.integrator, alone.gravity, alone.dt, alone.floor);
