@@ -10,6 +10,7 @@
 //! vertices in principal axes; q is formed from q_b when asked for.
 
 use std::cell::Cell;
+use std::sync::Arc;
 
 use glam::{DMat3, DMat4, DQuat, DVec3};
 
@@ -28,51 +29,59 @@ pub(crate) struct State {
     l: DVec3,
 }
 
+/// A rigid piece. Its fields are laid out (from the start of a cache line, in the order given) so
+/// that what a step reads of an awake piece comes first: a step goes through all pieces, and the
+/// part of each that it reads (~1.2 kB with the vertices, about the size of the second-level
+/// cache for the benchmark's 1,000 pieces) is then seven lines of the body and its vertices;
+/// what the steps never read (loaded pose, name, ...) is at the end. The vertices are kept once.
 #[derive(Debug, Clone)]
+#[repr(C, align(64))]
 pub struct Body {
-    /// Scene node index and name.
-    pub node: usize,
-    pub name: String,
-    /// Mass (kg), volume (m³), loaded centre of mass (world) and inertia about it (world axes, kg·m²).
-    pub mass: f64,
-    pub volume: f64,
-    pub com0: DVec3,
-    pub inertia0: DMat3,
-    /// Principal moments of inertia and their inverses.
-    principal: DVec3,
-    inv_principal: DVec3,
-    /// The torque-free rotation's per-body constants.
-    gyro: rotation::Gyro,
-    /// Principal frame → loaded world axes.
-    q_principal: DQuat,
-    /// Vertices relative to the centre of mass, in principal axes.
-    vertices: Vec<DVec3>,
-    /// The same, four at a time by coordinate, for [`Body::lowest_z`] (the last group padded
-    /// with copies of the first vertex).
-    quads: Vec<Quad>,
+    /// At rest on the floor: no longer integrated.
+    pub(crate) asleep: bool,
+    /// Number of vertices (the last group of `quads` may be padded).
+    vertex_count: u32,
     /// Largest distance of a vertex from the centre of mass.
     radius: f64,
     pub(crate) x: DVec3,
-    pub(crate) v: DVec3,
     /// Orientation of the principal frame (principal axes → world): q·q_p.
     pub(crate) q_body: DQuat,
     /// R(q_body), kept with it: the contact code turns vertices and inertia with it many times a
     /// step.
     rot: DMat3,
+    /// The last orientation [`Body::lowest_z`] scanned the vertices for, and the lowest vertex's
+    /// height relative to the centre of mass there.
+    lowest_memo: Cell<(DQuat, f64)>,
+    /// The vertices relative to the centre of mass, in principal axes, four at a time by
+    /// coordinate (the last group padded with copies of the first vertex). They never change, so
+    /// clones of a body share them.
+    quads: Arc<[Quad]>,
     pub(crate) l: DVec3,
-    /// At rest on the floor: no longer integrated.
-    pub(crate) asleep: bool,
+    /// The torque-free rotation's per-body constants.
+    gyro: rotation::Gyro,
+    pub(crate) v: DVec3,
     /// How long the body has stayed near the floor and near `calm_anchor` (s).
     pub(crate) calm: f64,
     pub(crate) calm_anchor: (DVec3, DQuat),
     /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
     pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Principal moments of inertia and their inverses.
+    principal: DVec3,
+    inv_principal: DVec3,
     /// The last step, if it began and ended at rest in the same pose (the next one with the same
     /// inputs repeats it: see [`super::contact`]).
     pub(crate) rest: Option<super::contact::Rest>,
-    /// The last orientation [`Body::lowest_z`] scanned the vertices for, and the lowest vertex's
-    /// height relative to the centre of mass there.
-    lowest_memo: Cell<(DQuat, f64)>,
+    /// Volume (m³), loaded centre of mass (world) and inertia about it (world axes, kg·m²).
+    pub volume: f64,
+    pub com0: DVec3,
+    pub inertia0: DMat3,
+    /// Principal frame → loaded world axes.
+    q_principal: DQuat,
+    /// Scene node index and name.
+    pub node: usize,
+    pub name: String,
 }
 
 /// Four vertices by coordinate: the heights of four vertices are four independent lanes.
@@ -86,7 +95,7 @@ struct Quad {
 impl Quad {
     /// `vertices` in groups of four, the last one padded with copies of the first vertex (which
     /// change no minimum).
-    fn group(vertices: &[DVec3]) -> Vec<Quad> {
+    fn group(vertices: &[DVec3]) -> Arc<[Quad]> {
         vertices
             .chunks(4)
             .map(|c| {
@@ -104,7 +113,15 @@ impl Quad {
     /// same order as `row.dot(b)` (so the same value), as four independent lanes.
     #[inline(always)]
     fn heights(&self, row: DVec3) -> [f64; 4] {
-        std::array::from_fn(|k| row.x * self.x[k] + row.y * self.y[k] + row.z * self.z[k])
+        // Written out, not `array::from_fn`, which the compiler does not always inline here.
+        let height = |k: usize| row.x * self.x[k] + row.y * self.y[k] + row.z * self.z[k];
+        [height(0), height(1), height(2), height(3)]
+    }
+
+    /// Vertex `k` of the four.
+    #[inline(always)]
+    fn vertex(&self, k: usize) -> DVec3 {
+        DVec3::new(self.x[k], self.y[k], self.z[k])
     }
 }
 
@@ -132,7 +149,7 @@ impl Body {
             inv_principal: principal.recip(),
             gyro: rotation::Gyro::new(principal.recip()),
             q_principal,
-            vertices,
+            vertex_count: u32::try_from(vertices.len()).expect("fewer than 2³² vertices"),
             quads,
             radius,
             x: com,
@@ -224,29 +241,52 @@ impl Body {
     }
 
     /// Height of the lowest vertex.
+    #[inline]
     pub fn lowest_z(&self) -> f64 {
         // The lowest vertex's depth below the centre depends on the orientation only; the
-        // contact code asks again at the same orientation (end of a step, start of the next).
+        // contact code asks again at the same orientation (end of a step, start of the next),
+        // and that answer is inlined where it is asked for.
         let (q, depth) = self.lowest_memo.get();
         if q == self.q_body {
             return self.x.z + depth;
         }
+        self.x.z + self.lowest_depth()
+    }
+
+    /// The lowest vertex's height relative to the centre of mass in the current orientation (a
+    /// scan of the vertices), remembered for the next [`Body::lowest_z`].
+    #[inline(never)]
+    fn lowest_depth(&self) -> f64 {
         let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
-        // Four running minima, one per lane, each height computed as `row.dot(b)` would (the
-        // same products and sums in the same order), so the lanes vectorise and the minimum is
-        // the same value as a scan one vertex at a time. A plain comparison (vertex heights are
-        // finite), not f64::min's NaN handling: it is the processor's own minimum instruction.
+        // Running minima, one per lane, each height computed as `row.dot(b)` would (the same
+        // products and sums in the same order), so the lanes vectorise; the vertex heights are
+        // finite, and the minimum of the same finite values taken in any order is the same value
+        // as a scan one vertex at a time. A plain comparison, not f64::min's NaN handling: it is
+        // the processor's own minimum instruction.
         let lower = |lo: f64, z: f64| if z < lo { z } else { lo };
-        let mut lo = [f64::INFINITY; 4];
-        for quad in &self.quads {
-            for (lo, z) in lo.iter_mut().zip(quad.heights(row)) {
+        // Two sets of four minima, for every other group: each set waits on its own last minimum
+        // only, so the two chains of minimum instructions (~4 cycles a link) run side by side.
+        let mut lo = [[f64::INFINITY; 4]; 2];
+        let fold = |lo: &mut [f64; 4], z: [f64; 4]| {
+            for (lo, z) in lo.iter_mut().zip(z) {
                 *lo = lower(*lo, z);
             }
+        };
+        let mut pairs = self.quads.chunks_exact(2);
+        for pair in &mut pairs {
+            for (lo, quad) in lo.iter_mut().zip(pair) {
+                fold(lo, quad.heights(row));
+            }
         }
-        let depth = lower(lower(lo[0], lo[1]), lower(lo[2], lo[3]));
+        if let [quad] = pairs.remainder() {
+            fold(&mut lo[0], quad.heights(row));
+        }
+        let [mut lo, odd] = lo;
+        fold(&mut lo, odd);
+        let depth = lower(lower(lo[0], lo[2]), lower(lo[1], lo[3]));
         self.lowest_memo.set((self.q_body, depth));
-        self.x.z + depth
+        depth
     }
 
     /// Calls `visit` with every vertex (index, offset in principal axes) whose height above the
@@ -257,7 +297,7 @@ impl Body {
     pub(crate) fn vertices_not_above(&self, reach: f64, mut visit: impl FnMut(u32, DVec3)) {
         let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
-        let n = self.vertices.len();
+        let n = self.vertex_count as usize;
         for (group, quad) in self.quads.iter().enumerate() {
             let mut mask = 0u32;
             for (k, z) in quad.heights(row).into_iter().enumerate() {
@@ -269,7 +309,7 @@ impl Body {
                 let i = 4 * group + mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 if i < n {
-                    visit(i as u32, self.vertices[i]);
+                    visit(i as u32, quad.vertex(i % 4));
                 }
             }
         }
@@ -347,5 +387,53 @@ impl Body {
     /// Inverse inertia tensor in the current pose (world axes).
     pub(crate) fn inv_inertia(&self) -> DMat3 {
         self.rot * DMat3::from_diagonal(self.inv_principal) * self.rot.transpose()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::Body;
+    use crate::sim::mass_properties::MassProperties;
+    use crate::sim::mass_properties::tests::box_mesh;
+    use crate::sim::pieces::PieceSolid;
+
+    #[test]
+    fn the_lowest_vertex_is_the_one_a_plain_scan_finds() {
+        // 1 to 13 vertices: odd and even numbers of groups of four, the last one full or padded.
+        let (p, t) = box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1));
+        for n in 1..=13 {
+            let vertices: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let a = f64::from(i) * 2.4;
+                    DVec3::new(a.cos(), a.sin(), (1.7 * a).sin()) * (0.05 + 0.01 * f64::from(i % 3))
+                })
+                .collect();
+            let solid = PieceSolid {
+                node: 0,
+                name: "piece".into(),
+                props: MassProperties::of_mesh(&p, &t),
+                vertices,
+            };
+            let mut body = Body::new(&solid, 917.0);
+            body.set_velocity(DVec3::ZERO, DVec3::new(3.0, -1.0, 2.0));
+            for _ in 0..5 {
+                body.rotate(0.37);
+                let rot = body.rotation();
+                let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
+                let mut plain = f64::INFINITY;
+                let mut count = 0;
+                body.vertices_not_above(f64::INFINITY, |_, b| {
+                    plain = plain.min(row.dot(b));
+                    count += 1;
+                });
+                assert_eq!(count, n);
+                let lowest = body.lowest_z();
+                assert_eq!(lowest.to_bits(), (body.x.z + plain).to_bits(), "{n} vertices");
+                // Asked again in the same orientation: the remembered answer.
+                assert_eq!(body.lowest_z().to_bits(), lowest.to_bits());
+            }
+        }
     }
 }
