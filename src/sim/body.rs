@@ -298,18 +298,24 @@ impl Body {
         let r = self.rot;
         let row = DVec3::new(r.x_axis.z, r.y_axis.z, r.z_axis.z);
         let n = self.vertex_count as usize;
-        for (group, quad) in self.quads.iter().enumerate() {
-            let mut mask = 0u32;
-            for (k, z) in quad.heights(row).into_iter().enumerate() {
-                // Visited unless above, so a NaN height is visited, as a plain scan would.
-                let above = z > reach;
-                mask |= u32::from(!above) << k;
+        // The comparisons of sixteen groups (64 vertices) go into one word before any vertex is
+        // visited: a loop over its set bits, not a test of every group, whose outcome (which
+        // groups hold a low vertex) the processor could not predict.
+        for (block, quads) in self.quads.chunks(16).enumerate() {
+            let mut mask = 0u64;
+            for (group, quad) in quads.iter().enumerate() {
+                for (k, z) in quad.heights(row).into_iter().enumerate() {
+                    // Visited unless above, so a NaN height is visited, as a plain scan would.
+                    let above = z > reach;
+                    mask |= u64::from(!above) << (4 * group + k);
+                }
             }
             while mask != 0 {
-                let i = 4 * group + mask.trailing_zeros() as usize;
+                let j = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
+                let i = 64 * block + j;
                 if i < n {
-                    visit(i as u32, quad.vertex(i % 4));
+                    visit(i as u32, quads[j / 4].vertex(j % 4));
                 }
             }
         }
@@ -400,10 +406,11 @@ mod tests {
     use crate::sim::pieces::PieceSolid;
 
     #[test]
-    fn the_lowest_vertex_is_the_one_a_plain_scan_finds() {
-        // 1 to 13 vertices: odd and even numbers of groups of four, the last one full or padded.
+    fn the_scans_find_what_a_plain_scan_finds() {
+        // 1 to 13 vertices: odd and even numbers of groups of four, the last one full or padded;
+        // and around 64, where the vertices' comparisons take more than one word.
         let (p, t) = box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1));
-        for n in 1..=13 {
+        for n in (1..=13).chain([63, 64, 65, 70]) {
             let vertices: Vec<DVec3> = (0..n)
                 .map(|i| {
                     let a = f64::from(i) * 2.4;
@@ -422,17 +429,31 @@ mod tests {
                 body.rotate(0.37);
                 let rot = body.rotation();
                 let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
-                let mut plain = f64::INFINITY;
-                let mut count = 0;
-                body.vertices_not_above(f64::INFINITY, |_, b| {
-                    plain = plain.min(row.dot(b));
-                    count += 1;
-                });
-                assert_eq!(count, n);
+                let scan = |reach: f64| {
+                    let mut seen = Vec::new();
+                    body.vertices_not_above(reach, |i, b| seen.push((i, b)));
+                    seen
+                };
+                // Every vertex, once each and in order.
+                let all = scan(f64::INFINITY);
+                assert_eq!(
+                    all.iter().map(|s| s.0).collect::<Vec<_>>(),
+                    (0..n).collect::<Vec<_>>()
+                );
+                let plain = all.iter().map(|&(_, b)| row.dot(b)).fold(f64::INFINITY, f64::min);
                 let lowest = body.lowest_z();
                 assert_eq!(lowest.to_bits(), (body.x.z + plain).to_bits(), "{n} vertices");
                 // Asked again in the same orientation: the remembered answer.
                 assert_eq!(body.lowest_z().to_bits(), lowest.to_bits());
+                for reach in [plain, plain + 0.01, 0.0, plain - 1e-9] {
+                    let below: Vec<_> = all.iter().filter(|&&(_, b)| row.dot(b) <= reach).collect();
+                    let seen = scan(reach);
+                    assert_eq!(
+                        seen.iter().collect::<Vec<_>>(),
+                        below,
+                        "{n} vertices, reach {reach}"
+                    );
+                }
             }
         }
     }
