@@ -85,8 +85,8 @@
 //! which waits; then the waiting solves sweep side by side in the lanes of vector registers
 //! ([`lanes`]), and their steps end (the energy fallbacks of [`solve`], the move, the calm clock).
 //! The pieces do not interact and each solve does the operations of its own sweeps in the same
-//! order, so every piece gets the bits of [`advance`] (the benchmark, 1,000 pieces: 60.7 →
-//! 55.6 ms, best of seven interleaved runs).
+//! order, so every piece gets the bits of [`advance`] (the benchmark, 1,000 pieces: 56.4 →
+//! 51.5 ms, best of nine interleaved runs).
 //!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
