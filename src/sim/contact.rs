@@ -289,6 +289,12 @@ struct Waiting {
     solving: Solving,
 }
 
+#[cfg(test)]
+thread_local! {
+    /// Batches finished on this thread, and those of at least four solves of different lengths.
+    pub(crate) static SOLVED: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
+}
+
 thread_local! {
     /// The batch of [`with_batch`], one per thread.
     static BATCH: RefCell<Batch> = RefCell::new(Batch::default());
@@ -338,6 +344,14 @@ impl Batch {
         self.len = 0;
         // Solves of as many contacts side by side: no lane waits for a longer one.
         waiting.sort_unstable_by_key(|w| w.contacts.len());
+        #[cfg(test)]
+        if let (Some(first), Some(last)) = (waiting.first(), waiting.last()) {
+            // For the tests: the batches solved, and how many of them filled the lanes with
+            // solves of different lengths.
+            let (batches, full) = SOLVED.get();
+            let mixed = waiting.len() >= 4 && first.contacts.len() < last.contacts.len();
+            SOLVED.set((batches + 1, full + usize::from(mixed)));
+        }
         lanes::sweep_all(&mut self.lanes, bodies, waiting, floor.friction);
         for w in waiting {
             let body = &mut bodies[w.body];

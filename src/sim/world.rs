@@ -356,5 +356,9 @@ mod tests {
         }
         // The pieces land and go to sleep one after the other.
         assert!(mixed > 100, "{mixed}");
+        // Their contact solves were swept together: in batches that filled the lanes with
+        // solves of different lengths, too.
+        let (batches, full) = contact::SOLVED.get();
+        assert!(batches > 100 && full > 50, "{batches} batches, {full} full");
     }
 }
