@@ -755,10 +755,9 @@ fn other_dialects_round_trip_to_the_same_scene() {
         }
         for (g, b) in scene.geometries.iter_mut().zip(&back.geometries) {
             if let (Shape::Sphere { proxy, .. }, Shape::Sphere { proxy: read, .. }) = (&mut g.shape, &b.shape)
+                && proxy.is_none()
             {
-                if proxy.is_none() {
-                    *proxy = read.clone();
-                }
+                *proxy = read.clone();
             }
         }
         same_scene(&scene, &back).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -135,10 +135,8 @@ pub fn add_object(scene: &mut Scene, name: &str, mut mesh: TriMesh, material: us
 pub fn single_object_scene(name: &str, mesh: TriMesh, stage: bool) -> Scene {
     let mut scene = Scene::empty(name);
     scene.materials.push(ice_material());
-    if stage {
-        if let Some((lo, hi)) = mesh.bounds(&DMat4::IDENTITY) {
-            cornell_stage(lo, hi, lo.z).add_to(&mut scene);
-        }
+    if stage && let Some((lo, hi)) = mesh.bounds(&DMat4::IDENTITY) {
+        cornell_stage(lo, hi, lo.z).add_to(&mut scene);
     }
     add_object(&mut scene, name, mesh, 0, DMat4::IDENTITY);
     scene

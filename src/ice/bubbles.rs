@@ -121,13 +121,13 @@ impl BubbleOptions {
                     c.sigma
                 )));
             }
-            if let CloudMean::Point(p) = c.mean {
-                if !p.is_finite() {
-                    return Err(IceError::BadArgument(format!(
-                        "--cloud {}: mean {p} is not finite",
-                        k + 1
-                    )));
-                }
+            if let CloudMean::Point(p) = c.mean
+                && !p.is_finite()
+            {
+                return Err(IceError::BadArgument(format!(
+                    "--cloud {}: mean {p} is not finite",
+                    k + 1
+                )));
             }
         }
         if self.attempts == 0 {

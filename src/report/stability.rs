@@ -123,10 +123,11 @@ pub fn methods(case: &Case) -> Vec<Method> {
         .iter()
         .map(|&i| Method::Icefall(i))
         .collect();
-    if let Setup::Body { gravity, omega, .. } = &case.setup {
-        if *gravity == 0.0 && *omega != DVec3::ZERO {
-            m.push(Method::NaiveEulerRotation);
-        }
+    if let Setup::Body { gravity, omega, .. } = &case.setup
+        && *gravity == 0.0
+        && *omega != DVec3::ZERO
+    {
+        m.push(Method::NaiveEulerRotation);
     }
     m
 }

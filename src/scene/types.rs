@@ -221,10 +221,10 @@ impl Scene {
         }
         // Parents come before children, so one forward pass propagates a parent's delta.
         for i in 0..self.nodes.len() {
-            if delta[i].is_none() {
-                if let Some(p) = self.nodes[i].parent {
-                    delta[i] = delta[p];
-                }
+            if delta[i].is_none()
+                && let Some(p) = self.nodes[i].parent
+            {
+                delta[i] = delta[p];
             }
         }
         self.nodes

@@ -185,13 +185,13 @@ fn read_source(doc: &Doc, source: Node) -> Result<(Vec<f64>, usize)> {
     let accessor = doc.require(doc.require(source, "technique_common")?, "accessor")?;
     let array = doc.resolve(accessor, "source", "float_array")?;
     let values = doc.floats(array)?;
-    if let Some(count) = doc.uint_attr(array, "count")? {
-        if count != values.len() as u64 {
-            return Err(doc.error(
-                array,
-                format!("count=\"{count}\" but it holds {} numbers", values.len()),
-            ));
-        }
+    if let Some(count) = doc.uint_attr(array, "count")?
+        && count != values.len() as u64
+    {
+        return Err(doc.error(
+            array,
+            format!("count=\"{count}\" but it holds {} numbers", values.len()),
+        ));
     }
     let count = doc
         .uint_attr(accessor, "count")?
