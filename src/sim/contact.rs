@@ -81,12 +81,15 @@
 //!
 //! **Many pieces at once.** A solve's sweeps are one long dependent chain of contact updates, so
 //! a core sweeping one solve mostly waits on the chain's latency. The world steps its pieces
-//! through a [`Batch`]: each piece's step runs up to the Gauss–Seidel solve of its contact step,
-//! which waits; then the waiting solves sweep side by side in the lanes of vector registers
-//! ([`lanes`]), and their steps end (the energy fallbacks of [`solve`], the move, the calm clock).
-//! The pieces do not interact and each solve does the operations of its own sweeps in the same
-//! order, so every piece gets the bits of [`advance`] (the benchmark, 1,000 pieces: 56.4 →
-//! 51.5 ms, best of nine interleaved runs).
+//! through a [`Batch`]: each piece's step runs up to its first Gauss–Seidel solve, a bounce's
+//! (mid-way in the step's events) or its contact step's, which waits; then the waiting solves
+//! sweep side by side in the lanes of vector registers ([`lanes`]), and their steps go on (the
+//! energy fallbacks of [`solve`], then the rest of the events, or the move and the calm clock).
+//! A step that bounced and reaches another solve waits again, for a second round (rare: ~1 % of
+//! the solves in the benchmark). The pieces do not interact and each solve does the operations of
+//! its own sweeps in the same order, so every piece gets the bits of [`advance`] (the benchmark,
+//! 1,000 pieces: 56.4 → 51.5 ms with the contact steps' solves in lanes, best of nine
+//! interleaved runs; with the bounces' too, about 2 % less again).
 //!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
@@ -138,10 +141,9 @@ pub struct Floor {
 }
 
 thread_local! {
-    /// The contact list and solver rows of a bounce, reused from step to step so that a step
-    /// allocates nothing (one pair per thread; a step of one piece never nests in another's).
-    static SCRATCH: RefCell<(Vec<Contact>, Vec<Row>)> = const { RefCell::new((Vec::new(), Vec::new())) };
-    /// The same for the contact step of [`advance_turned`].
+    /// The contact list and solver rows of [`advance_turned`]'s solves (its bounces' and its
+    /// contact step's, one after the other), reused from step to step so that a step allocates
+    /// nothing (one pair per thread; a step of one piece never nests in another's).
     static STEP: RefCell<(Vec<Contact>, Vec<Row>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
@@ -174,16 +176,80 @@ pub(crate) fn advance_turned(
         return;
     }
     STEP.with_borrow_mut(|(contacts, rows)| {
-        if let Some(solving) = begin_step(body, integrator, gravity, h, floor, turn, contacts) {
-            solve(body, contacts, rows, floor, true, solving.tolerance);
-            solving.end(body, floor);
+        let mut pending = begin_step(body, integrator, gravity, h, floor, turn, contacts);
+        // Each solve the step stops at, done here, and the step goes on from it.
+        while let Some(solve_of) = pending {
+            pending = match solve_of {
+                Pending::Bounce(bouncing) => {
+                    solve(body, contacts, rows, floor, false, bouncing.tolerance);
+                    bouncing.events.resume(body, floor, contacts)
+                }
+                Pending::Contact(solving) => {
+                    solve(body, contacts, rows, floor, true, solving.tolerance);
+                    solving.end(body, floor);
+                    None
+                }
+            };
         }
     });
 }
 
-/// The step of [`advance_turned`] up to the impulse solve of its contact step: returns what
-/// the rest of that step needs ([`Solving::end`], after [`solve`] on the contacts left in
-/// `contacts`) if it has one, else the whole step is done.
+/// A step stopped at a Gauss–Seidel solve (of the contacts the step left in its contact list),
+/// with what it needs to go on after it.
+#[derive(Clone, Copy)]
+enum Pending {
+    /// A bounce's, mid-way in the step's events.
+    Bounce(Bouncing),
+    /// The contact step's, which ends the step.
+    Contact(Solving),
+}
+
+impl Default for Pending {
+    fn default() -> Pending {
+        Pending::Contact(Solving::default())
+    }
+}
+
+impl Pending {
+    /// Whether the solve starts from the impulses of the last step and keeps its own for the
+    /// next (a contact step's), and its velocity tolerance.
+    fn warm_and_tolerance(&self) -> (bool, f64) {
+        match self {
+            Pending::Bounce(b) => (false, b.tolerance),
+            Pending::Contact(s) => (true, s.tolerance),
+        }
+    }
+}
+
+/// A bounce waiting for its solve: where the step's events stand, and what [`solve`]'s
+/// fallbacks need.
+#[derive(Clone, Copy)]
+struct Bouncing {
+    events: Events,
+    /// The velocity, angular momentum and kinetic energy the solve starts from.
+    start: (DVec3, DVec3, f64),
+    tolerance: f64,
+}
+
+impl Bouncing {
+    /// The step after the first solve of the bounce's `contacts` (not warm started, as [`solve`]
+    /// begins for a bounce): [`solve`]'s fallbacks if that solve added energy, then the events
+    /// from the bounce on, up to the next solve if any.
+    fn go_on_after_sweep(
+        &self,
+        body: &mut Body,
+        contacts: &mut Vec<Contact>,
+        rows: &mut Vec<Row>,
+        floor: &Floor,
+    ) -> Option<Pending> {
+        redo_if_gained(body, self.start, contacts, rows, floor.friction, self.tolerance);
+        self.events.resume(body, floor, contacts)
+    }
+}
+
+/// The step of [`advance_turned`] up to its first impulse solve (a bounce's or the contact
+/// step's): returns where it stopped ([`Pending`], the solve's contacts left in `contacts`) if
+/// it did, else the whole step is done.
 #[inline(always)]
 fn begin_step(
     body: &mut Body,
@@ -191,9 +257,9 @@ fn begin_step(
     gravity: DVec3,
     h: f64,
     floor: &Floor,
-    mut turn: Option<Turn>,
+    turn: Option<Turn>,
     contacts: &mut Vec<Contact>,
-) -> Option<Solving> {
+) -> Option<Pending> {
     if body.asleep {
         return None;
     }
@@ -209,68 +275,148 @@ fn begin_step(
         update_calm(body, h, rest.gap, floor.z);
         return None;
     }
-    let slop = slop_of(body);
-    let mut remaining = h;
-    let gap_of = |body: &Body| gap_of(body, floor, slop);
-    // Whether the step went straight to the contact step (no flight, no bounce).
-    let mut direct = false;
-    for event in 0..=MAX_EVENTS {
-        let gap = gap_of(body);
-        let touching_floor = gap <= slop;
-        if event == MAX_EVENTS || (touching_floor && !bounce(body, floor, gravity, h)) {
-            direct = event == 0;
-            break;
+    let mut events = Events {
+        integrator,
+        gravity,
+        h,
+        slop: slop_of(body),
+        event: 0,
+        remaining: h,
+        gap: 0.0,
+    };
+    events.run(body, floor, turn, key, contacts)
+}
+
+/// A step's events: the trial flight over what is left of the step, and, when that would
+/// carry the piece below the floor, the flight to the time of impact, where the next event
+/// bounces (or the contact step takes the rest of the step). A bounce's solve may wait for
+/// other pieces' ([`Batch`]): the loop then stops and [`Events::resume`] goes on from it.
+#[derive(Clone, Copy)]
+struct Events {
+    integrator: Integrator,
+    gravity: DVec3,
+    /// The whole step, and the floor's slop for this piece.
+    h: f64,
+    slop: f64,
+    /// The event under way, and the time left of the step.
+    event: usize,
+    remaining: f64,
+    /// The lowest vertex's gap when the event began (a bounce changes only velocities).
+    gap: f64,
+}
+
+impl Events {
+    /// The events from the one under way, until the step ends in flight (None), or stops at a
+    /// solve: a bounce's, or its contact step's. `key`: the step's inputs if it began at rest
+    /// (to remember a step that repeats itself).
+    #[inline(always)]
+    fn run(
+        &mut self,
+        body: &mut Body,
+        floor: &Floor,
+        mut turn: Option<Turn>,
+        key: Option<RestKey>,
+        contacts: &mut Vec<Contact>,
+    ) -> Option<Pending> {
+        while self.event < MAX_EVENTS {
+            self.gap = gap_of(body, floor, self.slop);
+            let touching_floor = self.gap <= self.slop;
+            if touching_floor {
+                let Some(tolerance) = bounce(body, floor, self.gravity, self.h, contacts) else {
+                    break; // resting contact: the contact step takes the rest of the step
+                };
+                let start = (body.v, body.l, body.kinetic_energy());
+                return Some(Pending::Bounce(Bouncing {
+                    events: *self,
+                    start,
+                    tolerance,
+                }));
+            }
+            // The turn computed ahead is the first flight's, over the whole step from the state
+            // the step began in (only a bounce changes it before, and then the piece touches).
+            if self.fly(body, floor, turn.take().filter(|_| self.event == 0)) {
+                return None;
+            }
         }
+        // Whether the step went straight to the contact step (no flight, no bounce).
+        let direct = self.event == 0;
+        let gap = match contact_step(
+            body,
+            self.gravity,
+            self.remaining,
+            self.h,
+            floor,
+            self.slop,
+            contacts,
+        ) {
+            Ok(solving) => return Some(Pending::Contact(solving)),
+            Err(gap) => gap,
+        };
+        // A step that began at rest, took the exact resting path and left the pose as it was
+        // will repeat itself bit for bit as long as nothing changes: remember it.
+        if let (Some(gap), Some(key)) = (gap, key)
+            && direct
+            && RestKey::new(body, self.gravity, self.h, floor) == key
+        {
+            body.rest = Some(Rest { key, gap });
+        }
+        None
+    }
+
+    /// The events after a bounce's solve: the flight from it, and on. (A step that bounced did
+    /// not go straight to its contact step: it is not remembered as a resting one.)
+    #[inline(always)]
+    fn resume(mut self, body: &mut Body, floor: &Floor, contacts: &mut Vec<Contact>) -> Option<Pending> {
+        if self.fly(body, floor, None) {
+            return None;
+        }
+        self.run(body, floor, None, None, contacts)
+    }
+
+    /// The event's flight over the rest of the step (with `turn` if given): returns whether the
+    /// step ends so, clear of the floor; else the piece flies only to the estimated time of
+    /// impact, and the next event begins there.
+    #[inline(always)]
+    fn fly(&mut self, body: &mut Body, floor: &Floor, turn: Option<Turn>) -> bool {
+        let (integrator, gravity, remaining) = (self.integrator, self.gravity, self.remaining);
         let start = body.state();
-        // The turn computed ahead is the first flight's, over the whole step from the state
-        // the step began in (only a bounce, here skipped, changes it before).
-        match turn.take().filter(|_| event == 0 && !touching_floor) {
+        match turn {
             Some(turn) => body.fly_turned(integrator, gravity, remaining, turn),
             None => body.fly(integrator, gravity, remaining),
         }
-        let end_gap = gap_of(body);
+        let end_gap = gap_of(body, floor, self.slop);
         if end_gap >= 0.0 {
-            if end_gap > slop {
+            if end_gap > self.slop {
                 body.warm.clear();
             }
             update_calm(body, remaining, end_gap, floor.z);
-            return None;
+            return true;
         }
-        // Redo the step: fly to the estimated time of impact (the next pass bounces there).
+        // Redo the step: fly to the estimated time of impact (the next event bounces there).
         body.set_state(start);
-        // The gap at the start is the one measured before the flight (a bounce changes only
-        // velocities), unless the bounding sphere spared that scan.
-        let gap = if gap.is_finite() {
-            gap
+        // The gap at the start is the one measured before the flight, unless the bounding
+        // sphere spared that scan.
+        let gap = if self.gap.is_finite() {
+            self.gap
         } else {
             body.lowest_z() - floor.z
         };
         let s = gap / (gap - end_gap);
         body.fly(integrator, gravity, s * remaining);
-        remaining -= s * remaining;
+        self.remaining -= s * remaining;
         lift(body, floor.z);
+        self.event += 1;
+        false
     }
-    let gap = match contact_step(body, gravity, remaining, h, floor, slop, contacts) {
-        Ok(solving) => return Some(solving),
-        Err(gap) => gap,
-    };
-    // A step that began at rest, took the exact resting path and left the pose as it was will
-    // repeat itself bit for bit as long as nothing changes: remember it.
-    if let (Some(gap), Some(key)) = (gap, key)
-        && direct
-        && RestKey::new(body, gravity, h, floor) == key
-    {
-        body.rest = Some(Rest { key, gap });
-    }
-    None
 }
 
 /// The steps of many pieces, their Gauss–Seidel solves done together ([`lanes`]): each piece's
-/// step is begun ([`Batch::begin`], everything up to the solve of its contact step, if it has
-/// one, which then waits here), and [`Batch::finish`] solves the waiting ones and ends their
-/// steps. Each piece gets the bits [`advance_turned`] would give it: the pieces do not interact,
-/// and each solve does the same operations in the same order. The batch keeps its buffers from
-/// step to step (a step allocates nothing once they have grown).
+/// step is begun ([`Batch::begin`], everything up to its first solve, a bounce's or its contact
+/// step's, which then waits here), and [`Batch::finish`] solves the waiting ones and goes on
+/// with their steps, in rounds until every step is done (a step that bounced waits again at its
+/// next solve). Each piece gets the bits [`advance_turned`] would give it: the pieces do not
+/// interact, and each solve does the same operations in the same order. The batch keeps its
+/// buffers from step to step (a step allocates nothing once they have grown).
 #[derive(Default)]
 pub(crate) struct Batch {
     /// The waiting solves (the first `len`; the others are buffers to reuse).
@@ -279,20 +425,21 @@ pub(crate) struct Batch {
     lanes: lanes::Group,
 }
 
-/// A piece's contact step waiting for its solve: the piece, its contacts and rows, and what
-/// the step's end needs.
+/// A piece's step waiting for a solve: the piece, the solve's contacts and rows, and where the
+/// step stopped.
 #[derive(Default)]
 struct Waiting {
     body: usize,
     contacts: Vec<Contact>,
     rows: Vec<Row>,
-    solving: Solving,
+    pending: Pending,
 }
 
 #[cfg(test)]
 thread_local! {
-    /// Batches finished on this thread, and those of at least four solves of different lengths.
-    pub(crate) static SOLVED: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
+    /// Batches finished on this thread, those of at least four solves of different lengths,
+    /// the bounces solved in them, and the rounds that solved steps waiting a second time.
+    pub(crate) static SOLVED: std::cell::Cell<[usize; 4]> = const { std::cell::Cell::new([0; 4]) };
 }
 
 thread_local! {
@@ -331,32 +478,61 @@ impl Batch {
             self.waiting.push(Waiting::default());
         }
         let waiting = &mut self.waiting[self.len];
-        if let Some(solving) = begin_step(body, integrator, gravity, h, floor, turn, &mut waiting.contacts) {
+        if let Some(pending) = begin_step(body, integrator, gravity, h, floor, turn, &mut waiting.contacts) {
             waiting.body = index;
-            waiting.solving = solving;
+            waiting.pending = pending;
             self.len += 1;
         }
     }
 
-    /// Solves the waiting contact steps of `bodies` and ends them.
+    /// Solves the waiting steps of `bodies` and goes on with them, until all are done.
     pub(crate) fn finish(&mut self, bodies: &mut [Body], floor: &Floor) {
-        let waiting = &mut self.waiting[..self.len];
-        self.len = 0;
-        // Solves of as many contacts side by side: no lane waits for a longer one.
-        waiting.sort_unstable_by_key(|w| w.contacts.len());
-        #[cfg(test)]
-        if let (Some(first), Some(last)) = (waiting.first(), waiting.last()) {
-            // For the tests: the batches solved, and how many of them filled the lanes with
-            // solves of different lengths.
-            let (batches, full) = SOLVED.get();
-            let mixed = waiting.len() >= 4 && first.contacts.len() < last.contacts.len();
-            SOLVED.set((batches + 1, full + usize::from(mixed)));
-        }
-        lanes::sweep_all(&mut self.lanes, bodies, waiting, floor.friction);
-        for w in waiting {
-            let body = &mut bodies[w.body];
-            w.solving
-                .end_after_sweep(body, &mut w.contacts, &mut w.rows, floor);
+        // Each round takes every waiting step at least one event further: a step solves at
+        // most MAX_EVENTS bounces and its contact step.
+        let mut rounds = 0;
+        while self.len > 0 {
+            rounds += 1;
+            debug_assert!(rounds <= MAX_EVENTS + 1);
+            let waiting = &mut self.waiting[..self.len];
+            // Solves of as many contacts side by side: no lane waits for a longer one.
+            waiting.sort_unstable_by_key(|w| w.contacts.len());
+            #[cfg(test)]
+            if let (Some(first), Some(last)) = (waiting.first(), waiting.last()) {
+                // For the tests: the batches solved, how many of them filled the lanes with
+                // solves of different lengths, the bounces, and the second rounds.
+                let [batches, full, bounces, again] = SOLVED.get();
+                let mixed = waiting.len() >= 4 && first.contacts.len() < last.contacts.len();
+                let bounced = waiting.iter().filter(|w| matches!(w.pending, Pending::Bounce(_)));
+                SOLVED.set([
+                    batches + 1,
+                    full + usize::from(mixed),
+                    bounces + bounced.count(),
+                    again + usize::from(rounds > 1),
+                ]);
+            }
+            lanes::sweep_all(&mut self.lanes, bodies, waiting, floor.friction);
+            // The steps go on; those that stop at another solve wait for the next round, at
+            // the front.
+            let mut again = 0;
+            for i in 0..waiting.len() {
+                let w = &mut waiting[i];
+                let body = &mut bodies[w.body];
+                let next = match w.pending {
+                    Pending::Bounce(bouncing) => {
+                        bouncing.go_on_after_sweep(body, &mut w.contacts, &mut w.rows, floor)
+                    }
+                    Pending::Contact(solving) => {
+                        solving.end_after_sweep(body, &mut w.contacts, &mut w.rows, floor);
+                        None
+                    }
+                };
+                if let Some(pending) = next {
+                    w.pending = pending;
+                    waiting.swap(again, i);
+                    again += 1;
+                }
+            }
+            self.len = again;
         }
     }
 }
@@ -386,40 +562,28 @@ pub(crate) fn starts_in_flight(body: &Body, floor: &Floor) -> bool {
     !body.asleep && gap_of(body, floor, slop) > slop
 }
 
-/// Restitution impulses at the vertices touching the floor (within 1e-3 of the piece's size) if
-/// any of them approaches faster than gravity builds in two steps of `h` (slower approaches are
-/// resting contact, not impacts); returns whether it bounced. Kept out of line, so that the
-/// resting speed is computed only for a piece touching the floor, not hoisted into every step.
+/// Whether the vertices touching the floor (within 1e-3 of the piece's size) bounce: if any of
+/// them approaches faster than gravity builds in two steps of `h` (slower approaches are resting
+/// contact, not impacts), returns the tolerance of the solve of their restitution impulses,
+/// `contacts` holding them. Kept out of line, so that the resting speed is computed only for a
+/// piece touching the floor, not hoisted into every step.
 #[inline(never)]
-fn bounce(body: &mut Body, floor: &Floor, gravity: DVec3, h: f64) -> bool {
+fn bounce(body: &Body, floor: &Floor, gravity: DVec3, h: f64, contacts: &mut Vec<Contact>) -> Option<f64> {
     let resting_speed = 2.0 * gravity.length() * h;
     // No vertex moves down faster than |v_z| + |ω|·radius: a piece resting or rolling slowly
     // cannot bounce, and its vertices need not be looked at (1e-9 of margin against rounding).
     let spin = body.angular_velocity().length() * body.radius();
     if -body.v.z + spin + 1e-9 * (body.v.z.abs() + spin) < resting_speed {
-        return false;
+        return None;
     }
-    let tolerance = 1e-3 * body.radius();
-    SCRATCH.with_borrow_mut(|(contacts, rows)| {
-        touching(body, floor.z, tolerance, contacts, |_, u| {
-            Some(if u < 0.0 { -floor.restitution * u } else { 0.0 })
-        });
-        let omega = body.angular_velocity();
-        let impact = contacts
-            .iter()
-            .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
-        if impact {
-            solve(
-                body,
-                contacts,
-                rows,
-                floor,
-                false,
-                tolerance_of(resting_speed, body, h),
-            );
-        }
-        impact
-    })
+    touching(body, floor.z, 1e-3 * body.radius(), contacts, |_, u| {
+        Some(if u < 0.0 { -floor.restitution * u } else { 0.0 })
+    });
+    let omega = body.angular_velocity();
+    let impact = contacts
+        .iter()
+        .any(|c| body.v.z + omega.cross(c.r).z < -resting_speed);
+    impact.then(|| tolerance_of(resting_speed, body, h))
 }
 
 /// The velocity-level step of a piece resting or sliding on the floor (semi-implicit: gravity,

@@ -356,9 +356,13 @@ mod tests {
         }
         // The pieces land and go to sleep one after the other.
         assert!(mixed > 100, "{mixed}");
-        // Their contact solves were swept together: in batches that filled the lanes with
-        // solves of different lengths, too.
-        let (batches, full) = contact::SOLVED.get();
-        assert!(batches > 100 && full > 50, "{batches} batches, {full} full");
+        // Their solves were swept together: in batches that filled the lanes with solves of
+        // different lengths, too, with bounces among them, and steps that bounced waiting again
+        // for a second round (their contact step's solve, or another bounce's).
+        let [batches, full, bounces, again] = contact::SOLVED.get();
+        assert!(
+            batches > 100 && full > 50 && bounces > 100 && again > 20,
+            "{batches} batches, {full} full, {bounces} bounces, {again} second rounds"
+        );
     }
 }

@@ -175,9 +175,9 @@ fn update(s: &mut LaneState, row: &mut LaneRow, valid: &[bool; LANES], mix: &[bo
     }
 }
 
-/// The sweeps of the `waiting` solves (warm started, accelerated: [`super::solve`]'s first), each
-/// body `bodies[w.body]` getting what [`super::sweep`] would give it (none may be without
-/// contacts), [`LANES`] at a time in `lanes`. Solves with more than [`MAX_CONTACTS`] contacts
+/// The sweeps of the `waiting` solves (accelerated, [`super::solve`]'s first; a contact step's
+/// warm started, a bounce's not), each body `bodies[w.body]` getting what [`super::sweep`] would
+/// give it (none may be without contacts), [`LANES`] at a time in `lanes`. Solves with more than [`MAX_CONTACTS`] contacts
 /// sweep by themselves.
 pub(super) fn sweep_all(lanes: &mut Group, bodies: &mut [Body], waiting: &mut [Waiting], friction: f64) {
     let mut next = 0;
@@ -235,13 +235,14 @@ impl Group {
             }
             while *next < jobs.len() && jobs[*next].contacts.len() > MAX_CONTACTS {
                 let job = &mut jobs[*next];
+                let (warm, tolerance) = job.pending.warm_and_tolerance();
                 super::sweep(
                     &mut bodies[job.body],
                     &job.contacts,
                     &mut job.rows,
                     friction,
-                    true,
-                    job.solving.tolerance,
+                    warm,
+                    tolerance,
                     true,
                 );
                 *next += 1;
@@ -251,13 +252,14 @@ impl Group {
             }
             let job = &mut jobs[*next];
             debug_assert!(!job.contacts.is_empty());
+            let (warm, tolerance) = job.pending.warm_and_tolerance();
             let sweeps = Sweeps::new(
                 &bodies[job.body],
                 &job.contacts,
                 &mut job.rows,
                 friction,
-                true,
-                job.solving.tolerance,
+                warm,
+                tolerance,
                 true,
             );
             for (i, (c, row)) in job.contacts.iter().zip(&job.rows).enumerate() {
@@ -325,7 +327,8 @@ impl Group {
                 for (i, row) in job.rows.iter_mut().enumerate() {
                     row.j = get(&rows[i].j, k);
                 }
-                sweeps.finish(&mut bodies[job.body], &job.contacts, &job.rows, true);
+                let (warm, _) = job.pending.warm_and_tolerance();
+                sweeps.finish(&mut bodies[job.body], &job.contacts, &job.rows, warm);
                 *slot = None;
             } else {
                 set(&mut state.v, k, sweeps.v);
