@@ -89,7 +89,7 @@
 //! the solves in the benchmark). The pieces do not interact and each solve does the operations of
 //! its own sweeps in the same order, so every piece gets the bits of [`advance`] (the benchmark,
 //! 1,000 pieces: 56.4 → 51.5 ms with the contact steps' solves in lanes, best of nine
-//! interleaved runs; with the bounces' too, about 2 % less again).
+//! interleaved runs; with the bounces' too, 52.1 → 50.3 ms).
 //!
 //! A piece that has stayed within 1e-3 r of the floor and within 1e-3 r (and 1e-3 rad) of one
 //! pose for [`SLEEP_TIME`] goes to sleep: its velocity is zeroed, it is set down on the floor and
