@@ -445,7 +445,7 @@ mod tests {
                 assert_eq!(lowest.to_bits(), (body.x.z + plain).to_bits(), "{n} vertices");
                 // Asked again in the same orientation: the remembered answer.
                 assert_eq!(body.lowest_z().to_bits(), lowest.to_bits());
-                for reach in [plain, plain + 0.01, 0.0, plain - 1e-9] {
+                for reach in [plain, plain + 0.01, 0.0, plain - 1e-9, 0.05, f64::NEG_INFINITY] {
                     let below: Vec<_> = all.iter().filter(|&&(_, b)| row.dot(b) <= reach).collect();
                     let seen = scan(reach);
                     assert_eq!(
@@ -454,6 +454,11 @@ mod tests {
                         "{n} vertices, reach {reach}"
                     );
                 }
+                // Not trivial: the lowest vertex is found at its own height, and no lower.
+                assert!(
+                    !scan(plain).is_empty() && scan(plain - 1e-9).is_empty(),
+                    "{n} vertices"
+                );
             }
         }
     }

@@ -1278,9 +1278,7 @@ mod tests {
 
     use super::*;
     use crate::sim::flight::tests::cuboid;
-    use crate::sim::mass_properties::MassProperties;
     use crate::sim::mass_properties::tests::box_mesh;
-    use crate::sim::pieces::PieceSolid;
 
     /// A box of half-size `half`, turned by `tilt`, its lowest vertex `height` above z = 0.
     fn tilted_box(half: DVec3, tilt: DQuat, height: f64) -> Body {
@@ -1358,53 +1356,6 @@ mod tests {
                 "case {case}: {exact} exact, {repeated} repeated"
             );
         }
-    }
-
-    #[test]
-    fn the_four_wide_scan_visits_what_a_plain_scan_would() {
-        // Eleven vertices: the last group of four is padded (with copies of vertex 0, which
-        // must not be visited twice).
-        let (p, t) = box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1));
-        let mut vertices = p.clone();
-        vertices.extend([
-            DVec3::new(0.1, 0.0, -0.12),
-            DVec3::new(-0.1, 0.1, 0.0),
-            DVec3::ZERO,
-        ]);
-        let solid = PieceSolid {
-            node: 0,
-            name: "box".into(),
-            props: MassProperties::of_mesh(&p, &t),
-            vertices,
-        };
-        let mut body = Body::new(&solid, 917.0);
-        body.set_velocity(DVec3::ZERO, DVec3::new(3.0, -1.0, 2.0));
-        body.rotate(0.1);
-        let rot = body.rotation();
-        let row = DVec3::new(rot.x_axis.z, rot.y_axis.z, rot.z_axis.z);
-        let scan = |reach: f64| {
-            let mut seen = Vec::new();
-            body.vertices_not_above(reach, |i, b| seen.push((i, b)));
-            seen
-        };
-        // Everything, once each and in order.
-        let all = scan(f64::INFINITY);
-        assert_eq!(
-            all.iter().map(|s| s.0).collect::<Vec<_>>(),
-            (0..11).collect::<Vec<_>>()
-        );
-        let low = all.iter().map(|&(_, b)| row.dot(b)).fold(f64::INFINITY, f64::min);
-        for reach in [low - 1e-9, low, low + 1e-3, 0.0, 0.05, f64::NEG_INFINITY] {
-            let plain: Vec<_> = all
-                .iter()
-                .copied()
-                .filter(|&(_, b)| row.dot(b) <= reach)
-                .collect();
-            assert_eq!(scan(reach), plain, "reach {reach}");
-        }
-        // Not trivial: the lowest vertex is found at its own height, and a mid reach splits.
-        assert!(!scan(low).is_empty() && scan(low - 1e-9).is_empty());
-        assert!((1..11).contains(&scan(0.0).len()));
     }
 
     #[test]

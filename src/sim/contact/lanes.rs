@@ -33,7 +33,7 @@ type Lanes3 = [Lanes; 3];
 
 /// Contact `i` of every lane: its offset and target, its row (see [`super::Row`]), by
 /// coordinate and lane.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct LaneRow {
     r: Lanes3,
     target: Lanes,
@@ -49,18 +49,6 @@ struct LaneRow {
 }
 
 const ZERO3: Lanes3 = [[0.0; LANES]; 3];
-const EMPTY_ROW: LaneRow = LaneRow {
-    r: ZERO3,
-    target: [0.0; LANES],
-    k_normal: ZERO3,
-    k_inv: [ZERO3; 3],
-    inv_k: ZERO3,
-    response: [ZERO3; 3],
-    j: ZERO3,
-    last_sweep: ZERO3,
-    last_step: ZERO3,
-    moved: ZERO3,
-};
 
 /// What the updates change of each lane's solve between two sweeps' ends.
 struct LaneState {
@@ -208,7 +196,7 @@ impl Default for Group {
     fn default() -> Group {
         Group {
             lane: [const { None }; LANES],
-            rows: vec![EMPTY_ROW; MAX_CONTACTS],
+            rows: vec![LaneRow::default(); MAX_CONTACTS],
             state: LaneState {
                 v: ZERO3,
                 omega: ZERO3,
