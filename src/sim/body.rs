@@ -29,14 +29,17 @@ pub(crate) struct State {
     l: DVec3,
 }
 
-/// A rigid piece. Its fields are laid out (from the start of a cache line, in the order given) so
-/// that what a step reads of an awake piece comes first: a step goes through all pieces, and the
-/// part of each that it reads (~1.2 kB with the vertices, about the size of the second-level
-/// cache for the benchmark's 1,000 pieces) is then seven lines of the body and its vertices;
-/// what the steps never read (loaded pose, name, ...) is at the end. The vertices are kept once.
+/// A rigid piece. Its fields are laid out (from the start of a cache line, in the order given,
+/// the lines marked) so that a step reads as few lines of a piece as it can: a step goes
+/// through all pieces, and the part of each that it reads (~1.1 kB with the vertices, about the
+/// size of the second-level cache for the benchmark's 1,000 pieces) is then six lines of the
+/// body and its vertices. A piece falling without turning (before the impact) reads the first
+/// two lines only, an asleep one the first; what the steps never read (loaded pose, name, ...)
+/// is at the end. The vertices are kept once.
 #[derive(Debug, Clone)]
 #[repr(C, align(64))]
 pub struct Body {
+    // Line 0: whether the piece moves, and its translation.
     /// At rest on the floor: no longer integrated.
     pub(crate) asleep: bool,
     /// Number of vertices (the last group of `quads` may be padded).
@@ -44,35 +47,41 @@ pub struct Body {
     /// Largest distance of a vertex from the centre of mass.
     radius: f64,
     pub(crate) x: DVec3,
+    pub(crate) v: DVec3,
+    // Line 1: its rotation, and its lowest vertex (is it clear of the floor?).
+    pub(crate) l: DVec3,
+    /// The lowest vertex's height relative to the centre of mass in the present orientation, as
+    /// [`Body::lowest_z`] last scanned it; NaN (never a scan's result: the vertices are finite)
+    /// when unknown, set so whenever the orientation changes.
+    lowest_memo: Cell<f64>,
     /// Orientation of the principal frame (principal axes → world): q·q_p.
-    pub(crate) q_body: DQuat,
+    q_body: DQuat,
+    // Line 2: the rest of a turn's inputs, and the calm clock.
+    /// The torque-free rotation's per-body constants.
+    gyro: rotation::Gyro,
+    /// How long the body has stayed near the floor and near `calm_anchor` (s).
+    pub(crate) calm: f64,
+    // Lines 3 to 5: what a step near the floor reads.
     /// R(q_body), kept with it: the contact code turns vertices and inertia with it many times a
     /// step.
     rot: DMat3,
-    /// The last orientation [`Body::lowest_z`] scanned the vertices for, and the lowest vertex's
-    /// height relative to the centre of mass there.
-    lowest_memo: Cell<(DQuat, f64)>,
     /// The vertices relative to the centre of mass, in principal axes, four at a time by
     /// coordinate (the last group padded with copies of the first vertex). They never change, so
     /// clones of a body share them.
     quads: Arc<[Quad]>,
-    pub(crate) l: DVec3,
-    /// The torque-free rotation's per-body constants.
-    gyro: rotation::Gyro,
-    pub(crate) v: DVec3,
-    /// How long the body has stayed near the floor and near `calm_anchor` (s).
-    pub(crate) calm: f64,
-    pub(crate) calm_anchor: (DVec3, DQuat),
+    /// The last step, if it began and ended at rest in the same pose (the next one with the same
+    /// inputs repeats it: see [`super::contact`]). Boxed: every step looks whether there is one,
+    /// few keep one.
+    pub(crate) rest: Option<Box<super::contact::Rest>>,
     /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
     pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
+    pub(crate) calm_anchor: (DVec3, DQuat),
     /// Mass (kg).
     pub mass: f64,
     /// Principal moments of inertia and their inverses.
-    principal: DVec3,
     inv_principal: DVec3,
-    /// The last step, if it began and ended at rest in the same pose (the next one with the same
-    /// inputs repeats it: see [`super::contact`]).
-    pub(crate) rest: Option<super::contact::Rest>,
+    principal: DVec3,
+    // Never read by a step.
     /// Volume (m³), loaded centre of mass (world) and inertia about it (world axes, kg·m²).
     pub volume: f64,
     pub com0: DVec3,
@@ -162,8 +171,7 @@ impl Body {
             calm_anchor: (com, q_principal),
             warm: Vec::new(),
             rest: None,
-            // NaN never equals an orientation: the first call scans.
-            lowest_memo: Cell::new((DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 0.0), 0.0)),
+            lowest_memo: Cell::new(f64::NAN),
         }
     }
 
@@ -235,6 +243,18 @@ impl Body {
         self.calm_anchor.0.z += dz;
     }
 
+    /// q_b: principal axes → world.
+    pub(crate) fn q_body(&self) -> DQuat {
+        self.q_body
+    }
+
+    /// Turns the body to `q_b` (its matrix and the lowest vertex follow).
+    fn set_orientation(&mut self, q_b: DQuat) {
+        self.q_body = q_b;
+        self.rot = DMat3::from_quat(q_b);
+        self.lowest_memo.set(f64::NAN);
+    }
+
     /// R(q_b): principal axes → world.
     pub(crate) fn rotation(&self) -> DMat3 {
         self.rot
@@ -246,8 +266,8 @@ impl Body {
         // The lowest vertex's depth below the centre depends on the orientation only; the
         // contact code asks again at the same orientation (end of a step, start of the next),
         // and that answer is inlined where it is asked for.
-        let (q, depth) = self.lowest_memo.get();
-        if q == self.q_body {
+        let depth = self.lowest_memo.get();
+        if !depth.is_nan() {
             return self.x.z + depth;
         }
         self.x.z + self.lowest_depth()
@@ -285,7 +305,7 @@ impl Body {
         let [mut lo, odd] = lo;
         fold(&mut lo, odd);
         let depth = lower(lower(lo[0], lo[2]), lower(lo[1], lo[3]));
-        self.lowest_memo.set((self.q_body, depth));
+        self.lowest_memo.set(depth);
         depth
     }
 
@@ -333,8 +353,7 @@ impl Body {
             // L in the principal frame, R(q_b)ᵀ·L, with the kept matrix: three dot products,
             // cheaper than turning L by q_b⁻¹.
             let l_body = self.rot.transpose() * self.l;
-            self.q_body = self.gyro.rotate(self.q_body, l_body, h);
-            self.rot = DMat3::from_quat(self.q_body);
+            self.set_orientation(self.gyro.rotate(self.q_body, l_body, h));
         }
     }
 
@@ -359,6 +378,7 @@ impl Body {
     pub(crate) fn fly_turned(&mut self, integrator: Integrator, gravity: DVec3, h: f64, turn: Turn) {
         (self.x, self.v) = integrator::step(integrator, self.x, self.v, h, |_, _| gravity);
         (self.q_body, self.rot) = (turn.q(), turn.rot());
+        self.lowest_memo.set(f64::NAN);
     }
 
     /// Position, velocity, orientation with its matrix and angular momentum, bit for bit.
@@ -385,8 +405,7 @@ impl Body {
     pub(crate) fn set_state(&mut self, s: State) {
         (self.x, self.v, self.l) = (s.x, s.v, s.l);
         if s.q != self.q_body {
-            self.q_body = s.q;
-            self.rot = DMat3::from_quat(s.q);
+            self.set_orientation(s.q);
         }
     }
 

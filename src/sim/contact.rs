@@ -271,8 +271,9 @@ fn begin_step(
         && memo_enabled()
     {
         // The step would repeat the last one exactly: only the calm clock moves.
+        let gap = rest.gap;
         body.rest = Some(rest);
-        update_calm(body, h, rest.gap, floor.z);
+        update_calm(body, h, gap, floor.z);
         return None;
     }
     let mut events = Events {
@@ -358,7 +359,7 @@ impl Events {
             && direct
             && RestKey::new(body, self.gravity, self.h, floor) == key
         {
-            body.rest = Some(Rest { key, gap });
+            body.rest = Some(Box::new(Rest { key, gap }));
         }
         None
     }
@@ -1170,7 +1171,7 @@ pub(crate) struct RestKey([u64; 19]);
 
 impl RestKey {
     fn new(body: &Body, gravity: DVec3, h: f64, floor: &Floor) -> RestKey {
-        let q = body.q_body;
+        let q = body.q_body();
         let values = [
             body.x.x,
             body.x.y,
@@ -1257,9 +1258,9 @@ fn update_calm(body: &mut Body, h: f64, gap: f64, floor_z: f64) {
     let (x0, q0) = body.calm_anchor;
     // Turned by at most 1e-3 rad: 2·acos(|q·q₀|) ≤ 1e-3, decided without the arc cosine.
     let still =
-        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body.dot(q0).abs() >= CALM_COS;
+        body.calm > 0.0 && (body.x - x0).length() <= tolerance && body.q_body().dot(q0).abs() >= CALM_COS;
     if !still {
-        body.calm_anchor = (body.x, body.q_body);
+        body.calm_anchor = (body.x, body.q_body());
         body.calm = h;
         return;
     }
@@ -1292,7 +1293,7 @@ mod tests {
         let mut out: Vec<u64> = [b.x.to_array(), b.v.to_array(), b.l.to_array()]
             .concat()
             .into_iter()
-            .chain(b.q_body.to_array())
+            .chain(b.q_body().to_array())
             .chain([b.calm, b.calm_anchor.0.x, b.calm_anchor.0.y, b.calm_anchor.0.z])
             .chain(b.calm_anchor.1.to_array())
             .map(f64::to_bits)
