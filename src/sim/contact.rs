@@ -423,6 +423,9 @@ pub(crate) struct Batch {
     /// The waiting solves (the first `len`; the others are buffers to reuse).
     waiting: Vec<Waiting>,
     len: usize,
+    /// The waiting solves in the order they are swept (indices: sorting the steps themselves
+    /// would move ~200 bytes each).
+    order: Vec<usize>,
     lanes: lanes::Group,
 }
 
@@ -496,9 +499,13 @@ impl Batch {
             debug_assert!(rounds <= MAX_EVENTS + 1);
             let waiting = &mut self.waiting[..self.len];
             // Solves of as many contacts side by side: no lane waits for a longer one.
-            waiting.sort_unstable_by_key(|w| w.contacts.len());
+            let order = &mut self.order;
+            order.clear();
+            order.extend(0..waiting.len());
+            order.sort_unstable_by_key(|&i| waiting[i].contacts.len());
             #[cfg(test)]
-            if let (Some(first), Some(last)) = (waiting.first(), waiting.last()) {
+            if let (Some(&first), Some(&last)) = (order.first(), order.last()) {
+                let (first, last) = (&waiting[first], &waiting[last]);
                 // For the tests: the batches solved, how many of them filled the lanes with
                 // solves of different lengths, the bounces, and the second rounds.
                 let [batches, full, bounces, again] = SOLVED.get();
@@ -511,7 +518,7 @@ impl Batch {
                     again + usize::from(rounds > 1),
                 ]);
             }
-            lanes::sweep_all(&mut self.lanes, bodies, waiting, floor.friction);
+            lanes::sweep_all(&mut self.lanes, bodies, waiting, order, floor.friction);
             // The steps go on; those that stop at another solve wait for the next round, at
             // the front.
             let mut again = 0;

@@ -163,13 +163,19 @@ fn update(s: &mut LaneState, row: &mut LaneRow, valid: &[bool; LANES], mix: &[bo
     }
 }
 
-/// The sweeps of the `waiting` solves (accelerated, [`super::solve`]'s first; a contact step's
+/// The sweeps of the `waiting` solves, in `order` (accelerated, [`super::solve`]'s first; a contact step's
 /// warm started, a bounce's not), each body `bodies[w.body]` getting what [`super::sweep`] would
 /// give it (none may be without contacts), [`LANES`] at a time in `lanes`. Solves with more than [`MAX_CONTACTS`] contacts
 /// sweep by themselves.
-pub(super) fn sweep_all(lanes: &mut Group, bodies: &mut [Body], waiting: &mut [Waiting], friction: f64) {
+pub(super) fn sweep_all(
+    lanes: &mut Group,
+    bodies: &mut [Body],
+    waiting: &mut [Waiting],
+    order: &[usize],
+    friction: f64,
+) {
     let mut next = 0;
-    while lanes.start(bodies, waiting, &mut next, friction) {
+    while lanes.start(bodies, waiting, order, &mut next, friction) {
         while lanes.cursor < lanes.longest {
             lanes.update(friction);
         }
@@ -213,16 +219,23 @@ impl Default for Group {
 }
 
 impl Group {
-    /// Starts a sweep: empty lanes take the next solves of `jobs` (their rows and warm start
+    /// Starts a sweep: empty lanes take the next solves of `jobs` in `order` (their rows and warm start
     /// as [`Sweeps::new`] makes them, copied into the lane); returns whether any lane has one.
-    fn start(&mut self, bodies: &mut [Body], jobs: &mut [Waiting], next: &mut usize, friction: f64) -> bool {
+    fn start(
+        &mut self,
+        bodies: &mut [Body],
+        jobs: &mut [Waiting],
+        order: &[usize],
+        next: &mut usize,
+        friction: f64,
+    ) -> bool {
         let (rows, state) = (&mut self.rows, &mut self.state);
         for (k, slot) in self.lane.iter_mut().enumerate() {
             if slot.is_some() {
                 continue;
             }
-            while *next < jobs.len() && jobs[*next].contacts.len() > MAX_CONTACTS {
-                let job = &mut jobs[*next];
+            while *next < order.len() && jobs[order[*next]].contacts.len() > MAX_CONTACTS {
+                let job = &mut jobs[order[*next]];
                 let (warm, tolerance) = job.pending.warm_and_tolerance();
                 super::sweep(
                     &mut bodies[job.body],
@@ -235,10 +248,10 @@ impl Group {
                 );
                 *next += 1;
             }
-            if *next == jobs.len() {
+            if *next == order.len() {
                 continue;
             }
-            let job = &mut jobs[*next];
+            let job = &mut jobs[order[*next]];
             debug_assert!(!job.contacts.is_empty());
             let (warm, tolerance) = job.pending.warm_and_tolerance();
             let sweeps = Sweeps::new(
@@ -269,7 +282,7 @@ impl Group {
             state.residual2[k] = 0.0;
             state.secant[0][k] = 0.0;
             state.secant[1][k] = 0.0;
-            *slot = Some((*next, sweeps));
+            *slot = Some((order[*next], sweeps));
             *next += 1;
         }
         for (k, slot) in self.lane.iter().enumerate() {
