@@ -429,12 +429,13 @@ pub(crate) struct Batch {
     lanes: lanes::Group,
 }
 
-/// A piece's step waiting for a solve: the piece, the solve's contacts and rows, and where the
-/// step stopped.
+/// A piece's step waiting for a solve: the piece, the solve's contacts, and where the step
+/// stopped.
 #[derive(Default)]
 struct Waiting {
     body: usize,
     contacts: Vec<Contact>,
+    /// Rows for the sweeps done one solve at a time (the lanes make their own rows).
     rows: Vec<Row>,
     pending: Pending,
 }
@@ -890,7 +891,7 @@ fn sweep(
             break;
         }
     }
-    sweeps.finish(body, contacts, rows, warm);
+    sweeps.finish(body, contacts, |i| rows[i].j, warm);
 }
 
 /// One solve's sweeps between two contact updates: the piece's velocities as the impulses so far
@@ -930,11 +931,48 @@ impl Sweeps {
         tolerance: f64,
         accelerated: bool,
     ) -> Sweeps {
+        rows.clear();
+        Sweeps::with_rows(
+            body,
+            contacts,
+            friction,
+            warm,
+            tolerance,
+            accelerated,
+            |_, row| rows.push(row),
+        )
+    }
+
+    /// [`Sweeps::new`], each contact's row (warm started) given to `put` with the contact's
+    /// index, in order, instead of kept.
+    #[inline(always)]
+    fn with_rows(
+        body: &Body,
+        contacts: &[Contact],
+        friction: f64,
+        warm: bool,
+        tolerance: f64,
+        accelerated: bool,
+        mut put: impl FnMut(usize, Row),
+    ) -> Sweeps {
         let inv_m = 1.0 / body.mass;
         let inv_i = body.inv_inertia();
-        let omega = inv_i * body.l;
-        rows.clear();
-        rows.extend(contacts.iter().map(|c| {
+        let mut sweeps = Sweeps {
+            v: body.v,
+            omega: inv_i * body.l,
+            inv_m,
+            friction,
+            friction2: friction * friction,
+            tolerance2: tolerance * tolerance,
+            accelerated,
+            pass: 1,
+            residual2: 0.0,
+            secant: (0.0, 0.0),
+            checked: f64::INFINITY,
+            last_velocity: (DVec3::ZERO, DVec3::ZERO),
+            last_residual2: f64::INFINITY,
+        };
+        for (i, c) in contacts.iter().enumerate() {
             // I⁻¹[r]×, column by column: column b of [r]× (the matrix of a ↦ r × a) is r × e_b,
             // with two non-zero entries, so each column takes two products instead of three.
             let r = c.r;
@@ -953,7 +991,7 @@ impl Sweeps {
             k.x_axis.x += inv_m;
             k.y_axis.y += inv_m;
             k.z_axis.z += inv_m;
-            Row {
+            let mut row = Row {
                 k_normal: k.z_axis,
                 k_inv: k.inverse(),
                 inv_k: DVec3::new(k.x_axis.x, k.y_axis.y, k.z_axis.z).recip(),
@@ -962,30 +1000,12 @@ impl Sweeps {
                 last_sweep: DVec3::ZERO,
                 last_step: DVec3::ZERO,
                 moved: DVec3::ZERO,
+            };
+            if warm && let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
+                row.j = DVec3::new(t.x, t.y, n);
+                sweeps.apply(&row, row.j);
             }
-        }));
-        let mut sweeps = Sweeps {
-            v: body.v,
-            omega,
-            inv_m,
-            friction,
-            friction2: friction * friction,
-            tolerance2: tolerance * tolerance,
-            accelerated,
-            pass: 1,
-            residual2: 0.0,
-            secant: (0.0, 0.0),
-            checked: f64::INFINITY,
-            last_velocity: (DVec3::ZERO, DVec3::ZERO),
-            last_residual2: f64::INFINITY,
-        };
-        if warm {
-            for (c, row) in contacts.iter().zip(rows.iter_mut()) {
-                if let Some(&(_, n, t)) = body.warm.iter().find(|w| w.0 == c.vertex) {
-                    row.j = DVec3::new(t.x, t.y, n);
-                    sweeps.apply(row, row.j);
-                }
-            }
+            put(i, row);
         }
         sweeps
     }
@@ -1156,18 +1176,18 @@ impl Sweeps {
     /// The body's new velocity and angular momentum from the sweeps' impulses, and (if `warm`)
     /// the impulses kept for the next step's warm start.
     #[inline(always)]
-    fn finish(&self, body: &mut Body, contacts: &[Contact], rows: &[Row], warm: bool) {
+    fn finish(&self, body: &mut Body, contacts: &[Contact], impulse: impl Fn(usize) -> DVec3, warm: bool) {
         body.v = self.v;
-        body.l += contacts
-            .iter()
-            .zip(rows.iter())
-            .map(|(c, row)| c.r.cross(row.j))
+        body.l += (contacts.iter().enumerate())
+            .map(|(i, c)| c.r.cross(impulse(i)))
             .sum::<DVec3>();
         body.warm.clear();
         if warm {
-            let kept = contacts.iter().zip(rows.iter()).filter(|(_, r)| r.j.z > 0.0);
+            let kept = (contacts.iter().enumerate())
+                .map(|(i, c)| (c.vertex, impulse(i)))
+                .filter(|(_, j)| j.z > 0.0);
             body.warm
-                .extend(kept.map(|(c, r)| (c.vertex, r.j.z, r.j.truncate())));
+                .extend(kept.map(|(vertex, j)| (vertex, j.z, j.truncate())));
         }
     }
 }

@@ -220,7 +220,7 @@ impl Default for Group {
 
 impl Group {
     /// Starts a sweep: empty lanes take the next solves of `jobs` in `order` (their rows and warm start
-    /// as [`Sweeps::new`] makes them, copied into the lane); returns whether any lane has one.
+    /// as [`Sweeps::new`] makes them, made into the lane); returns whether any lane has one.
     fn start(
         &mut self,
         bodies: &mut [Body],
@@ -254,28 +254,28 @@ impl Group {
             let job = &mut jobs[order[*next]];
             debug_assert!(!job.contacts.is_empty());
             let (warm, tolerance) = job.pending.warm_and_tolerance();
-            let sweeps = Sweeps::new(
+            let contacts = &job.contacts;
+            let sweeps = Sweeps::with_rows(
                 &bodies[job.body],
-                &job.contacts,
-                &mut job.rows,
+                contacts,
                 friction,
                 warm,
                 tolerance,
                 true,
+                |i, row| {
+                    let lr = &mut rows[i];
+                    set(&mut lr.r, k, contacts[i].r);
+                    lr.target[k] = contacts[i].target;
+                    set(&mut lr.k_normal, k, row.k_normal);
+                    set_m(&mut lr.k_inv, k, row.k_inv);
+                    set(&mut lr.inv_k, k, row.inv_k);
+                    set_m(&mut lr.response, k, row.response);
+                    set(&mut lr.j, k, row.j);
+                    set(&mut lr.last_sweep, k, row.last_sweep);
+                    set(&mut lr.last_step, k, row.last_step);
+                    set(&mut lr.moved, k, row.moved);
+                },
             );
-            for (i, (c, row)) in job.contacts.iter().zip(&job.rows).enumerate() {
-                let lr = &mut rows[i];
-                set(&mut lr.r, k, c.r);
-                lr.target[k] = c.target;
-                set(&mut lr.k_normal, k, row.k_normal);
-                set_m(&mut lr.k_inv, k, row.k_inv);
-                set(&mut lr.inv_k, k, row.inv_k);
-                set_m(&mut lr.response, k, row.response);
-                set(&mut lr.j, k, row.j);
-                set(&mut lr.last_sweep, k, row.last_sweep);
-                set(&mut lr.last_step, k, row.last_step);
-                set(&mut lr.moved, k, row.moved);
-            }
             set(&mut state.v, k, sweeps.v);
             set(&mut state.omega, k, sweeps.omega);
             state.inv_m[k] = sweeps.inv_m;
@@ -325,11 +325,8 @@ impl Group {
                 }
             });
             if stop {
-                for (i, row) in job.rows.iter_mut().enumerate() {
-                    row.j = get(&rows[i].j, k);
-                }
                 let (warm, _) = job.pending.warm_and_tolerance();
-                sweeps.finish(&mut bodies[job.body], &job.contacts, &job.rows, warm);
+                sweeps.finish(&mut bodies[job.body], &job.contacts, |i| get(&rows[i].j, k), warm);
                 *slot = None;
             } else {
                 set(&mut state.v, k, sweeps.v);
