@@ -56,30 +56,30 @@ pub struct Body {
     lowest_memo: Cell<f64>,
     /// Orientation of the principal frame (principal axes → world): q·q_p.
     q_body: DQuat,
-    // Line 2: the rest of a turn's inputs, and the calm clock.
-    /// The torque-free rotation's per-body constants.
-    gyro: rotation::Gyro,
+    // Line 2: the rest of a turn's inputs, the calm clock, the rest memo, the vertices; and
+    // the start of R(q_b) (lines 2 and 3).
+    /// The inverse principal moments of inertia, J (see [`rotation::Gyro`]).
+    inv_principal: DVec3,
     /// How long the body has stayed near the floor and near `calm_anchor` (s).
     pub(crate) calm: f64,
-    // Lines 3 to 5: what a step near the floor reads.
-    /// R(q_body), kept with it: the contact code turns vertices and inertia with it many times a
-    /// step.
-    rot: DMat3,
-    /// The vertices relative to the centre of mass, in principal axes, four at a time by
-    /// coordinate (the last group padded with copies of the first vertex). They never change, so
-    /// clones of a body share them.
-    quads: Arc<[Quad]>,
     /// The last step, if it began and ended at rest in the same pose (the next one with the same
     /// inputs repeats it: see [`super::contact`]). Boxed: every step looks whether there is one,
     /// few keep one.
     pub(crate) rest: Option<Box<super::contact::Rest>>,
+    /// The vertices relative to the centre of mass, in principal axes, four at a time by
+    /// coordinate (the last group padded with copies of the first vertex). They never change, so
+    /// clones of a body share them.
+    quads: Arc<[Quad]>,
+    /// R(q_body), kept with it: the contact code turns vertices and inertia with it many times a
+    /// step.
+    rot: DMat3,
+    // Lines 4 and 5: what a step near the floor reads.
     /// Contact impulses of the last contact step: (vertex, normal, tangential), for warm starts.
     pub(crate) warm: Vec<(u32, f64, glam::DVec2)>,
     pub(crate) calm_anchor: (DVec3, DQuat),
     /// Mass (kg).
     pub mass: f64,
-    /// Principal moments of inertia and their inverses.
-    inv_principal: DVec3,
+    /// Principal moments of inertia.
     principal: DVec3,
     // Never read by a step.
     /// Volume (m³), loaded centre of mass (world) and inertia about it (world axes, kg·m²).
@@ -156,7 +156,6 @@ impl Body {
             inertia0,
             principal,
             inv_principal: principal.recip(),
-            gyro: rotation::Gyro::new(principal.recip()),
             q_principal,
             vertex_count: u32::try_from(vertices.len()).expect("fewer than 2³² vertices"),
             quads,
@@ -353,7 +352,8 @@ impl Body {
             // L in the principal frame, R(q_b)ᵀ·L, with the kept matrix: three dot products,
             // cheaper than turning L by q_b⁻¹.
             let l_body = self.rot.transpose() * self.l;
-            self.set_orientation(self.gyro.rotate(self.q_body, l_body, h));
+            let gyro = rotation::Gyro::new(self.inv_principal);
+            self.set_orientation(gyro.rotate(self.q_body, l_body, h));
         }
     }
 
@@ -366,10 +366,10 @@ impl Body {
         self.l != DVec3::ZERO && flock.push(who)
     }
 
-    /// What [`Flock::turn`] needs of the body: q_b, L and the rotation's constants.
+    /// What [`Flock::turn`] needs of the body: q_b, L and J, the inverse principal moments.
     #[inline]
-    pub(crate) fn turn_inputs(&self) -> (&DQuat, &DVec3, &rotation::Gyro) {
-        (&self.q_body, &self.l, &self.gyro)
+    pub(crate) fn turn_inputs(&self) -> (&DQuat, &DVec3, &DVec3) {
+        (&self.q_body, &self.l, &self.inv_principal)
     }
 
     /// [`Body::fly`] over `h` with `turn`, the torque-free turn over `h` computed (in a

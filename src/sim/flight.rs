@@ -207,9 +207,10 @@ impl Flock {
     }
 
     /// Computes the turns over `h` ([`Flock::turn_of`]) of the pieces, whose orientation q
-    /// (principal frame → world), world angular momentum L and constants are `input(who)`.
+    /// (principal frame → world), world angular momentum L and inverse principal moments J are
+    /// `input(who)`.
     #[inline]
-    pub fn turn<'a>(&mut self, h: f64, input: impl Fn(usize) -> (&'a DQuat, &'a DVec3, &'a Gyro)) {
+    pub fn turn<'a>(&mut self, h: f64, input: impl Fn(usize) -> (&'a DQuat, &'a DVec3, &'a DVec3)) {
         // Spare lanes repeat the first piece (their results are not used), so every lane
         // computes with ordinary numbers.
         let who: [usize; LANES] = std::array::from_fn(|k| self.who[if k < self.len { k } else { 0 }]);
@@ -221,9 +222,10 @@ impl Flock {
             each(|k| inputs[k].0.w),
         ];
         let l = each3(|c, k| inputs[k].1[c]);
-        let j = each3(|c, k| inputs[k].2.j()[c]);
-        let delta = each3(|c, k| inputs[k].2.delta()[c]);
-        let spread = each(|k| inputs[k].2.spread());
+        let j = each3(|c, k| inputs[k].2[c]);
+        let gyros: [Gyro; LANES] = std::array::from_fn(|k| Gyro::new(*inputs[k].2));
+        let delta = each3(|c, k| gyros[k].delta()[c]);
+        let spread = each(|k| gyros[k].spread());
         self.compute(h, &q, &l, &j, &delta, &spread);
     }
 
@@ -467,8 +469,8 @@ pub(crate) mod tests {
                     });
                     match turn.flatten() {
                         Some(turn) => {
-                            let (q, l, gyro) = lanes[i].turn_inputs();
-                            let omega = gyro.j() * (DMat3::from_quat(*q).transpose() * *l);
+                            let (q, l, j) = lanes[i].turn_inputs();
+                            let omega = *j * (DMat3::from_quat(*q).transpose() * *l);
                             kinds[usize::from(h * omega.length() > MAX_ANGLE)] += 1;
                             lanes[i].fly_turned(crate::sim::Integrator::Rk4, DVec3::ZERO, h, turn);
                         }

@@ -53,10 +53,6 @@ impl Gyro {
         }
     }
 
-    /// J, the inverse principal moments.
-    pub(crate) fn j(&self) -> DVec3 {
-        self.j
-    }
     /// Δ = (J_z − J_y, J_x − J_z, J_y − J_x).
     pub(crate) fn delta(&self) -> DVec3 {
         self.delta
