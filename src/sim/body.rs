@@ -259,6 +259,12 @@ impl Body {
         self.rot
     }
 
+    /// [`Body::lowest_z`] if it is known without a scan, else NaN.
+    #[inline(always)]
+    pub(crate) fn known_lowest_z(&self) -> f64 {
+        self.x.z + self.lowest_memo.get()
+    }
+
     /// Height of the lowest vertex.
     #[inline]
     pub fn lowest_z(&self) -> f64 {

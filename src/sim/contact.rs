@@ -555,11 +555,19 @@ fn slop_of(body: &Body) -> f64 {
 /// while the piece is high up (the gap is then infinite).
 #[inline]
 fn gap_of(body: &Body, floor: &Floor, slop: f64) -> f64 {
-    if body.x.z - body.radius() > floor.z + slop {
+    // Whether the piece is high up decides between two cheap answers (infinity, or the
+    // remembered lowest vertex: NaN if not known), taken without a branch, which the processor
+    // could not predict from one piece to the next; only a scan needs one.
+    let high = body.x.z - body.radius() > floor.z + slop;
+    let gap = if high {
         f64::INFINITY
     } else {
-        body.lowest_z() - floor.z
+        body.known_lowest_z() - floor.z
+    };
+    if !gap.is_nan() {
+        return gap;
     }
+    body.lowest_z() - floor.z
 }
 
 /// Whether [`advance`] begins the step of `body` with a free-flight trial over the whole step:
