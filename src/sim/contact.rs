@@ -1201,8 +1201,16 @@ impl Sweeps {
 }
 
 /// The inputs of a step, bit for bit: the body's state, gravity, the step and the floor.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct RestKey([u64; 19]);
+
+impl PartialEq for RestKey {
+    /// All the bits at once, their differences OR-ed together (vector instructions, no call
+    /// to the library's memory comparison and no branch per value).
+    fn eq(&self, other: &RestKey) -> bool {
+        self.0.iter().zip(&other.0).fold(0, |d, (a, b)| d | (a ^ b)) == 0
+    }
+}
 
 impl RestKey {
     fn new(body: &Body, gravity: DVec3, h: f64, floor: &Floor) -> RestKey {
@@ -1228,7 +1236,7 @@ impl RestKey {
             floor.z,
             floor.friction,
         ];
-        RestKey(values.map(f64::to_bits))
+        RestKey(std::array::from_fn(|i| values[i].to_bits()))
     }
 }
 
