@@ -32,10 +32,11 @@ pub(crate) struct State {
 /// A rigid piece. Its fields are laid out (from the start of a cache line, in the order given,
 /// the lines marked) so that a step reads as few lines of a piece as it can: a step goes
 /// through all pieces, and the part of each that it reads (~1.1 kB with the vertices, about the
-/// size of the second-level cache for the benchmark's 1,000 pieces) is then six lines of the
-/// body and its vertices. A piece falling without turning (before the impact) reads the first
-/// two lines only, an asleep one the first; what the steps never read (loaded pose, name, ...)
-/// is at the end. The vertices are kept once.
+/// size of the second-level cache for the benchmark's 1,000 pieces) is then five lines of the
+/// body for a piece in flight (six near the floor) and its vertices. A piece falling without
+/// turning (before the impact) reads the first two lines (and its mass, for the object's
+/// centre), an asleep one the first; what the steps never read (loaded pose, name, ...) is at
+/// the end. The vertices are kept once. (A test checks the lines.)
 #[derive(Debug, Clone)]
 #[repr(C, align(64))]
 pub struct Body {
@@ -429,6 +430,29 @@ mod tests {
     use crate::sim::mass_properties::MassProperties;
     use crate::sim::mass_properties::tests::box_mesh;
     use crate::sim::pieces::PieceSolid;
+
+    #[test]
+    fn the_fields_a_step_reads_are_in_the_lines_the_layout_says() {
+        use std::mem::{offset_of, size_of};
+        // The line each field starts in and the line it ends in (64-byte lines).
+        let lines = |offset: usize, size: usize| (offset / 64, (offset + size - 1) / 64);
+        assert_eq!(std::mem::align_of::<Body>(), 64);
+        assert_eq!(lines(offset_of!(Body, asleep), 1), (0, 0));
+        assert_eq!(lines(offset_of!(Body, radius), 8), (0, 0));
+        assert_eq!(lines(offset_of!(Body, x), 24), (0, 0));
+        assert_eq!(lines(offset_of!(Body, v), 24), (0, 0));
+        assert_eq!(lines(offset_of!(Body, l), 24), (1, 1));
+        assert_eq!(lines(offset_of!(Body, lowest_memo), 8), (1, 1));
+        assert_eq!(lines(offset_of!(Body, q_body), 32), (1, 1));
+        assert_eq!(lines(offset_of!(Body, inv_principal), 24), (2, 2));
+        assert_eq!(lines(offset_of!(Body, calm), 8), (2, 2));
+        assert_eq!(lines(offset_of!(Body, rest), 8), (2, 2));
+        assert_eq!(lines(offset_of!(Body, quads), 16), (2, 2));
+        assert_eq!(lines(offset_of!(Body, rot), size_of::<glam::DMat3>()), (2, 3));
+        assert_eq!(lines(offset_of!(Body, warm), 24).0, 4);
+        assert_eq!(lines(offset_of!(Body, calm_anchor), 56), (4, 5));
+        assert_eq!(lines(offset_of!(Body, mass), 8), (5, 5));
+    }
 
     #[test]
     fn the_scans_find_what_a_plain_scan_finds() {
