@@ -1,6 +1,6 @@
 //! Simulation step benchmark: 1,000 Voronoi pieces of a 1 m ice cube, 60 frames × 10 substeps,
-//! falling from 1.2 m, bursting and landing (target: under 50 ms on one core; measured 50.3 ms on
-//! an idle machine in session 8, see the README's Performance section). Run: `cargo bench --bench sim`.
+//! falling from 1.2 m, bursting and landing (target: under 50 ms on one core; measured 48.3–49.0 ms
+//! on an idle machine in session 9, see the README's Performance section). Run: `cargo bench --bench sim`.
 
 #[path = "../tests/sim_support/mod.rs"]
 mod sim_support;
