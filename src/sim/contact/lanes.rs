@@ -163,10 +163,10 @@ fn update(s: &mut LaneState, row: &mut LaneRow, valid: &[bool; LANES], mix: &[bo
     }
 }
 
-/// The sweeps of the `waiting` solves, in `order` (accelerated, [`super::solve`]'s first; a contact step's
-/// warm started, a bounce's not), each body `bodies[w.body]` getting what [`super::sweep`] would
-/// give it (none may be without contacts), [`LANES`] at a time in `lanes`. Solves with more than [`MAX_CONTACTS`] contacts
-/// sweep by themselves.
+/// The sweeps of the `waiting` solves, in `order` (accelerated, [`super::solve`]'s first; a
+/// contact step's warm started, a bounce's not), each body `bodies[w.body]` getting what
+/// [`super::sweep`] would give it (none may be without contacts), [`LANES`] at a time in
+/// `lanes`. Solves with more than [`MAX_CONTACTS`] contacts sweep by themselves.
 pub(super) fn sweep_all(
     lanes: &mut Group,
     bodies: &mut [Body],
@@ -219,8 +219,9 @@ impl Default for Group {
 }
 
 impl Group {
-    /// Starts a sweep: empty lanes take the next solves of `jobs` in `order` (their rows and warm start
-    /// as [`Sweeps::new`] makes them, made into the lane); returns whether any lane has one.
+    /// Starts a sweep: empty lanes take the next solves of `jobs` in `order` (their rows and
+    /// warm start as [`Sweeps::new`] makes them, made into the lane); returns whether any lane
+    /// has one.
     fn start(
         &mut self,
         bodies: &mut [Body],
