@@ -4,6 +4,7 @@
 //!
 //! One quick report (synthetic cracked cube, 8 pieces; about 3 s in release) is shared by all tests.
 
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use glam::DVec3;
@@ -13,19 +14,25 @@ use icefall::report::{self, Options, Report, Run, synthetic};
 
 struct Shared {
     report: Report,
-    dir: tempfile::TempDir,
+    dir: PathBuf,
 }
 
 fn shared() -> &'static Shared {
     static SHARED: OnceLock<Shared> = OnceLock::new();
     SHARED.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
+        // In cargo's scratch folder for tests, made afresh each run: a temporary folder held by
+        // a static would never be removed (statics are not dropped at exit).
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report_conclusions");
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+        std::fs::create_dir_all(&dir).unwrap();
         let scene = synthetic::cracked_cube(1.0, DVec3::new(0.0, 0.0, 3.0));
         let options = Options {
             quick: true,
             skip_render: true,
         };
-        let report = report::run(&scene, "synthetic cracked cube", &options, dir.path()).unwrap();
+        let report = report::run(&scene, "synthetic cracked cube", &options, &dir).unwrap();
         Shared { report, dir }
     })
 }
@@ -233,7 +240,7 @@ fn every_issue_3_case_has_a_row_per_integrator() {
 
 #[test]
 fn files_are_written_with_the_documented_columns() {
-    let dir = shared().dir.path();
+    let dir = &shared().dir;
     let report = std::fs::read_to_string(dir.join("report.csv")).unwrap();
     let mut lines = report.lines();
     assert_eq!(lines.next(), Some("kind,method,dt_or_spp,wall_seconds,error"));
