@@ -38,8 +38,9 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    // Ctrl-C: delete the temporaries of files not yet finished (finished ones are kept, and a
-    // rerun of `sim` resumes from them), then exit as a shell expects of an interrupt.
+    // Ctrl-C, and SIGTERM (what a scheduler sends on a time limit or pre-emption) or SIGHUP:
+    // delete the temporaries of files not yet finished (finished ones are kept, and a rerun of
+    // `sim` resumes from them), then exit as a shell expects of an interrupt.
     let interrupted = ctrlc::set_handler(|| {
         let _unfinished = icefall::output::remove_unfinished();
         eprintln!("\ninterrupted: finished files are kept, unfinished ones removed");

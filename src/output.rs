@@ -1,10 +1,11 @@
 //! Crash-safe output: every file is written to a temporary name beside its destination and renamed
 //! into place, so a killed run never leaves a half-written file that looks whole.
 //!
-//! The temporaries being written are listed, so that an interrupt (Ctrl-C) can remove them on its
-//! way out ([`remove_unfinished`]): an interrupted run leaves its finished files and nothing else.
-//! Only a hard kill (SIGKILL, power loss) can leave a `*.partial-PID` behind, which is never
-//! mistaken for a whole file.
+//! The temporaries being written are listed, so that an interrupt (Ctrl-C, or SIGTERM from a
+//! scheduler) can remove them on its way out ([`remove_unfinished`]): an interrupted run leaves
+//! its finished files and nothing else.
+//! Only a hard kill (SIGKILL, power loss) can leave a `*.partial-*` behind, which is never
+//! mistaken for a whole file (a rerun of `sim` removes those of the frames it renders).
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -28,11 +29,21 @@ pub fn remove_unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
     list
 }
 
-/// The temporary name used while `path` is being written.
+/// The temporary name used while `path` is being written: `NAME.partial-PID-TOKEN`. The process
+/// id alone is not unique on a shared folder: tasks of a job array on different machines (or in
+/// containers, where every task may be process 1) write the same outputs (the trajectory) at
+/// once. The token is random for each process.
 pub fn temp_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(format!(".partial-{}", std::process::id()));
+    name.push(format!(".partial-{}-{:016x}", std::process::id(), process_token()));
     path.with_file_name(name)
+}
+
+/// A random number drawn once per process (std's randomly keyed hasher, hashing nothing).
+fn process_token() -> u64 {
+    use std::hash::BuildHasher;
+    static TOKEN: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *TOKEN.get_or_init(|| std::collections::hash_map::RandomState::new().hash_one(()))
 }
 
 /// Writes `bytes` to `path` atomically (temporary file + rename). Parent folders are created.

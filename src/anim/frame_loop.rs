@@ -4,9 +4,10 @@
 //! Frame `k` (`frames/frame_000k.png`, k = 1..=N) shows the simulation after `k` frames, the
 //! same numbering as the trajectory's `frame` column; the loaded pose (frame 0) is not rendered.
 //! The simulation always runs over all N frames (it is cheap and decides the default camera), so
-//! the machines of a job array that render different `--frame-range`s agree on every pixel.
+//! the tasks of a job array that render different `--frame-range`s or `--shard`s agree on every
+//! pixel; each writes only its own frames, so tasks sharing one folder never write the same file.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
@@ -14,9 +15,14 @@ use glam::DMat4;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use super::defaults::{complete_for_render, motion_bounds};
-use super::frames::{frame_path, write_png_tagged};
-use super::gif::{GifOptions, frame_delays_cs, write_gif};
-use super::resume::{FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, frame_status};
+use super::AnimError;
+use super::frames::{frame_path, read_png_tags, write_png_tagged};
+use super::gif::{GifOptions, frame_delays_cs, read_rgb, write_gif};
+use super::out_dir;
+use super::resume::{
+    FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, LENGTH_TAG, frame_status, remove_leftovers,
+};
+use super::shard::Shard;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene::Scene;
 use crate::sim::SimParams;
@@ -34,6 +40,8 @@ pub struct AnimJob {
     pub frames: u64,
     /// Which frames this run renders (default: all).
     pub range: Option<FrameRange>,
+    /// Of those, only this interleaved slice (a task of a job array).
+    pub shard: Option<Shard>,
     pub render: RenderSettings,
     pub dither: bool,
     /// Log lines instead of progress bars.
@@ -88,6 +96,12 @@ pub fn run(
     if job.frames == 0 {
         anyhow::bail!("--frames 0: there is nothing to render");
     }
+    let mine: Vec<u64> = match job.shard {
+        Some(shard) => shard.frames(range).collect(),
+        None => range.iter().collect(),
+    };
+    // The frames folder sits in the output folder the caller prepared: its parent must exist.
+    out_dir::prepare(&job.frames_dir, false)?;
 
     // 1. The whole simulation; keep each frame's node deltas.
     let mut deltas: Vec<Vec<(usize, DMat4)>> = Vec::with_capacity(job.frames as usize);
@@ -122,16 +136,29 @@ pub fn run(
         })
         .collect();
 
-    // 3. Which frames are missing or stale.
+    // 3. Which frames are missing or stale. Temporaries of this run's frames are left by a killed
+    //    run of the same task: nobody else writes those frames.
+    let leftovers = remove_leftovers(&job.frames_dir, &mine)?;
+    if leftovers > 0 {
+        eprintln!(
+            "{}: removed {leftovers} unfinished frame file(s) of an interrupted run",
+            job.frames_dir.display()
+        );
+    }
     let fingerprint = job_fingerprint(&scene, params, &job.render);
+    let tags = |k: u64| {
+        let mut tags = fingerprint.tags(k);
+        tags.push((LENGTH_TAG, job.frames.to_string()));
+        tags
+    };
     let mut todo = Vec::new();
-    for k in range.iter() {
+    for &k in &mine {
         match frame_status(&job.frames_dir, k, &fingerprint)? {
-            FrameStatus::Current => {}
+            FrameStatus::Current => retag_length(&frame_path(&job.frames_dir, k), &tags(k))?,
             FrameStatus::Missing | FrameStatus::Stale => todo.push(k),
         }
     }
-    let kept = range.len() - todo.len() as u64;
+    let kept = (mine.len() - todo.len()) as u64;
     if kept > 0 {
         eprintln!(
             "{}: keeping {kept} frame(s) rendered earlier with the same settings; {} to render",
@@ -151,7 +178,7 @@ pub fn run(
             progress.start_frame(k);
             let film = renderer.render(&job.render, &|samples| progress.samples(samples));
             let path = frame_path(&job.frames_dir, k);
-            write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
+            write_png_tagged(&path, &film.to_srgb8(), &tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);
         }
         progress.finish(started);
@@ -159,8 +186,12 @@ pub fn run(
 
     // 5. The GIF, when the whole animation is on disk (a job array's last slice completes it).
     let mut missing = Vec::new();
+    let mut is_mine = vec![false; job.frames as usize + 1];
+    for &k in &mine {
+        is_mine[k as usize] = true;
+    }
     for k in 1..=job.frames {
-        if !range.contains(k) && frame_status(&job.frames_dir, k, &fingerprint)? != FrameStatus::Current {
+        if !is_mine[k as usize] && frame_status(&job.frames_dir, k, &fingerprint)? != FrameStatus::Current {
             missing.push(k);
         }
     }
@@ -189,6 +220,18 @@ pub fn run(
         kept,
         gif,
     })
+}
+
+/// A kept frame rendered by a run of another length (the pixels do not depend on it when the scene
+/// has its own camera) is tagged with this run's length, so that `icefall gif` tells this run's
+/// frames from those an earlier, longer run left beyond its end.
+fn retag_length(path: &Path, tags: &[(&str, String)]) -> Result<(), AnimError> {
+    let has = read_png_tags(path)?.unwrap_or_default();
+    let length = tags.iter().find(|(k, _)| *k == LENGTH_TAG);
+    if length.is_some_and(|(k, v)| has.iter().any(|(hk, hv)| hk == k && hv == v)) {
+        return Ok(());
+    }
+    write_png_tagged(path, &read_rgb(path)?, tags)
 }
 
 /// Progress: bars (frames with elapsed time and ETA, samples of the current frame) on a terminal,

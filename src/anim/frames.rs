@@ -111,6 +111,26 @@ pub fn read_png_tags(path: &Path) -> Result<Option<Vec<(String, String)>>, AnimE
     ))
 }
 
+/// Decodes the whole PNG, pixels and all chunks up to its end: a file cut short (a node that died
+/// while its file system had not yet stored the data) fails here even when its header and text
+/// chunks, which come first, are whole.
+pub fn check_png_whole(path: &Path) -> Result<(), AnimError> {
+    let png_err = |source| AnimError::Png {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(AnimError::io(path))?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(png_err)?;
+    let size = reader.output_buffer_size().ok_or_else(|| {
+        AnimError::Frames(format!("{}: the PNG is too large to decode", path.display()))
+    })?;
+    let mut pixels = vec![0; size];
+    reader.next_frame(&mut pixels).map_err(png_err)?;
+    reader.finish().map_err(png_err)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,6 +5,7 @@
 //! The fingerprint lives in the frame itself (PNG `tEXt` chunks), not in a shared index file:
 //! machines of a job array that render slices into one shared folder never write the same file.
 
+use std::collections::HashSet;
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
@@ -12,12 +13,15 @@ use std::str::FromStr;
 use sha2::{Digest, Sha256};
 
 use super::AnimError;
-use super::frames::{frame_path, read_png_tags};
+use super::frames::{check_png_whole, frame_file_name, frame_path, read_png_tags};
 
 /// PNG text keyword of the fingerprint of the whole job (the same for every frame of one run).
 pub const JOB_TAG: &str = "icefall-job";
 /// PNG text keyword of the fingerprint of one frame (the job's plus the frame index).
 pub const FRAME_TAG: &str = "icefall-frame";
+/// PNG text keyword of the number of frames of the animation the frame belongs to, so that
+/// `icefall gif` knows which frames are missing and which are left over from a longer run.
+pub const LENGTH_TAG: &str = "icefall-animation-frames";
 
 /// Builds a [`JobFingerprint`] from named parts (scene, simulation, render settings, …).
 pub struct FingerprintBuilder(Sha256);
@@ -115,6 +119,8 @@ pub enum FrameStatus {
     Current,
 }
 
+/// Whether frame `index` in `dir` is this job's. A frame with the right fingerprint is decoded
+/// whole before it is kept: one cut short is rendered again.
 pub fn frame_status(dir: &Path, index: u64, job: &JobFingerprint) -> Result<FrameStatus, AnimError> {
     let path = frame_path(dir, index);
     let tags = match read_png_tags(&path) {
@@ -125,11 +131,42 @@ pub fn frame_status(dir: &Path, index: u64, job: &JobFingerprint) -> Result<Fram
         Err(e) => return Err(e),
     };
     let want = job.frame_hex(index);
-    Ok(if tags.iter().any(|(k, v)| k == FRAME_TAG && *v == want) {
-        FrameStatus::Current
-    } else {
-        FrameStatus::Stale
-    })
+    if !tags.iter().any(|(k, v)| k == FRAME_TAG && *v == want) {
+        return Ok(FrameStatus::Stale);
+    }
+    match check_png_whole(&path) {
+        Ok(()) => Ok(FrameStatus::Current),
+        Err(AnimError::Png { .. }) => Ok(FrameStatus::Stale),
+        Err(e) => Err(e),
+    }
+}
+
+/// Removes the temporaries (`frame_0007.png.partial-*`) that a hard-killed run left of the frames
+/// in `frames`, and returns how many. Only the frames a task renders are its own: the temporaries
+/// of other frames may belong to other tasks writing them right now.
+pub fn remove_leftovers(dir: &Path, frames: &[u64]) -> Result<usize, AnimError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(AnimError::io(dir)(e)),
+    };
+    let mine: HashSet<String> = frames.iter().map(|&k| frame_file_name(k)).collect();
+    let mut removed = 0;
+    for entry in entries {
+        let entry = entry.map_err(AnimError::io(dir))?;
+        let name = entry.file_name();
+        let Some((frame, _)) = name.to_str().and_then(|n| n.split_once(".partial-")) else {
+            continue;
+        };
+        if mine.contains(frame) {
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => removed += 1,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(AnimError::io(entry.path())(e)),
+            }
+        }
+    }
+    Ok(removed)
 }
 
 /// The frames (from `paths`) whose job fingerprint differs from the first frame's: frames that
@@ -271,6 +308,36 @@ mod tests {
         assert_eq!(frame_status(dir.path(), 4, &job(16)).unwrap(), FrameStatus::Stale);
         std::fs::write(frame_path(dir.path(), 5), b"not a png").unwrap();
         assert_eq!(frame_status(dir.path(), 5, &job(16)).unwrap(), FrameStatus::Stale);
+    }
+
+    #[test]
+    fn a_frame_cut_short_is_stale_and_only_own_leftovers_go() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = image::RgbImage::from_fn(16, 16, |x, y| image::Rgb([x as u8 * 9, y as u8 * 13, 7]));
+        let path = frame_path(dir.path(), 2);
+        write_png_tagged(&path, &img, &job(16).tags(2)).unwrap();
+        let whole = std::fs::read(&path).unwrap();
+        // Cut inside the pixel data: the fingerprint before it is intact.
+        let idat = whole.windows(4).position(|w| w == b"IDAT").unwrap();
+        std::fs::write(&path, &whole[..idat + 10]).unwrap();
+        assert!(read_png_tags(&path).unwrap().unwrap().iter().any(|(k, _)| k == FRAME_TAG));
+        assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Stale);
+        // Missing its end chunk only.
+        std::fs::write(&path, &whole[..whole.len() - 12]).unwrap();
+        assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Stale);
+        std::fs::write(&path, &whole).unwrap();
+        assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Current);
+
+        for name in ["frame_0002.png.partial-7-ab", "frame_0003.png.partial-8", "frame_0020.png"] {
+            std::fs::write(dir.path().join(name), b"x").unwrap();
+        }
+        assert_eq!(remove_leftovers(dir.path(), &[2, 4]).unwrap(), 1);
+        let mut left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["frame_0002.png", "frame_0003.png.partial-8", "frame_0020.png"]);
     }
 
     #[test]

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::anim::frames::numbered_frames;
 use crate::anim::gif::{GifOptions, write_gif};
+use crate::anim::join::frames_to_join;
 use crate::anim::resume::frames_from_other_jobs;
 
 #[derive(Debug, clap::Args)]
@@ -39,7 +39,18 @@ pub fn default_gif_path(frames_dir: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let frames = numbered_frames(&args.frames_dir)?;
+    let joined = frames_to_join(&args.frames_dir)?;
+    if let (Some(first), Some(last)) = (joined.beyond.first(), joined.beyond.last()) {
+        eprintln!(
+            "warning: {} frame(s) ({} … {}) lie past the animation's {} frames, left by an earlier, \
+             longer run: they are not in the GIF",
+            joined.beyond.len(),
+            first.display(),
+            last.display(),
+            joined.frames.len()
+        );
+    }
+    let frames = joined.frames;
     let out = args.output.unwrap_or_else(|| default_gif_path(&args.frames_dir));
     let odd = frames_from_other_jobs(&frames)?;
     if let Some(&first) = odd.first() {

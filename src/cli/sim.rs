@@ -8,7 +8,9 @@ use anyhow::Context;
 use super::physics_args::PhysicsArgs;
 use super::render::{Size, parse_size};
 use crate::anim::frame_loop::{self, AnimJob};
+use crate::anim::out_dir;
 use crate::anim::resume::FrameRange;
+use crate::anim::shard::Shard;
 use crate::anim::shipped::{self, SceneSource};
 use crate::render::RenderSettings;
 use crate::scene::overrides;
@@ -22,7 +24,8 @@ same command keeps every frame already rendered with the same settings and rende
 The defaults take about a minute for 60 frames of fractures/cube_cracked.dae on 2 cores. Higher \
 quality costs time in proportion to pixels x samples: --size 480 --spp 128 --max-depth 16 takes \
 about 25 minutes, --size 640 --spp 256 --max-depth 16 about an hour and a half. Split a long \
-render across machines with --frame-range A..B into one shared OUT, then `icefall gif OUT/frames`.")]
+render across machines into one shared OUT with --shard (or --frame-range A..B), then \
+`icefall gif OUT/frames`; tools/slurm/ has a Slurm array job that does both.")]
 pub struct Args {
     /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
     pub scene: PathBuf,
@@ -73,6 +76,15 @@ pub struct Args {
     /// written by the run that completes the animation, or later by `icefall gif OUT/frames`
     #[arg(long, value_name = "A..B")]
     pub frame_range: Option<FrameRange>,
+    /// Render only the K-th of N interleaved slices of the frames (K from 1: frames K, K+N, …,
+    /// so every task gets a mix of cheap and costly frames), or `auto`: K and N from a Slurm
+    /// array job (SLURM_ARRAY_TASK_*) or a Kubernetes indexed Job (JOB_COMPLETION_INDEX)
+    #[arg(long, value_name = "K/N|auto", conflicts_with = "no_render")]
+    pub shard: Option<String>,
+    /// The number of tasks for `--shard auto` in a Kubernetes indexed Job (its completions)
+    /// [default: ICEFALL_SHARD_COUNT]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub shard_count: Option<u64>,
     /// Floyd–Steinberg dithering in the GIF (smoother gradients, shimmering grain)
     #[arg(long)]
     pub dither: bool,
@@ -84,6 +96,11 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let shard = match args.shard.as_deref() {
+        None => None,
+        Some("auto") => Some(Shard::from_scheduler(|v| std::env::var(v).ok(), args.shard_count)?),
+        Some(k_of_n) => Some(Shard::parse(k_of_n)?),
+    };
     let params = args.physics.to_params()?;
     let frames = u64::try_from(args.frames)
         .map_err(|_| anyhow::anyhow!("--frames = {}: expected a whole number ≥ 0", args.frames))?;
@@ -96,6 +113,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let scene = shipped::load(&source, args.materials.as_deref())?;
+    // The default anim/NAME is made with its parent; a given --out needs an existing parent.
+    let default_out = args.out.is_none();
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from("anim").join(source.name()));
@@ -114,6 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let gif = (!args.no_render).then_some(gif.as_path());
         spare_inputs(&[path, &materials], &outputs, gif, frames)?;
     }
+    out_dir::prepare(&dir, default_out)?;
 
     let summary = if args.no_render {
         simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
@@ -127,6 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             gif,
             frames,
             range: args.frame_range,
+            shard,
             render: RenderSettings {
                 width: args.size.width,
                 height,
