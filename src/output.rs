@@ -35,7 +35,11 @@ pub fn remove_unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
 /// once. The token is random for each process.
 pub fn temp_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(format!(".partial-{}-{:016x}", std::process::id(), process_token()));
+    name.push(format!(
+        ".partial-{}-{:016x}",
+        std::process::id(),
+        process_token()
+    ));
     path.with_file_name(name)
 }
 

@@ -1,11 +1,20 @@
-//! Ctrl-C during a run: the process exits with 130, keeps what it finished and leaves no
-//! `*.partial-PID` temporaries behind.
+//! Ctrl-C during a run, or SIGTERM (what a scheduler sends on a time limit): the process exits with
+//! 130, keeps what it finished and leaves no `*.partial-*` temporaries behind.
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 #[test]
 fn ctrl_c_removes_unfinished_files_and_exits_130() {
+    interrupt_while_writing("-INT");
+}
+
+#[test]
+fn sigterm_removes_unfinished_files_and_exits_130() {
+    interrupt_while_writing("-TERM");
+}
+
+fn interrupt_while_writing(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let trajectory = dir.path().join("trajectory.csv");
     // A long streamed trajectory (written through one temporary file for the whole run).
@@ -18,6 +27,8 @@ fn ctrl_c_removes_unfinished_files_and_exits_130() {
         ])
         .args(["--frames", "100000000", "--trajectory"])
         .arg(&trajectory)
+        .arg("--out")
+        .arg(dir.path())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
@@ -42,7 +53,7 @@ fn ctrl_c_removes_unfinished_files_and_exits_130() {
         std::thread::sleep(Duration::from_millis(20));
     }
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());

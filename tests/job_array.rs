@@ -26,15 +26,18 @@ const SCHEDULER_VARS: [&str; 7] = [
     "ICEFALL_SHARD_COUNT",
 ];
 
-/// `icefall sim` of the tiny animation (`frames` frames) into `out`, with extra flags and
-/// environment.
+/// `icefall sim` of the tiny animation (`frames` frames) into `out`, with extra flags (which may
+/// replace the size and the samples) and environment.
 fn sim_command(out: &Path, frames: u64, extra: &[&str], env: &[(&str, String)]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_icefall"));
     c.args(["sim", SCENE, "--frames", &frames.to_string()])
-        .args(["--fps", "12", "--size", "32x24", "--spp", "2", "--max-depth", "6", "-q"])
-        .arg("--out")
-        .arg(out)
-        .args(extra);
+        .args(["--fps", "12", "--max-depth", "6", "-q"]);
+    for (flag, value) in [("--size", "32x24"), ("--spp", "2")] {
+        if !extra.contains(&flag) {
+            c.args([flag, value]);
+        }
+    }
+    c.arg("--out").arg(out).args(extra);
     for v in SCHEDULER_VARS {
         c.env_remove(v);
     }
@@ -121,7 +124,10 @@ fn four_slurm_tasks_at_once_give_the_bytes_of_one_run() {
                 .unwrap()
         })
         .collect();
-    let logs: Vec<String> = tasks.into_iter().map(|t| succeed(t.wait_with_output().unwrap())).collect();
+    let logs: Vec<String> = tasks
+        .into_iter()
+        .map(|t| succeed(t.wait_with_output().unwrap()))
+        .collect();
     // Interleaved: task 1 of 4 renders frames 1 and 5, task 2 frames 2 and 6, tasks 3 and 4 one each.
     let rendered: Vec<u64> = logs.iter().map(|l| counts(l).0).collect();
     assert_eq!(rendered, [2, 2, 1, 1], "{logs:#?}");
@@ -144,7 +150,10 @@ fn four_slurm_tasks_at_once_give_the_bytes_of_one_run() {
         .output()
         .unwrap();
     succeed(o);
-    assert_eq!(std::fs::read(&joined).unwrap(), std::fs::read(whole.join(GIF)).unwrap());
+    assert_eq!(
+        std::fs::read(&joined).unwrap(),
+        std::fs::read(whole.join(GIF)).unwrap()
+    );
 
     // A Kubernetes indexed Job of two: JOB_COMPLETION_INDEX from 0, the count from a flag or a
     // variable.
@@ -152,7 +161,11 @@ fn four_slurm_tasks_at_once_give_the_bytes_of_one_run() {
     let index = |i: u64| ("JOB_COMPLETION_INDEX", i.to_string());
     let log = sim(&k8s, &["--shard", "auto", "--shard-count", "2"], &[index(1)]);
     assert_eq!(counts(&log), (3, 0));
-    let log = sim(&k8s, &["--shard", "auto"], &[index(0), ("ICEFALL_SHARD_COUNT", "2".into())]);
+    let log = sim(
+        &k8s,
+        &["--shard", "auto"],
+        &[index(0), ("ICEFALL_SHARD_COUNT", "2".into())],
+    );
     assert_eq!(counts(&log), (3, 0));
     assert_eq!(all_bytes(&k8s, FRAMES), all_bytes(&whole, FRAMES));
 }
@@ -163,12 +176,20 @@ fn bad_shards_and_output_folders_are_one_line_errors() {
     let out = dir.path().join("out");
     let k8s_without_count = [("JOB_COMPLETION_INDEX", "1".to_string())];
     let cases: [(&[&str], &[(&str, String)], &str); 6] = [
-        (&["--shard", "0/4"], &[], "--shard 0/4: K/N needs 1 ≤ K ≤ N (K counts from 1"),
+        (
+            &["--shard", "0/4"],
+            &[],
+            "--shard 0/4: K/N needs 1 ≤ K ≤ N (K counts from 1",
+        ),
         (&["--shard", "5/4"], &[], "--shard 5/4: K/N needs 1 ≤ K ≤ N"),
         (&["--shard", "x/y"], &[], "--shard x/y: expected K/N"),
         (&["--shard", "auto"], &[], "--shard auto: no job array found"),
         (&["--shard", "auto"], &k8s_without_count, "--shard-count"),
-        (&["--shard", "auto"], &slurm_task(9), "task 9 is not one of the 4 IDs from 3"),
+        (
+            &["--shard", "auto"],
+            &slurm_task(9),
+            "task 9 is not one of the 4 IDs from 3",
+        ),
     ];
     for (flags, env, expected) in cases {
         let o = sim_command(&out, FRAMES, flags, env).output().unwrap();
@@ -227,8 +248,15 @@ fn a_truncated_frame_and_leftover_temporaries_are_dealt_with_on_resume() {
 fn wait_for(path: &Path, child: &mut std::process::Child) {
     let started = Instant::now();
     while !path.exists() {
-        assert!(started.elapsed() < Duration::from_secs(120), "{} never appeared", path.display());
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before it was stopped");
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "{} never appeared",
+            path.display()
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was stopped"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
 }
@@ -299,8 +327,14 @@ fn gif_names_missing_frames_and_leaves_out_those_past_the_end() {
     let o = gif(&out.join("frames"), &joined);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     succeed(o);
-    assert!(err.contains("2 frame(s)") && err.contains("past the animation's 6 frames"), "{err}");
-    assert_eq!(std::fs::read(&joined).unwrap(), std::fs::read(whole.join(GIF)).unwrap());
+    assert!(
+        err.contains("2 frame(s)") && err.contains("past the animation's 6 frames"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&joined).unwrap(),
+        std::fs::read(whole.join(GIF)).unwrap()
+    );
 
     // Tasks that did not run: every missing frame is named.
     std::fs::remove_file(frame(&out, 2)).unwrap();

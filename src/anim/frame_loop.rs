@@ -14,8 +14,8 @@ use anyhow::Context;
 use glam::DMat4;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use super::defaults::{complete_for_render, motion_bounds};
 use super::AnimError;
+use super::defaults::{complete_for_render, motion_bounds};
 use super::frames::{frame_path, read_png_tags, write_png_tagged};
 use super::gif::{GifOptions, frame_delays_cs, read_rgb, write_gif};
 use super::out_dir;

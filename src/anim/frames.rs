@@ -123,9 +123,9 @@ pub fn check_png_whole(path: &Path) -> Result<(), AnimError> {
     let mut reader = png::Decoder::new(std::io::BufReader::new(file))
         .read_info()
         .map_err(png_err)?;
-    let size = reader.output_buffer_size().ok_or_else(|| {
-        AnimError::Frames(format!("{}: the PNG is too large to decode", path.display()))
-    })?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| AnimError::Frames(format!("{}: the PNG is too large to decode", path.display())))?;
     let mut pixels = vec![0; size];
     reader.next_frame(&mut pixels).map_err(png_err)?;
     reader.finish().map_err(png_err)

@@ -25,9 +25,12 @@ pub fn frames_to_join(dir: &Path) -> Result<Joined, AnimError> {
     let mut ours = BTreeSet::new();
     for entry in std::fs::read_dir(dir).map_err(AnimError::io(dir))? {
         let name = entry.map_err(AnimError::io(dir))?.file_name();
-        let index = name
-            .to_str()
-            .and_then(|n| n.strip_prefix("frame_")?.strip_suffix(".png")?.parse::<u64>().ok());
+        let index = name.to_str().and_then(|n| {
+            n.strip_prefix("frame_")?
+                .strip_suffix(".png")?
+                .parse::<u64>()
+                .ok()
+        });
         // Only the exact names icefall writes: frame_0007.png, not frame_7.png.
         if let Some(k) = index.filter(|&k| k > 0 && name.to_str() == Some(&frame_file_name(k))) {
             ours.insert(k);
@@ -84,7 +87,9 @@ mod tests {
         }
         let err = frames_to_join(dir.path()).unwrap_err().to_string();
         assert!(
-            err.contains("3 of the animation's 6 frames are missing: frame_0003.png, frame_0005.png, frame_0006.png"),
+            err.contains(
+                "3 of the animation's 6 frames are missing: frame_0003.png, frame_0005.png, frame_0006.png"
+            ),
             "{err}"
         );
         for k in [3, 5, 6] {
@@ -95,8 +100,14 @@ mod tests {
             write(dir.path(), k, Some(9));
         }
         let joined = frames_to_join(dir.path()).unwrap();
-        assert_eq!(joined.frames, (1..=6).map(|k| frame_path(dir.path(), k)).collect::<Vec<_>>());
-        assert_eq!(joined.beyond, (7..=9).map(|k| frame_path(dir.path(), k)).collect::<Vec<_>>());
+        assert_eq!(
+            joined.frames,
+            (1..=6).map(|k| frame_path(dir.path(), k)).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            joined.beyond,
+            (7..=9).map(|k| frame_path(dir.path(), k)).collect::<Vec<_>>()
+        );
     }
 
     #[test]
@@ -104,7 +115,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         write(dir.path(), 1, Some(20));
         let err = frames_to_join(dir.path()).unwrap_err().to_string();
-        assert!(err.contains("19 of the animation's 20") && err.ends_with("and 11 more"), "{err}");
+        assert!(
+            err.contains("19 of the animation's 20") && err.ends_with("and 11 more"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -115,6 +129,11 @@ mod tests {
         }
         assert_eq!(frames_to_join(dir.path()).unwrap().frames.len(), 2);
         write(dir.path(), 5, None);
-        assert!(frames_to_join(dir.path()).unwrap_err().to_string().contains("frame_0004.png is missing"));
+        assert!(
+            frames_to_join(dir.path())
+                .unwrap_err()
+                .to_string()
+                .contains("frame_0004.png is missing")
+        );
     }
 }

@@ -58,7 +58,11 @@ mod tests {
         prepare(&out, false).unwrap();
         assert!(out.is_dir());
         prepare(&out, false).unwrap();
-        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0, "the probe was left behind");
+        assert_eq!(
+            std::fs::read_dir(&out).unwrap().count(),
+            0,
+            "the probe was left behind"
+        );
 
         let deep = tmp.path().join("not/mounted/out");
         let err = prepare(&deep, false).unwrap_err().to_string();
@@ -69,6 +73,11 @@ mod tests {
 
         let file = tmp.path().join("file");
         std::fs::write(&file, "x").unwrap();
-        assert!(prepare(&file, false).unwrap_err().to_string().contains("not a folder"));
+        assert!(
+            prepare(&file, false)
+                .unwrap_err()
+                .to_string()
+                .contains("not a folder")
+        );
     }
 }

@@ -320,15 +320,28 @@ mod tests {
         // Cut inside the pixel data: the fingerprint before it is intact.
         let idat = whole.windows(4).position(|w| w == b"IDAT").unwrap();
         std::fs::write(&path, &whole[..idat + 10]).unwrap();
-        assert!(read_png_tags(&path).unwrap().unwrap().iter().any(|(k, _)| k == FRAME_TAG));
+        assert!(
+            read_png_tags(&path)
+                .unwrap()
+                .unwrap()
+                .iter()
+                .any(|(k, _)| k == FRAME_TAG)
+        );
         assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Stale);
         // Missing its end chunk only.
         std::fs::write(&path, &whole[..whole.len() - 12]).unwrap();
         assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Stale);
         std::fs::write(&path, &whole).unwrap();
-        assert_eq!(frame_status(dir.path(), 2, &job(16)).unwrap(), FrameStatus::Current);
+        assert_eq!(
+            frame_status(dir.path(), 2, &job(16)).unwrap(),
+            FrameStatus::Current
+        );
 
-        for name in ["frame_0002.png.partial-7-ab", "frame_0003.png.partial-8", "frame_0020.png"] {
+        for name in [
+            "frame_0002.png.partial-7-ab",
+            "frame_0003.png.partial-8",
+            "frame_0020.png",
+        ] {
             std::fs::write(dir.path().join(name), b"x").unwrap();
         }
         assert_eq!(remove_leftovers(dir.path(), &[2, 4]).unwrap(), 1);
@@ -337,7 +350,10 @@ mod tests {
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         left.sort();
-        assert_eq!(left, ["frame_0002.png", "frame_0003.png.partial-8", "frame_0020.png"]);
+        assert_eq!(
+            left,
+            ["frame_0002.png", "frame_0003.png.partial-8", "frame_0020.png"]
+        );
     }
 
     #[test]

@@ -75,9 +75,10 @@ impl Shard {
             let Some(text) = lookup(name) else {
                 return Ok(None);
             };
-            text.trim().parse().map(Some).map_err(|_| {
-                ShardError::Environment(format!("{name} = `{text}` is not a whole number ≥ 0"))
-            })
+            text.trim()
+                .parse()
+                .map(Some)
+                .map_err(|_| ShardError::Environment(format!("{name} = `{text}` is not a whole number ≥ 0")))
         };
         let required = |name: &str, from: &str| -> Result<u64, ShardError> {
             number(name)?.ok_or_else(|| ShardError::Environment(format!("{from} is set but {name} is not")))
@@ -155,13 +156,19 @@ mod tests {
         assert_eq!(Shard::parse("2/4"), Ok(Shard { index: 2, count: 4 }));
         assert_eq!(Shard::parse(" 4 / 4 "), Ok(Shard { index: 4, count: 4 }));
         for bad in ["0/4", "5/4", "1/0", "0/0"] {
-            assert!(matches!(Shard::parse(bad), Err(ShardError::Range { .. })), "{bad}");
+            assert!(
+                matches!(Shard::parse(bad), Err(ShardError::Range { .. })),
+                "{bad}"
+            );
         }
         for bad in ["x/y", "2", "", "-1/4", "1/4/5", "2.0/4"] {
             assert!(matches!(Shard::parse(bad), Err(ShardError::Syntax(_))), "{bad}");
         }
         let msg = Shard::parse("0/4").unwrap_err().to_string();
-        assert!(msg.contains("K counts from 1") && msg.contains("1 ≤ K ≤ N"), "{msg}");
+        assert!(
+            msg.contains("K counts from 1") && msg.contains("1 ≤ K ≤ N"),
+            "{msg}"
+        );
     }
 
     #[test]
@@ -175,7 +182,10 @@ mod tests {
             ]
         };
         for (id, k) in [("3", 1), ("4", 2), ("6", 4)] {
-            assert_eq!(Shard::from_scheduler(env(&slurm(id)), None), Ok(Shard::new(k, 4).unwrap()));
+            assert_eq!(
+                Shard::from_scheduler(env(&slurm(id)), None),
+                Ok(Shard::new(k, 4).unwrap())
+            );
         }
         // --array=1-7:2 gives the IDs 1, 3, 5, 7.
         let stepped = [
@@ -184,7 +194,10 @@ mod tests {
             ("SLURM_ARRAY_TASK_COUNT", "4"),
             ("SLURM_ARRAY_TASK_STEP", "2"),
         ];
-        assert_eq!(Shard::from_scheduler(env(&stepped), None), Ok(Shard::new(3, 4).unwrap()));
+        assert_eq!(
+            Shard::from_scheduler(env(&stepped), None),
+            Ok(Shard::new(3, 4).unwrap())
+        );
         // An ID outside the array, or between its steps, is not guessed at.
         for id in ["2", "7"] {
             let e = Shard::from_scheduler(env(&slurm(id)), None).unwrap_err();
@@ -199,9 +212,15 @@ mod tests {
     #[test]
     fn kubernetes_indexes_count_from_zero_with_the_count_given() {
         let k8s = [("JOB_COMPLETION_INDEX", "3")];
-        assert_eq!(Shard::from_scheduler(env(&k8s), Some(4)), Ok(Shard::new(4, 4).unwrap()));
+        assert_eq!(
+            Shard::from_scheduler(env(&k8s), Some(4)),
+            Ok(Shard::new(4, 4).unwrap())
+        );
         let with_var = [("JOB_COMPLETION_INDEX", "0"), ("ICEFALL_SHARD_COUNT", "2")];
-        assert_eq!(Shard::from_scheduler(env(&with_var), None), Ok(Shard::new(1, 2).unwrap()));
+        assert_eq!(
+            Shard::from_scheduler(env(&with_var), None),
+            Ok(Shard::new(1, 2).unwrap())
+        );
         let e = Shard::from_scheduler(env(&k8s), None).unwrap_err();
         assert!(e.to_string().contains("--shard-count"), "{e}");
         let e = Shard::from_scheduler(env(&k8s), Some(3)).unwrap_err();
@@ -212,6 +231,9 @@ mod tests {
 
     #[test]
     fn no_scheduler_is_an_error() {
-        assert_eq!(Shard::from_scheduler(env(&[]), Some(4)), Err(ShardError::NoScheduler));
+        assert_eq!(
+            Shard::from_scheduler(env(&[]), Some(4)),
+            Err(ShardError::NoScheduler)
+        );
     }
 }

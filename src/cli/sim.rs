@@ -98,7 +98,10 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let shard = match args.shard.as_deref() {
         None => None,
-        Some("auto") => Some(Shard::from_scheduler(|v| std::env::var(v).ok(), args.shard_count)?),
+        Some("auto") => Some(Shard::from_scheduler(
+            |v| std::env::var(v).ok(),
+            args.shard_count,
+        )?),
         Some(k_of_n) => Some(Shard::parse(k_of_n)?),
     };
     let params = args.physics.to_params()?;

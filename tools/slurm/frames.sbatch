@@ -15,4 +15,6 @@
 set -euo pipefail
 # exec: Slurm's SIGTERM (time limit, pre-emption) reaches icefall itself, which then removes the
 # frame it was writing.
-exec "${ICEFALL:-icefall}" sim "$@" --shard auto --threads "${SLURM_CPUS_PER_TASK:-2}" -q
+threads=()
+[[ -n ${SLURM_CPUS_PER_TASK:-} ]] && threads=(--threads "$SLURM_CPUS_PER_TASK")
+exec "${ICEFALL:-icefall}" sim "$@" --shard auto "${threads[@]}" -q
