@@ -98,6 +98,9 @@ fn partials(dir: &Path) -> Vec<String> {
     found
 }
 
+/// Variables of a task's environment.
+type Env = [(&'static str, String)];
+
 fn slurm_task(id: u64) -> Vec<(&'static str, String)> {
     vec![
         ("SLURM_ARRAY_TASK_ID", id.to_string()),
@@ -175,7 +178,7 @@ fn bad_shards_and_output_folders_are_one_line_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let k8s_without_count = [("JOB_COMPLETION_INDEX", "1".to_string())];
-    let cases: [(&[&str], &[(&str, String)], &str); 6] = [
+    let cases: [(&[&str], &Env, &str); 6] = [
         (
             &["--shard", "0/4"],
             &[],
