@@ -5,7 +5,12 @@
 //! - At every non-specular vertex a light is sampled (NEE) and a BSDF direction is sampled; an
 //!   emitter hit by the BSDF direction is weighted against the light-sampling pdf of that point.
 //!   Delta BSDF lobes and delta lights have no competing strategy and get weight 1.
-//! - Russian roulette from the fifth bounce on, surviving with min(max β, 0.95).
+//! - Russian roulette from the fifth bounce on, surviving with min(max(β·η²), 0.95), where η² is
+//!   the product of η'² over the refractions so far (pbrt-v4's `etaScale`; Mitsuba does the same).
+//!   Radiance crossing into ice is scaled by 1/η'² (the solid angle shrinks), so β alone drops by
+//!   1/1.31² each time a camera path enters a piece, and rises again when it leaves: a roulette on
+//!   β alone kills paths for the medium they are in, not for what they still carry. With the
+//!   factor undone, a path inside the ice survives as it would outside it.
 //! - Optionally (`clamp_indirect`, as Cycles' "clamp indirect"), the light a sample gathers after
 //!   its first bounce is scaled down so that no channel exceeds the clamp. That removes fireflies
 //!   (rare caustic paths through rough ice onto diffuse walls) at the price of bias: the energy
@@ -163,13 +168,28 @@ impl PathTracer<'_> {
     }
 
     /// Radiance arriving at `origin` from direction `dir` (unit).
-    pub fn radiance(&self, mut origin: Vec3A, mut dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
+    pub fn radiance(&self, origin: Vec3A, dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
+        self.trace::<true>(origin, dir, sampler)
+    }
+
+    /// The path tracer; `ETA_SCALED` false judges a path by β alone at the roulette, the rule
+    /// that kills paths inside ice (kept for the test that measures what the η'² factor buys).
+    #[inline(always)]
+    fn trace<const ETA_SCALED: bool>(
+        &self,
+        mut origin: Vec3A,
+        mut dir: Vec3A,
+        sampler: &mut PixelSampler,
+    ) -> Vec3A {
         let mut radiance = SampleRadiance {
             total: Vec3A::ZERO,
             indirect: Vec3A::ZERO,
             clamp: self.clamp_indirect,
         };
         let mut beta = Vec3A::ONE;
+        // Π η'² over the refractions so far: β·eta_scale is β without the radiance scaling of
+        // the interfaces crossed, what the roulette judges a path by.
+        let mut eta_scale = 1.0f32;
         // The previous vertex, for weighting emitters hit by a BSDF sample.
         let mut prev_specular = true;
         let mut prev_pdf = 0.0f32;
@@ -286,6 +306,7 @@ impl PathTracer<'_> {
                 break;
             };
             beta *= bs.weight;
+            eta_scale *= bs.eta * bs.eta;
             if beta.max_element() <= 0.0 || !beta.is_finite() {
                 break;
             }
@@ -307,7 +328,10 @@ impl PathTracer<'_> {
             prev_p = hit.p;
             depth += 1;
             if depth >= RR_DEPTH {
-                let survive = beta.max_element().min(RR_MAX_SURVIVAL);
+                // The sample's fourth number is the roulette's own dimension: the first three
+                // chose the lobe and the direction, so the decision is independent of both.
+                let judged = if ETA_SCALED { beta * eta_scale } else { beta };
+                let survive = judged.max_element().min(RR_MAX_SURVIVAL);
                 if u_bsdf[3] >= survive {
                     break;
                 }
@@ -321,6 +345,90 @@ impl PathTracer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::{accel::Shape, accel::blas::Blas, bsdf::Bsdf, sampler::PixelStream};
+    use glam::{Affine3A, DVec3};
+
+    /// A furnace through glass: a box emitting Le = 1 inwards around a stack of six glass slabs
+    /// (IOR 1.31, clear, 0.15 m thick with 0.1 m of air between them), paths started in front of
+    /// the stack towards it. A clear dielectric neither creates nor destroys light, so every
+    /// direction sees exactly Le (radiance over η² is conserved along the path), whatever the
+    /// reflections and refractions: the closed form is 1. A path through the stack has 12
+    /// interfaces or more, so most of its vertices are past the roulette's start, half of them
+    /// inside glass. Judged by β alone, a path inside a slab (β scaled by 1/1.31² = 0.58) survives
+    /// with 0.58 instead of 0.95 and is weighted up by 1/0.58 when it does; judged by β·η'², it
+    /// survives as it would in air. Both are unbiased; the second has less variance.
+    fn slab_furnace(eta_scaled: bool, paths: u32) -> (f64, f64) {
+        let to_world = Affine3A::IDENTITY;
+        let mut room = crate::scene::box_mesh(DVec3::splat(-3.0), DVec3::splat(3.0));
+        room.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        let mut blases = vec![Blas::new(&room).expect("room")];
+        let mut shapes = vec![Shape::Mesh { blas: 0, to_world }];
+        let mut instances = vec![InstanceSurfaces::single(Surface::Emitter(Vec3A::ONE), None)];
+        let glass = Surface::Dielectric(Bsdf::Dielectric {
+            tint: Vec3A::ONE,
+            eta: 1.31,
+        });
+        for k in 0..6 {
+            let x0 = -1.2 + 0.25 * k as f64;
+            let slab = crate::scene::box_mesh(DVec3::new(x0, -1.0, -1.0), DVec3::new(x0 + 0.15, 1.0, 1.0));
+            blases.push(Blas::new(&slab).expect("slab"));
+            shapes.push(Shape::Mesh {
+                blas: k + 1,
+                to_world,
+            });
+            instances.push(InstanceSurfaces::single(glass, None));
+        }
+        let accel = Accel::new(blases, shapes);
+        let lights = Lights::new(Vec::new(), accel.radius());
+        let tracer = PathTracer {
+            accel: &accel,
+            lights: &lights,
+            instances: &instances,
+            max_depth: 1000,
+            clamp_indirect: None,
+        };
+        let origin = Vec3A::new(-2.5, 0.0, 0.0);
+        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+        for i in 0..paths {
+            let mut sampler = PixelStream::new(i % 64, i / 64, 5).sample(0);
+            // Directions within about 20° of the stack's axis (the first two numbers, as a
+            // camera ray would use them).
+            let u = sampler.next_4d();
+            let dir = Vec3A::new(1.0, 0.7 * (u[0] - 0.5), 0.7 * (u[1] - 0.5)).normalize();
+            let l = if eta_scaled {
+                tracer.trace::<true>(origin, dir, &mut sampler)
+            } else {
+                tracer.trace::<false>(origin, dir, &mut sampler)
+            };
+            let v = f64::from(l.x);
+            sum += v;
+            sum2 += v * v;
+        }
+        let n = f64::from(paths);
+        let mean = sum / n;
+        (mean, (sum2 / n - mean * mean).max(0.0))
+    }
+
+    #[test]
+    fn roulette_through_glass_keeps_the_mean_and_lowers_the_variance() {
+        let paths = 40_000;
+        let (mean_new, var_new) = slab_furnace(true, paths);
+        let (mean_old, var_old) = slab_furnace(false, paths);
+        eprintln!(
+            "slab furnace: eta-scaled mean {mean_new} var {var_new}; beta-only mean {mean_old} var {var_old}"
+        );
+        for (mean, var, what) in [(mean_new, var_new, "β·η'²"), (mean_old, var_old, "β")] {
+            let stderr = (var / f64::from(paths)).sqrt();
+            assert!(
+                (mean - 1.0).abs() < 5.0 * stderr + 1e-4,
+                "{what}: mean {mean} ± {stderr}, expected 1"
+            );
+        }
+        assert!(
+            var_new < 0.5 * var_old,
+            "variance {var_new} not well below {var_old}"
+        );
+    }
 
     #[test]
     fn power_heuristic_balances_and_handles_extremes() {

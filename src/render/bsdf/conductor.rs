@@ -65,6 +65,7 @@ pub fn sample(eta: Vec3A, k: Vec3A, mf: &Microfacet, wo: Vec3A, u: Vec2) -> Opti
         weight: fresnel::conductor(dot_o, eta, k) * mf.g1(wi_up, wm),
         pdf: pdf_m / (4.0 * dot_o),
         specular: false,
+        eta: 1.0,
     })
 }
 
@@ -79,5 +80,6 @@ pub fn sample_smooth(eta: Vec3A, k: Vec3A, wo: Vec3A) -> Option<BsdfSample> {
         weight: fresnel::conductor(wo.z, eta, k),
         pdf: 1.0,
         specular: true,
+        eta: 1.0,
     })
 }

@@ -24,6 +24,7 @@ pub fn sample(tint: Vec3A, eta: f32, wo: Vec3A, u_lobe: f32) -> Option<BsdfSampl
             weight: Vec3A::ONE,
             pdf: r,
             specular: true,
+            eta: 1.0,
         });
     }
     let (wi, etap) = refract(wo, Vec3A::Z, eta)?;
@@ -32,5 +33,6 @@ pub fn sample(tint: Vec3A, eta: f32, wo: Vec3A, u_lobe: f32) -> Option<BsdfSampl
         weight: tint / (etap * etap),
         pdf: 1.0 - r,
         specular: true,
+        eta: etap,
     })
 }

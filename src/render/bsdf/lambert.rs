@@ -47,5 +47,6 @@ pub fn sample(reflectance: Vec3A, wo: Vec3A, u: Vec2) -> Option<BsdfSample> {
         weight: reflectance,
         pdf: z * FRAC_1_PI,
         specular: false,
+        eta: 1.0,
     })
 }

@@ -18,5 +18,6 @@ pub fn sample(reflectance: Vec3A, wo: Vec3A) -> Option<BsdfSample> {
         weight: reflectance,
         pdf: 1.0,
         specular: true,
+        eta: 1.0,
     })
 }

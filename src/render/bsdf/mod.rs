@@ -70,6 +70,10 @@ pub struct BsdfSample {
     pub pdf: f32,
     /// A delta lobe was chosen (mirror, smooth glass): no light sampling or MIS on this bounce.
     pub specular: bool,
+    /// η' = η_t/η_i, the IOR the sampled direction goes into over the one `wo` comes from, for a
+    /// refraction; 1 for a reflection. `weight` holds the 1/η'² of radiance transport through
+    /// the interface; Russian roulette undoes it (pbrt-v4's `etaScale`).
+    pub eta: f32,
 }
 
 impl Bsdf {

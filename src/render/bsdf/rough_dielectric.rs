@@ -109,6 +109,7 @@ pub fn sample(tint: Vec3A, eta: f32, mf: &Microfacet, wo: Vec3A, u_lobe: f32, u:
             weight: Vec3A::splat(mf.g1(wi, wm)),
             pdf: pdf_m * r / (4.0 * dot_o.abs()),
             specular: false,
+            eta: 1.0,
         });
     }
     let (wi, etap) = refract(wo, wm, eta)?;
@@ -122,5 +123,6 @@ pub fn sample(tint: Vec3A, eta: f32, mf: &Microfacet, wo: Vec3A, u_lobe: f32, u:
         weight: tint * (mf.g1(wi, wm) / (etap * etap)),
         pdf: pdf_m * (1.0 - r) * dot_i.abs() / (denom * denom),
         specular: false,
+        eta: etap,
     })
 }
