@@ -1,36 +1,42 @@
 #!/usr/bin/env python3
-"""Error at equal time: icefall against Mitsuba 3 (llvm variant) on the benchmark scene.
+"""Error at equal time: icefall against Mitsuba 3 (llvm variant) on several scenes, in one run.
 
     export DRJIT_LIBLLVM_PATH=$(dpkg -L libllvm19 | grep 'libLLVM.so.19' | head -1)
-    python3 tools/equal_time_error.py [--ref-spp 4096] [--seconds 1 4] [--lock FILE] [--cache DIR]
+    python3 tools/equal_time_error.py [--spp 64] [--seeds 3] [--ref-spp 4096] [--scenes NAME ...]
+                                      [--cache DIR] [--maps DIR]
 
-Scene: benches/scenes/bench_cornell_ice.dae at 320x180, max depth 16, ice as smooth glass of IOR
-1.31 (benches/scenes/bench_cornell_ice_glass.toml; Mitsuba gets the same through
-tools/mitsuba_compare.py's conversion). The ice cube is cracked with coincident faces, which
-Mitsuba does not render as two interfaces (docs/mitsuba-agreement.md), so each renderer is
-measured against its own high-spp reference (two halves with different seeds): the error is
-then its noise only. The difference between the two references is printed as well.
+Scenes (320x180, max depth 16, Russian roulette from depth 5 in both):
+- `ice8_glass`, `ice8_rough`, `ice12_glass`, `ice12_rough`: Blender-written Cornell boxes with an
+  8- and a 12-piece cracked ice cube (tools/make_equal_time_scenes.py, tools/equal_time/), the
+  cracks opened to 1.5 mm air gaps; ice as smooth glass of IOR 1.31 or rough glass (Beckmann,
+  alpha 0.1). Neither renderer was tuned on them.
+- `ice8_diffuse`: the 8-piece scene with the ice as a white diffuse surface: no glass at all.
+- `bench_glass`: the benchmark scene (benches/scenes/bench_cornell_ice.dae, smooth glass 1.31).
 
-For each renderer: a calibration render gives the time per sample; then for every target time
-it renders at the sample count that takes about that long and measures, against its reference,
+Reference: where the two renderers converge to the same image (the open cracks, the diffuse
+scene), both are measured against one common reference, Mitsuba's at --ref-spp, so icefall's
+error includes any difference from Mitsuba, not its noise alone. The bench scene's cracks have
+coincident faces, which Mitsuba does not render as two interfaces (docs/mitsuba-agreement.md):
+there each renderer is measured against its own reference at --ref-spp. A reference is rendered
+in two halves with different seeds; its own share of the error, estimated per pixel as
+(A - B)^2 / 4, is subtracted.
 
-- relMSE: mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01), minus the reference's
-  own share (estimated from its two halves: mean((A - B)^2) / 4 per pixel);
-- RMSE: the same without the normalisation.
+relMSE = mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01). Both renderers render
+each scene at the same --spp, once per seed, interleaved (icefall, Mitsuba, icefall, ...), so both
+run under the same load. For an unbiased renderer relMSE x time is independent of the sample count:
+it is the error at equal time up to a constant, and the ratio icefall / Mitsuba of it is the figure
+the table ends with (below 1: icefall has less error in the same time). Times are render times only:
+icefall's own printed render time (scene loading and BVH builds excluded) and Mitsuba's mi.render
+after a warm-up render at the same settings that pays its JIT compilation.
 
-For an unbiased renderer relMSE x spp is the per-sample variance v (flat in spp), and the error
-at equal time T is v x (time per sample) / (T / pixels): the table prints both factors so the
-result can be re-derived after a speed-up. Times are render times only: icefall's own printed
-render time (scene loading and BVH builds excluded) and Mitsuba's mi.render after a warm-up
-render that pays its JIT compilation. With --lock, the timed renders hold that file's lock
-(flock), so they never overlap other timed runs. With --cache, the references are kept in DIR
-(as .npy) and reused: re-timing after a speed-up then takes seconds, not minutes (a speed-up
-that changes what icefall converges to must not reuse them).
+--cache DIR keeps the references (as .npy) and reuses them: a re-timing then takes minutes, not an
+hour (a change to what icefall converges to needs no new references: they are Mitsuba's, except
+the bench scene's own icefall reference, which --cache reuses too: delete it after such a change).
+--maps DIR writes, per scene and renderer, the per-pixel relative squared error averaged over the
+seeds (.npy, H x W), for finding where the error is.
 """
 import argparse
 import atexit
-import contextlib
-import fcntl
 import os
 import re
 import shutil
@@ -47,48 +53,43 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import mitsuba_compare as mc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE = ROOT / "benches/scenes/bench_cornell_ice.dae"
-MATERIALS = ROOT / "benches/scenes/bench_cornell_ice_glass.toml"
+ET = ROOT / "tools/equal_time"
 W, H, MAX_DEPTH = 320, 180, 16
 
-
-@contextlib.contextmanager
-def locked(path):
-    if not path:
-        yield
-        return
-    with open(path, "a") as f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
+# name: (scene, materials, common reference)
+SCENES = {
+    "ice8_glass": (ET / "cornell_ice8.dae", ET / "glass.toml", True),
+    "ice8_rough": (ET / "cornell_ice8.dae", ET / "rough.toml", True),
+    "ice12_glass": (ET / "cornell_ice12.dae", ET / "glass.toml", True),
+    "ice12_rough": (ET / "cornell_ice12.dae", ET / "rough.toml", True),
+    "ice8_diffuse": (ET / "cornell_ice8.dae", ET / "diffuse.toml", True),
+    "bench_glass": (ROOT / "benches/scenes/bench_cornell_ice.dae", ROOT / "benches/scenes/bench_cornell_ice_glass.toml", False),
+}
 
 
 class Icefall:
-    name = "icefall"
-
-    def __init__(self, exe):
-        self.exe, self.tmp = exe, tempfile.mkdtemp()
+    def __init__(self, exe, scene, materials, name="icefall"):
+        self.exe, self.scene, self.materials, self.name = exe, scene, materials, name
+        self.tmp = tempfile.mkdtemp()
         atexit.register(shutil.rmtree, self.tmp, ignore_errors=True)
 
     def render(self, spp, seed):
+        import mitsuba as mi
         out = os.path.join(self.tmp, f"{spp}_{seed}.exr")
-        res = subprocess.run([self.exe, "render", str(SCENE), "--materials", str(MATERIALS), "-o", out,
+        res = subprocess.run([self.exe, "render", str(self.scene), "--materials", str(self.materials), "-o", out,
                               "--spp", str(spp), "--size", f"{W}x{H}", "--max-depth", str(MAX_DEPTH),
                               "--seed", str(seed)], check=True, capture_output=True, text=True)
         seconds = float(re.search(r"spp in ([0-9.]+) s", res.stdout).group(1))
-        import mitsuba as mi
         return np.array(mi.Bitmap(out))[..., :3].astype(np.float64), seconds
 
 
 class Mitsuba:
-    def __init__(self, variant):
+    def __init__(self, variant, scene, materials, spp):
         import mitsuba as mi
         self.mi, self.name = mi, f"mitsuba {variant}"
-        overrides = tomllib.load(open(MATERIALS, "rb"))
-        self.scene = mc.load_scene(mc.mitsuba_scene(mc.read_dae(str(SCENE)), W, H, MAX_DEPTH, overrides))
-        np.array(mi.render(self.scene, spp=4, seed=0))  # warm-up: JIT compilation
+        overrides = tomllib.load(open(materials, "rb"))
+        self.scene = mc.load_scene(mc.mitsuba_scene(mc.read_dae(str(scene)), W, H, MAX_DEPTH, overrides))
+        np.array(mi.render(self.scene, spp=spp, seed=999))  # warm-up: JIT compilation
 
     def render(self, spp, seed):
         start = time.perf_counter()
@@ -96,65 +97,85 @@ class Mitsuba:
         return img, time.perf_counter() - start
 
 
-def reference(renderer, spp, cache):
-    path = cache and Path(cache) / f"{renderer.name.replace(' ', '_')}_{spp}.npy"
+def reference(renderer, scene_name, spp, cache):
+    path = cache and Path(cache) / f"{scene_name}_{renderer.name.replace(' ', '_')}_{spp}.npy"
     if path and path.exists():
         ref, noise = np.load(path)
-        print(f"{renderer.name}: reference {spp} spp from {path}", flush=True)
         return ref, noise
     a, ta = renderer.render(spp // 2, seed=1001)
     b, tb = renderer.render(spp // 2, seed=1002)
     ref = 0.5 * (a + b)
     noise = (a - b) ** 2 / 4.0  # per pixel: the variance of the mean of the two halves
-    print(f"{renderer.name}: reference {spp} spp in {ta + tb:.1f} s", flush=True)
+    print(f"  {scene_name}: {renderer.name} reference {spp} spp in {ta + tb:.1f} s", flush=True)
     if path:
         path.parent.mkdir(parents=True, exist_ok=True)
         np.save(path, np.stack([ref, noise]))
     return ref, noise
 
 
-def errors(img, ref, noise):
-    weight = 1.0 / (ref**2 + 0.01)
-    rel_mse = np.mean(((img - ref) ** 2 - noise) * weight)
-    mse = np.mean((img - ref) ** 2 - noise)
-    return rel_mse, np.sqrt(max(mse, 0.0))
+def rel_error_map(img, ref, noise):
+    """Per pixel: the relative squared error, the reference's own share subtracted, mean over channels."""
+    return np.mean(((img - ref) ** 2 - noise) / (ref**2 + 0.01), axis=2)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--spp", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--ref-spp", type=int, default=4096)
-    ap.add_argument("--seconds", type=float, nargs="+", default=[1.0, 4.0])
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--icefall", default=str(ROOT / "target/release/icefall"))
-    ap.add_argument("--lock", help="a file to flock while timing")
+    ap.add_argument("--baseline", help="another icefall binary to measure beside (e.g. before a change)")
     ap.add_argument("--cache", help="a folder to keep the references in and reuse them from")
+    ap.add_argument("--maps", help="a folder to write per-pixel error maps to")
     a = ap.parse_args()
     import mitsuba as mi
     mi.set_variant(a.variant)
-    renderers = [Icefall(a.icefall), Mitsuba(a.variant)]
-    refs = {r.name: reference(r, a.ref_spp, a.cache) for r in renderers}
-    (ri, _), (rm, _) = refs.values()
-    diff = np.abs(mc.block_means(ri) - mc.block_means(rm)).mean(axis=2) / np.maximum(mc.block_means(rm).mean(axis=2), 1e-6)
-    print(f"the two references: image means {ri.mean():.4f} / {rm.mean():.4f}; 16x16 blocks differ by median "
-          f"{np.median(diff):.4f}, max {diff.max():.4f} (the coincident cracks, docs/mitsuba-agreement.md)")
-    load = os.getloadavg()
-    print(f"load average before timing: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     rows = []
-    with locked(a.lock):
-        for r in renderers:
-            _, t = r.render(16, seed=7)
-            per_sample = t / (W * H * 16)
-            for target in a.seconds:
-                spp = max(1, round(target / (per_sample * W * H)))
-                img, t = r.render(spp, seed=11)
-                rel_mse, rmse = errors(img, *refs[r.name])
-                tau = t / (W * H * spp)
-                rows.append((r.name, target, spp, t, tau, rel_mse, rmse, rel_mse * spp))
-    print(f"load average after timing: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    print("| renderer | target | spp | time s | ns/sample | relMSE | RMSE | relMSE x spp (variance per sample) |")
+    for name in a.scenes:
+        scene, materials, common = SCENES[name]
+        ice, mit = Icefall(a.icefall, scene, materials), Mitsuba(a.variant, scene, materials, a.spp)
+        ref_m = reference(mit, name, a.ref_spp, a.cache)
+        ref_i = ref_m if common else reference(ice, name, a.ref_spp, a.cache)
+        timed = [(ice, ref_i), (mit, ref_m)]
+        if a.baseline:
+            # Measured against the same reference as icefall: a change that moves what icefall
+            # converges to (on the bench scene) needs a fresh one.
+            timed.insert(1, (Icefall(a.baseline, scene, materials, "icefall baseline"), ref_i))
+        load = os.getloadavg()[0]
+        results = {r.name: [] for r, _ in timed}
+        maps = {r.name: 0.0 for r, _ in timed}
+        for seed in range(1, a.seeds + 1):
+            for r, ref in timed:
+                img, t = r.render(a.spp, seed)
+                m = rel_error_map(img, *ref)
+                maps[r.name] = maps[r.name] + m / a.seeds
+                results[r.name].append((float(np.mean(m)), t))
+        if a.maps:
+            Path(a.maps).mkdir(parents=True, exist_ok=True)
+            for r, m in maps.items():
+                np.save(Path(a.maps) / f"{name}_{r.replace(' ', '_')}.npy", m)
+        load = f"{load:.1f}-{os.getloadavg()[0]:.1f}"
+        products = {r: [e * t for e, t in v] for r, v in results.items()}
+        ratio = np.mean(products[ice.name]) / np.mean(products[mit.name])
+        rows.append((name, "common" if common else "own", load, results, products, ratio, mit.name))
+        print(f"  {name}: icefall / Mitsuba relMSE x time = {ratio:.3f}", flush=True)
+
+    def span(xs, fmt):
+        return fmt.format(min(xs)) if len(xs) == 1 else f"{fmt.format(min(xs))}-{fmt.format(max(xs))}"
+
+    print(f"\n{a.spp} spp, {a.seeds} seeds, {W}x{H}, depth {MAX_DEPTH}, reference {a.ref_spp} spp")
+    print("| scene | reference | load | renderer | time s | relMSE | relMSE x time | icefall / Mitsuba |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, target, spp, t, tau, rel_mse, rmse, v in rows:
-        print(f"| {name} | {target:g} s | {spp} | {t:.2f} | {tau * 1e9:.0f} | {rel_mse:.5f} | {rmse:.5f} | {v:.3f} |")
+    for name, kind, load, results, products, ratio, mit_name in rows:
+        for i, (r, v) in enumerate(results.items()):
+            times, errs = [t for _, t in v], [e for e, _ in v]
+            last = f"**{ratio:.2f}**" if i == 0 else ""
+            if r == "icefall baseline":
+                last = f"{np.mean(products[r]) / np.mean(products[mit_name]):.2f}"
+            print(f"| {name} | {kind} | {load} | {r} | {span(times, '{:.2f}')} | {span(errs, '{:.4f}')} | "
+                  f"{span(products[r], '{:.4f}')} | {last} |")
     return 0
 
 
