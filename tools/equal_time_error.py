@@ -118,6 +118,20 @@ def rel_error_map(img, ref, noise):
     return np.mean(((img - ref) ** 2 - noise) / (ref**2 + 0.01), axis=2)
 
 
+def span(xs, fmt):
+    return fmt.format(min(xs)) if len(xs) == 1 else f"{fmt.format(min(xs))}-{fmt.format(max(xs))}"
+
+
+def print_rows(name, kind, load, results, products, mitsuba):
+    """The scene's table rows: per renderer, the ranges over the seeds, and the ratio of the mean
+    relMSE x time to Mitsuba's."""
+    for r, v in results.items():
+        times, errs = [t for _, t in v], [e for e, _ in v]
+        ratio = "" if r == mitsuba else f"**{np.mean(products[r]) / np.mean(products[mitsuba]):.2f}**"
+        print(f"| {name} | {kind} | {load} | {r} | {span(times, '{:.2f}')} | {span(errs, '{:.4f}')} | "
+              f"{span(products[r], '{:.4f}')} | {ratio} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--spp", type=int, default=64)
@@ -132,7 +146,9 @@ def main():
     a = ap.parse_args()
     import mitsuba as mi
     mi.set_variant(a.variant)
-    rows = []
+    print(f"{a.spp} spp, {a.seeds} seeds, {W}x{H}, depth {MAX_DEPTH}, reference {a.ref_spp} spp (rows as each scene ends)")
+    print("| scene | reference | load | renderer | time s | relMSE | relMSE x time | / Mitsuba's |")
+    print("|---|---|---|---|---|---|---|---|", flush=True)
     for name in a.scenes:
         scene, materials, common = SCENES[name]
         ice, mit = Icefall(a.icefall, scene, materials), Mitsuba(a.variant, scene, materials, a.spp)
@@ -158,24 +174,7 @@ def main():
                 np.save(Path(a.maps) / f"{name}_{r.replace(' ', '_')}.npy", m)
         load = f"{load:.1f}-{os.getloadavg()[0]:.1f}"
         products = {r: [e * t for e, t in v] for r, v in results.items()}
-        ratio = np.mean(products[ice.name]) / np.mean(products[mit.name])
-        rows.append((name, "common" if common else "own", load, results, products, ratio, mit.name))
-        print(f"  {name}: icefall / Mitsuba relMSE x time = {ratio:.3f}", flush=True)
-
-    def span(xs, fmt):
-        return fmt.format(min(xs)) if len(xs) == 1 else f"{fmt.format(min(xs))}-{fmt.format(max(xs))}"
-
-    print(f"\n{a.spp} spp, {a.seeds} seeds, {W}x{H}, depth {MAX_DEPTH}, reference {a.ref_spp} spp")
-    print("| scene | reference | load | renderer | time s | relMSE | relMSE x time | icefall / Mitsuba |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, kind, load, results, products, ratio, mit_name in rows:
-        for i, (r, v) in enumerate(results.items()):
-            times, errs = [t for _, t in v], [e for e, _ in v]
-            last = f"**{ratio:.2f}**" if i == 0 else ""
-            if r == "icefall baseline":
-                last = f"{np.mean(products[r]) / np.mean(products[mit_name]):.2f}"
-            print(f"| {name} | {kind} | {load} | {r} | {span(times, '{:.2f}')} | {span(errs, '{:.4f}')} | "
-                  f"{span(products[r], '{:.4f}')} | {last} |")
+        print_rows(name, "common" if common else "own", load, results, products, mit.name)
     return 0
 
 
