@@ -222,7 +222,8 @@ fn cornell_ice(rough: bool) -> Scene {
     scene
 }
 
-/// The film depends on the seed only, not on the thread count; it has no NaN or negative pixel;
+/// The film depends on the seed only, not on the thread count (1, 2, 3, and 7 for 6 tiles); it
+/// has no NaN or negative pixel;
 /// a different seed gives a different (noisy) film.
 #[test]
 fn cornell_ice_is_deterministic_across_threads_and_finite() {
@@ -238,14 +239,18 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             threads: Some(1),
         };
         let one = renderer.render(&s, &|_| {});
-        let two = renderer.render(
-            &RenderSettings {
-                threads: Some(2),
-                ..s
-            },
-            &|_| {},
-        );
-        assert_eq!(one, two, "thread count changed the image");
+        // 48×27 is 3×2 tiles of 16 pixels (the last row and column partial): 2 and an odd 3
+        // threads split them unevenly, 7 is more threads than tiles.
+        for threads in [2, 3, 7] {
+            let other = renderer.render(
+                &RenderSettings {
+                    threads: Some(threads),
+                    ..s
+                },
+                &|_| {},
+            );
+            assert_eq!(one, other, "{threads} threads changed the image");
+        }
         assert!(one.pixels.iter().flatten().all(|v| v.is_finite() && *v >= 0.0));
         let mean: f32 = one.pixels.iter().flatten().sum::<f32>() / (3 * one.pixels.len()) as f32;
         assert!(mean > 0.05 && mean < 5.0, "implausible mean {mean}");
