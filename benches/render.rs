@@ -30,6 +30,7 @@ fn settings(spp: u32) -> RenderSettings {
         clamp_indirect: None,
         seed: 0,
         threads: None,
+        show_lamps: true,
     }
 }
 

@@ -306,3 +306,24 @@ fn a_really_killed_run_resumes_to_the_same_bytes() {
         std::fs::read(gif_path(&whole)).unwrap()
     );
 }
+
+/// Every frame uses the same sample pattern per pixel (the seed does not change with the frame):
+/// when nothing moves (no gravity, no initial speed) every frame is the same picture, byte for
+/// byte, where a per-frame seed would make each one's noise differ. The scene's pieces are plain
+/// diffuse in the file, so they render as ice and the run says so.
+#[test]
+fn frames_of_a_still_scene_are_identical_and_diffuse_pieces_are_ice() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = sim(dir.path(), &["--gravity", "0"]);
+    assert!(log.contains("render as ice") && log.contains("IOR 1.31"), "{log}");
+    let frame = |k: u64| {
+        image::open(dir.path().join(format!("frames/frame_{k:04}.png")))
+            .unwrap()
+            .into_rgb8()
+    };
+    let first = frame(1);
+    assert!(first.pixels().any(|p| p.0 != first.get_pixel(0, 0).0), "a blank frame");
+    for k in 2..=FRAMES {
+        assert!(frame(k) == first, "frame {k} differs from frame 1");
+    }
+}

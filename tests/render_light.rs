@@ -21,6 +21,7 @@ fn settings(size: u32, spp: u32, max_depth: u32) -> RenderSettings {
         clamp_indirect: None,
         seed: 7,
         threads: None,
+        show_lamps: true,
     }
 }
 
@@ -236,6 +237,7 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             clamp_indirect: None,
             seed: 3,
             threads: Some(1),
+            show_lamps: true,
         };
         let one = renderer.render(&s, &|_| {});
         let two = renderer.render(
@@ -266,6 +268,7 @@ fn progress_counts_every_sample() {
         clamp_indirect: None,
         seed: 0,
         threads: Some(2),
+        show_lamps: true,
     };
     let last = std::sync::atomic::AtomicU64::new(0);
     renderer.render(&s, &|n| {
@@ -347,6 +350,7 @@ fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
         clamp_indirect: None,
         seed: 5,
         threads: None,
+        show_lamps: true,
     };
     let run = |s: RenderSettings| renderer.render(&s, &|_| {});
     let mean =

@@ -113,6 +113,7 @@ fn render_icefall(entry: &Entry, spp: u32) -> (Image, Vec<[f64; 3]>) {
                 clamp_indirect: None,
                 seed: u64::from(seed) + 1,
                 threads: None,
+                show_lamps: true,
             };
             renderer.render(&s, &|_| {})
         })

@@ -31,7 +31,7 @@ def main():
     cells = bs.voronoi_cells(SIZE_M, PIECES, SEED)
     pieces = bs.add_pieces(cells, "ice", bs.ice_material(), CENTRE, origin="com")
     bs.cornell_box(3.0, 3.0, 5.0, light_power_w=400.0, light_size=1.5)
-    bs.camera((0.0, -9.0, 2.4), (0.0, 0.0, 1.3), xfov_deg=50.0)
+    bs.camera((0.0, -6.5, 2.2), (0.0, 0.0, 1.35), xfov_deg=50.0)
     bs.export(sys.argv[1])
     print(sys.argv[1], bs.facts(pieces))
     return 0

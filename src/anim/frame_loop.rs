@@ -17,7 +17,7 @@ use super::defaults::{complete_for_render, motion_bounds};
 use super::frames::{frame_path, write_png_tagged};
 use super::gif::{GifOptions, frame_delays_cs, write_gif};
 use super::resume::{FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, frame_status};
-use crate::render::{RenderSettings, Renderer};
+use crate::render::{RenderSettings, Renderer, ViewTransform};
 use crate::scene::Scene;
 use crate::sim::SimParams;
 use crate::sim::run::{Outputs, simulate};
@@ -35,6 +35,8 @@ pub struct AnimJob {
     /// Which frames this run renders (default: all).
     pub range: Option<FrameRange>,
     pub render: RenderSettings,
+    /// How the linear frames become 8-bit PNGs.
+    pub view: ViewTransform,
     pub dither: bool,
     /// Log lines instead of progress bars.
     pub quiet: bool,
@@ -54,8 +56,14 @@ pub struct AnimReport {
 
 /// The fingerprint of everything that decides the frames' pixels: the completed scene (its
 /// geometry, materials, lights and camera, but not the path it was read from), the physics and
-/// the render settings (not the thread count: the renderer's output does not depend on it).
-pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSettings) -> JobFingerprint {
+/// the render settings (not the thread count: the renderer's output does not depend on it) and
+/// the view transform.
+pub fn job_fingerprint(
+    scene: &Scene,
+    params: &SimParams,
+    render: &RenderSettings,
+    view: &ViewTransform,
+) -> JobFingerprint {
     let mut anonymous = scene.clone();
     anonymous.file.clear();
     FingerprintBuilder::new()
@@ -64,8 +72,16 @@ pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSetting
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?}",
-                render.width, render.height, render.spp, render.max_depth, render.seed, render.clamp_indirect
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} view {} exposure {}",
+                render.width,
+                render.height,
+                render.spp,
+                render.max_depth,
+                render.seed,
+                render.clamp_indirect,
+                render.show_lamps,
+                view.view.name(),
+                view.exposure_ev
             )
             .as_bytes(),
         )
@@ -123,7 +139,7 @@ pub fn run(
         .collect();
 
     // 3. Which frames are missing or stale.
-    let fingerprint = job_fingerprint(&scene, params, &job.render);
+    let fingerprint = job_fingerprint(&scene, params, &job.render, &job.view);
     let mut todo = Vec::new();
     for k in range.iter() {
         match frame_status(&job.frames_dir, k, &fingerprint)? {
@@ -151,7 +167,7 @@ pub fn run(
             progress.start_frame(k);
             let film = renderer.render(&job.render, &|samples| progress.samples(samples));
             let path = frame_path(&job.frames_dir, k);
-            write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
+            write_png_tagged(&path, &film.to_display8(&job.view), &fingerprint.tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);
         }
         progress.finish(started);

@@ -96,19 +96,27 @@ impl SceneSource {
 /// Loads the scene with its material overrides: `materials` when given, else the overrides that
 /// come with it (`SCENE.materials.toml` beside a file, the embedded one of a shipped scene).
 pub fn load(source: &SceneSource, materials: Option<&Path>) -> Result<Scene, SceneError> {
+    Ok(load_noting_overrides(source, materials)?.0)
+}
+
+/// [`load`], also returning the indices of the materials the overrides replaced.
+pub fn load_noting_overrides(
+    source: &SceneSource,
+    materials: Option<&Path>,
+) -> Result<(Scene, Vec<usize>), SceneError> {
     match source {
-        SceneSource::File(path) => scene::load(path, materials),
+        SceneSource::File(path) => scene::load_noting_overrides(path, materials),
         SceneSource::Shipped(s) => {
             let file = format!("{}.dae (shipped)", s.name);
             let mut scene = collada_read::parse_str(s.dae, &file)?;
-            match (materials, s.materials) {
+            let overridden = match (materials, s.materials) {
                 (Some(path), _) => overrides::apply_file(&mut scene, path)?,
                 (None, Some(text)) => {
                     overrides::apply_str(&mut scene, text, &format!("{}.materials.toml (shipped)", s.name))?
                 }
-                (None, None) => {}
-            }
-            Ok(scene)
+                (None, None) => Vec::new(),
+            };
+            Ok((scene, overridden))
         }
     }
 }

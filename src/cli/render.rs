@@ -8,6 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::look_args::LookArgs;
 use crate::anim::defaults::complete_still;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene;
@@ -16,7 +17,7 @@ use crate::scene;
 pub struct Args {
     /// The COLLADA scene (.dae)
     pub scene: PathBuf,
-    /// Output image: .png (sRGB, 8 bits) or .exr (linear f32)
+    /// Output image: .png (8-bit sRGB through the view transform) or .exr (linear f32)
     #[arg(short, long)]
     pub output: PathBuf,
     /// Samples per pixel
@@ -41,6 +42,8 @@ pub struct Args {
     /// Worker threads (default: all cores)
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
+    #[command(flatten)]
+    pub look: LookArgs,
 }
 
 /// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
@@ -95,7 +98,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let mut scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let (mut scene, overridden) = scene::load_noting_overrides(&args.scene, args.materials.as_deref())?;
+    // Pieces (closed meshes, as `icefall sim` picks them) without a material of their own
+    // render as ice.
+    if let Ok(pieces) = crate::sim::pieces::select(&scene, None, None)
+        && let Some(ice) = scene::ice_default::pieces_as_ice(&mut scene, &pieces, &overridden)
+    {
+        let file = args
+            .materials
+            .clone()
+            .unwrap_or_else(|| scene::overrides::beside(&args.scene));
+        eprintln!("{}", ice.line(&scene.file, &file.display().to_string()));
+    }
     // A bare scene (no camera or no lights) gets the defaults `icefall sim` gives it.
     if scene.camera.is_none() || scene.lights.is_empty() {
         let aspect = match args.size.height {
@@ -120,6 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         seed: args.seed,
         clamp_indirect: args.clamp_indirect.filter(|c| c.is_finite()),
         threads: args.threads.map(|t| t as usize),
+        show_lamps: args.look.show_lamps,
     };
     let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;
     let bar = ProgressBar::new(total).with_style(
@@ -130,7 +145,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let film = renderer.render(&settings, &|done| bar.set_position(done));
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    film.save(&args.output)?;
+    film.save_viewed(&args.output, &args.look.view_transform())?;
     println!(
         "rendered {}x{}, {} spp in {:.2} s ({:.2} Msamples/s)",
         settings.width,

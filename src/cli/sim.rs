@@ -5,13 +5,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use super::look_args::LookArgs;
 use super::physics_args::PhysicsArgs;
 use super::render::{Size, parse_size};
 use crate::anim::frame_loop::{self, AnimJob};
 use crate::anim::resume::FrameRange;
 use crate::anim::shipped::{self, SceneSource};
 use crate::render::RenderSettings;
-use crate::scene::overrides;
+use crate::scene::{ice_default, overrides};
+use crate::sim::pieces;
 use crate::sim::run::{Outputs, simulate};
 
 #[derive(Debug, clap::Args)]
@@ -19,9 +21,9 @@ use crate::sim::run::{Outputs, simulate};
 Frame k (OUT/frames/frame_000k.png) shows the scene after k frames of simulation. Rerunning the \
 same command keeps every frame already rendered with the same settings and renders the rest.
 
-The defaults take about a minute for 60 frames of fractures/cube_cracked.dae on 2 cores. Higher \
-quality costs time in proportion to pixels x samples: --size 480 --spp 128 --max-depth 16 takes \
-about 25 minutes, --size 640 --spp 256 --max-depth 16 about an hour and a half. Split a long \
+The defaults (400 pixels wide, 8 spp) aim at a minute for 60 frames of fractures/cube_cracked.dae \
+on 2 cores. Higher quality costs time in proportion to pixels x samples: --size 640 --spp 64 \
+--max-depth 16 takes about 16 times as long. Split a long \
 render across machines with --frame-range A..B into one shared OUT, then `icefall gif OUT/frames`.")]
 pub struct Args {
     /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
@@ -51,10 +53,10 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
     /// Frame size WxH, or W alone (the height then follows the camera's aspect ratio)
-    #[arg(long, default_value = "240", value_parser = parse_size)]
+    #[arg(long, default_value = "400", value_parser = parse_size)]
     pub size: Size,
     /// Samples per pixel
-    #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
     /// Longest path in vertices (1 = emitters only, 2 = direct light); ice needs a few bounces
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..))]
@@ -80,6 +82,8 @@ pub struct Args {
     #[arg(short, long)]
     pub quiet: bool,
     #[command(flatten)]
+    pub look: LookArgs,
+    #[command(flatten)]
     pub physics: Box<PhysicsArgs>,
 }
 
@@ -95,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s.name
         );
     }
-    let scene = shipped::load(&source, args.materials.as_deref())?;
+    let (mut scene, overridden) = shipped::load_noting_overrides(&source, args.materials.as_deref())?;
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from("anim").join(source.name()));
@@ -119,6 +123,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
             .with_context(|| format!("simulating {}", scene.file))?
     } else {
+        // Pieces without a material of their own render as ice (a bad piece selection is left
+        // for the simulation to report).
+        if let Ok(pieces) = pieces::select(&scene, params.pieces.as_deref(), params.statics.as_deref())
+            && let Some(ice) = ice_default::pieces_as_ice(&mut scene, &pieces, &overridden)
+        {
+            let file = match (&args.materials, &source) {
+                (Some(m), _) => m.display().to_string(),
+                (None, SceneSource::File(path)) => overrides::beside(path).display().to_string(),
+                (None, SceneSource::Shipped(_)) => "a file given with --materials".to_string(),
+            };
+            eprintln!("{}", ice.line(&scene.file, &file));
+        }
         // A default camera is 4:3; the scene's own camera says its aspect.
         let aspect = scene.camera.as_ref().map_or(4.0 / 3.0, |c| c.aspect_ratio);
         let height = args.size.height_for(aspect);
@@ -135,7 +151,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 seed: params.seed,
                 clamp_indirect: Some(args.clamp_indirect).filter(|c| c.is_finite()),
                 threads: args.threads.map(|t| t as usize),
+                show_lamps: args.look.show_lamps,
             },
+            view: args.look.view_transform(),
             dither: args.dither,
             quiet: args.quiet,
         };

@@ -1,5 +1,6 @@
-//! The film: linear RGB per pixel, and its two file forms: PNG (sRGB, 8 bits, for looking at)
-//! and EXR (linear f32, the exact values, for comparing against a reference).
+//! The film: linear RGB per pixel, and its two file forms: PNG (8-bit sRGB through a view
+//! transform, for looking at) and EXR (linear f32, the exact values, for comparing against a
+//! reference).
 
 use std::io::Cursor;
 use std::path::Path;
@@ -7,6 +8,7 @@ use std::path::Path;
 use image::{ImageFormat, Rgb32FImage, RgbImage};
 
 use super::RenderError;
+use super::view::ViewTransform;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Film {
@@ -16,33 +18,34 @@ pub struct Film {
     pub pixels: Vec<[f32; 3]>,
 }
 
-/// The sRGB transfer curve (IEC 61966-2-1) of a linear value in [0, 1].
-fn srgb_encode(x: f32) -> f32 {
-    if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    }
-}
-
 impl Film {
-    /// 8-bit sRGB, values above 1 clipped.
+    /// 8-bit sRGB, values above 1 clipped (the `standard` view at 0 EV).
     pub fn to_srgb8(&self) -> RgbImage {
+        self.to_display8(&ViewTransform::STANDARD)
+    }
+
+    /// 8-bit sRGB through the view transform `view`.
+    pub fn to_display8(&self, view: &ViewTransform) -> RgbImage {
         RgbImage::from_fn(self.width, self.height, |x, y| {
-            let p = self.pixels[(y * self.width + x) as usize];
-            image::Rgb(p.map(|c| (srgb_encode(c.clamp(0.0, 1.0)) * 255.0 + 0.5) as u8))
+            image::Rgb(view.display8(self.pixels[(y * self.width + x) as usize]))
         })
     }
 
-    /// Writes `.png` (sRGB 8-bit) or `.exr` (linear f32), atomically.
+    /// Writes `.png` (sRGB 8-bit, values above 1 clipped) or `.exr` (linear f32), atomically.
     pub fn save(&self, path: &Path) -> Result<(), RenderError> {
+        self.save_viewed(path, &ViewTransform::STANDARD)
+    }
+
+    /// Writes `.png` (8-bit, through the view transform `view`) or `.exr` (linear f32, no view
+    /// transform), atomically.
+    pub fn save_viewed(&self, path: &Path, view: &ViewTransform) -> Result<(), RenderError> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let mut bytes = Cursor::new(Vec::new());
         let encoded = match ext.as_deref() {
-            Some("png") => self.to_srgb8().write_to(&mut bytes, ImageFormat::Png),
+            Some("png") => self.to_display8(view).write_to(&mut bytes, ImageFormat::Png),
             Some("exr") => {
                 let flat: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 Rgb32FImage::from_raw(self.width, self.height, flat)

@@ -4,6 +4,9 @@
 //! - `max_depth` counts path vertices: 1 sees emitters directly, 2 adds direct lighting, ...
 //! - At every non-specular vertex a light is sampled (NEE) and a BSDF direction is sampled; an
 //!   emitter hit by the BSDF direction is weighted against the light-sampling pdf of that point.
+//! - Area lights can be left out of camera rays, as Cycles does by default (a lamp's
+//!   `visible_camera` is off): a camera ray passes through the lamp, while every later vertex
+//!   (a mirror, the far side of glass) and next-event estimation still see it.
 //!   Delta BSDF lobes and delta lights have no competing strategy and get weight 1.
 //! - Russian roulette from the fifth bounce on, surviving with min(max β, 0.95).
 //! - Optionally (`clamp_indirect`, as Cycles' "clamp indirect"), the light a sample gathers after
@@ -35,6 +38,9 @@ pub struct PathTracer<'a> {
     /// Largest channel value of the light a sample gathers after its first bounce; `None`: no
     /// clamp (unbiased).
     pub clamp_indirect: Option<f32>,
+    /// Instances from this index on (the area lights) are not seen by camera rays; `u32::MAX`:
+    /// every instance is.
+    pub hidden_from_camera: u32,
 }
 
 /// A sample's radiance, its indirect part kept apart when it is to be clamped.
@@ -211,6 +217,11 @@ impl PathTracer<'_> {
             let cos_wo = wo.dot(hit.n);
             let instance = &self.instances[hit.instance as usize];
             let bsdf = match instance.surface(hit.triangle) {
+                // A lamp hidden from the camera: the camera ray goes on through its plane.
+                Surface::Emitter(_) if depth == 0 && hit.instance >= self.hidden_from_camera => {
+                    (origin, skip) = spawn(&hit, dir.dot(hit.n), cos_wo, &skip, false);
+                    continue;
+                }
                 Surface::Emitter(le) => {
                     if cos_wo > 0.0 {
                         let weight = match instance.light(hit.triangle) {

@@ -19,7 +19,8 @@
 //! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
 //! (robust offsets), `accel` (an 8-wide BVH per mesh built with obvhs, our TLAS over instances,
 //! watertight triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
-//! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `renderer` (tiles on rayon).
+//! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `view` (linear film to display
+//! colours: exposure and view transform), `renderer` (tiles on rayon).
 
 pub mod accel;
 pub mod bsdf;
@@ -33,9 +34,11 @@ pub mod ray;
 pub mod renderer;
 pub mod sampler;
 pub mod sphere;
+pub mod view;
 
 pub use film::Film;
 pub use renderer::Renderer;
+pub use view::{View, ViewTransform};
 
 /// How to render one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +57,10 @@ pub struct RenderSettings {
     pub clamp_indirect: Option<f32>,
     /// Worker threads; `None` uses rayon's default pool.
     pub threads: Option<usize>,
+    /// Whether camera rays see the area lights themselves. Blender's default is no (a lamp's
+    /// `visible_camera` is off): only their light and their images in mirrors and through glass
+    /// show. Mitsuba shows them, so comparisons with it set this.
+    pub show_lamps: bool,
 }
 
 #[derive(Debug, thiserror::Error)]

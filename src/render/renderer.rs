@@ -299,6 +299,12 @@ impl Renderer {
             instances: &self.instances,
             max_depth: settings.max_depth,
             clamp_indirect: settings.clamp_indirect,
+            // The area lights are the last instances.
+            hidden_from_camera: if settings.show_lamps {
+                u32::MAX
+            } else {
+                (self.instances.len() - self.area_shapes.len()) as u32
+            },
         };
         let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
             .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))

@@ -63,6 +63,7 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         clamp_indirect: None,
         seed,
         threads: None,
+        show_lamps: true,
     };
     // A different seed makes the reference independent of the renders it judges.
     let reference = renderer.render(

@@ -8,6 +8,7 @@
 pub mod collada_read;
 pub mod collada_write;
 pub mod error;
+pub mod ice_default;
 mod icosphere;
 mod mesh;
 pub use mesh::box_mesh;
@@ -23,12 +24,17 @@ pub use types::*;
 /// Reads a scene and applies its material overrides: `materials` when given, else
 /// `SCENE.materials.toml` beside the scene when that file exists.
 pub fn load(path: &Path, materials: Option<&Path>) -> Result<Scene, SceneError> {
+    Ok(load_noting_overrides(path, materials)?.0)
+}
+
+/// [`load`], also returning the indices of the materials the overrides replaced.
+pub fn load_noting_overrides(path: &Path, materials: Option<&Path>) -> Result<(Scene, Vec<usize>), SceneError> {
     let mut scene = collada_read::read_file(path)?;
     let beside = overrides::beside(path);
-    match materials {
+    let overridden = match materials {
         Some(file) => overrides::apply_file(&mut scene, file)?,
         None if beside.is_file() => overrides::apply_file(&mut scene, &beside)?,
-        None => {}
-    }
-    Ok(scene)
+        None => Vec::new(),
+    };
+    Ok((scene, overridden))
 }

@@ -32,8 +32,9 @@ pub fn beside(scene_path: &Path) -> PathBuf {
     scene_path.with_extension("materials.toml")
 }
 
-/// Replaces the materials named in the TOML file (by material name or id).
-pub fn apply_file(scene: &mut Scene, file: &Path) -> Result<(), SceneError> {
+/// Replaces the materials named in the TOML file (by material name or id); returns the indices
+/// of the materials it replaced.
+pub fn apply_file(scene: &mut Scene, file: &Path) -> Result<Vec<usize>, SceneError> {
     let name = file.display().to_string();
     let text = std::fs::read_to_string(file).map_err(|e| SceneError {
         file: name.clone(),
@@ -44,8 +45,9 @@ pub fn apply_file(scene: &mut Scene, file: &Path) -> Result<(), SceneError> {
     apply_str(scene, &text, &name)
 }
 
-/// Applies overrides given as TOML text; `file` names it in messages.
-pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<(), SceneError> {
+/// Applies overrides given as TOML text; `file` names it in messages. Returns the indices of the
+/// materials it replaced.
+pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<Vec<usize>, SceneError> {
     let err = |span: Range<usize>, element: String, message: String| SceneError {
         file: file.into(),
         pos: Some(line_col(text, span.start)),
@@ -107,12 +109,14 @@ pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<(), SceneE
             .map_err(|(span, k, message)| err(span, format!("[{table}] {k}"), message))?;
         changes.push((targets, kind));
     }
+    let mut replaced = Vec::new();
     for (targets, kind) in changes {
         for t in targets {
             scene.materials[t].kind = kind;
+            replaced.push(t);
         }
     }
-    Ok(())
+    Ok(replaced)
 }
 
 /// The materials a table name refers to: those with that name, else those with that id.
