@@ -22,7 +22,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (first, last) = match (args.get(1), args.get(2)) {
         (Some(a), Some(b)) => (a.parse()?, b.parse()?),
-        _ => (1, (1..).take_while(|&k| frame(&dir, k).is_file()).last().unwrap_or(0)),
+        _ => (
+            1,
+            (1..)
+                .take_while(|&k| frame(&dir, k).is_file())
+                .last()
+                .unwrap_or(0),
+        ),
     };
     if last < first || !frame(&dir, first).is_file() {
         return Err(format!("{}: no frames {first}..={last}", dir.display()).into());

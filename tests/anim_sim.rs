@@ -322,7 +322,10 @@ fn frames_of_a_still_scene_are_identical_and_diffuse_pieces_are_ice() {
             .into_rgb8()
     };
     let first = frame(1);
-    assert!(first.pixels().any(|p| p.0 != first.get_pixel(0, 0).0), "a blank frame");
+    assert!(
+        first.pixels().any(|p| p.0 != first.get_pixel(0, 0).0),
+        "a blank frame"
+    );
     for k in 2..=FRAMES {
         assert!(frame(k) == first, "frame {k} differs from frame 1");
     }

@@ -107,8 +107,12 @@ fn a_write_error_says_its_cause_once() {
         "4x4",
     ]);
     assert_eq!(res.status.code(), Some(1));
+    // The pieces' plain diffuse material is said to render as ice first: one line of its own.
+    let stderr = String::from_utf8(res.stderr).unwrap();
+    let (notice, error) = stderr.split_once('\n').unwrap();
+    assert!(notice.contains("render as ice"), "{stderr}");
     assert_eq!(
-        String::from_utf8(res.stderr).unwrap(),
+        error,
         format!("error: {out}: cannot write: File exists (os error 17)\n")
     );
 }

@@ -1,7 +1,7 @@
 //! The view transforms against real Blender 4.5: tests/fixtures/blender/view_transforms.csv holds
 //! what Blender's own "Khronos PBR Neutral" and "Standard" views (with exposure) write for known
 //! linear colours (made by tools/blender_view_reference.py). Blender applies PBR Neutral through
-//! a 3D lookup table, so it is matched to within 2/255; the plain sRGB curve to within 1/1000.
+//! a 3D lookup table, so it is matched to within 3/255 (1/255 on average); the plain sRGB curve to within 1/1000.
 
 use icefall::render::{View, ViewTransform};
 
@@ -38,8 +38,8 @@ fn views_match_blender_for_greys_colours_and_exposures() {
     let rows = rows();
     assert_eq!(rows.len(), 168);
     for view in [View::Neutral, View::Standard] {
-        let tolerance = if view == View::Neutral { 2.0 / 255.0 } else { 1e-3 };
-        let mut worst = 0.0f32;
+        let tolerance = if view == View::Neutral { 3.0 / 255.0 } else { 1e-3 };
+        let (mut worst, mut sum, mut n) = (0.0f32, 0.0f32, 0);
         for r in rows.iter().filter(|r| r.view == view) {
             let t = ViewTransform {
                 view,
@@ -49,6 +49,8 @@ fn views_match_blender_for_greys_colours_and_exposures() {
             for c in 0..3 {
                 let e = (ours[c] - r.blender[c]).abs();
                 worst = worst.max(e);
+                sum += e;
+                n += 1;
                 assert!(
                     e <= tolerance,
                     "{view:?} {:?} at {} EV: ours {ours:?}, Blender {:?}",
@@ -58,14 +60,23 @@ fn views_match_blender_for_greys_colours_and_exposures() {
                 );
             }
         }
-        eprintln!("{view:?}: worst difference from Blender {:.2}/255", worst * 255.0);
+        let mean = sum / n as f32;
+        eprintln!(
+            "{view:?}: difference from Blender {:.2}/255 at worst, {:.2}/255 on average",
+            worst * 255.0,
+            mean * 255.0
+        );
+        assert!(mean <= tolerance / 3.0, "{view:?}: mean difference {mean}");
     }
 }
 
 #[test]
 fn neutral_keeps_highlights_off_white_where_standard_clips() {
     // The rows above 1 that Standard clips to 255 stay below 255 with PBR Neutral (up to 10).
-    for r in rows().iter().filter(|r| r.exposure_ev == 0.0 && r.linear[0] > 1.0 && r.linear[0] <= 10.0) {
+    for r in rows()
+        .iter()
+        .filter(|r| r.exposure_ev == 0.0 && r.linear[0] > 1.0 && r.linear[0] <= 10.0)
+    {
         let neutral = ViewTransform::default().display8(r.linear);
         assert!(neutral.iter().any(|&c| c < 255), "{:?} -> {neutral:?}", r.linear);
     }

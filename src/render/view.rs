@@ -135,7 +135,10 @@ mod tests {
         assert!((dark - srgb_encode(6.25e-4)).abs() < 1e-6, "{dark}");
         // A peak of 10: 1 − 0.24² / (9.96 + 0.24 − 0.76).
         let bright = v.display([10.0; 3])[0];
-        assert!((bright - srgb_encode(1.0 - 0.0576 / 9.44)).abs() < 1e-6, "{bright}");
+        assert!(
+            (bright - srgb_encode(1.0 - 0.0576 / 9.44)).abs() < 1e-6,
+            "{bright}"
+        );
         // Monotonic and below 1 over a wide range.
         let mut last = -1.0;
         for k in 0..400 {
@@ -152,7 +155,13 @@ mod tests {
             view: View::Standard,
             exposure_ev: 1.0,
         };
-        assert_eq!(plus_one.display([0.1, 0.2, 0.3]), ViewTransform::STANDARD.display([0.2, 0.4, 0.6]));
-        assert_eq!(ViewTransform::STANDARD.display8([2.0, 0.0, 0.214_041_14]), [255, 0, 128]);
+        assert_eq!(
+            plus_one.display([0.1, 0.2, 0.3]),
+            ViewTransform::STANDARD.display([0.2, 0.4, 0.6])
+        );
+        assert_eq!(
+            ViewTransform::STANDARD.display8([2.0, 0.0, 0.214_041_14]),
+            [255, 0, 128]
+        );
     }
 }

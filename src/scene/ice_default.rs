@@ -60,7 +60,9 @@ const UNBOUND: [&str; 2] = ["ice (default)", "air (default)"];
 /// nothing changed.
 pub fn pieces_as_ice(scene: &mut Scene, pieces: &[usize], overridden: &[usize]) -> Option<IceDefault> {
     let bubbles: Vec<usize> = (0..scene.nodes.len())
-        .filter(|&i| scene.world_sphere(i).is_some() && scene.nodes[i].parent.is_some_and(|p| pieces.contains(&p)))
+        .filter(|&i| {
+            scene.world_sphere(i).is_some() && scene.nodes[i].parent.is_some_and(|p| pieces.contains(&p))
+        })
         .collect();
     let is_piece = |node: usize| pieces.contains(&node) || bubbles.contains(&node);
     let used_by_scenery = |scene: &Scene, m: usize| {
@@ -74,7 +76,10 @@ pub fn pieces_as_ice(scene: &mut Scene, pieces: &[usize], overridden: &[usize]) 
     // (old material index or None for unbound, bubble?) → the material used instead.
     let mut replaced: Vec<((Option<usize>, bool), usize)> = Vec::new();
     let mut names = Vec::new();
-    let targets = pieces.iter().map(|&p| (p, false)).chain(bubbles.iter().map(|&b| (b, true)));
+    let targets = pieces
+        .iter()
+        .map(|&p| (p, false))
+        .chain(bubbles.iter().map(|&b| (b, true)));
     for (node, bubble) in targets.collect::<Vec<_>>() {
         let Some(inst) = scene.nodes[node].instance.as_ref() else {
             continue;
@@ -91,7 +96,8 @@ pub fn pieces_as_ice(scene: &mut Scene, pieces: &[usize], overridden: &[usize]) 
             let diffuse = match m {
                 None => true,
                 Some(m) => {
-                    matches!(scene.materials[m].kind, MaterialKind::Lambert { .. }) && !overridden.contains(&m)
+                    matches!(scene.materials[m].kind, MaterialKind::Lambert { .. })
+                        && !overridden.contains(&m)
                 }
             };
             if !diffuse {
@@ -147,7 +153,9 @@ mod tests {
         Material {
             id: format!("{name}-id"),
             name: name.into(),
-            kind: MaterialKind::Lambert { reflectance: [0.8; 3] },
+            kind: MaterialKind::Lambert {
+                reflectance: [0.8; 3],
+            },
             ior: Some(1.5),
         }
     }
@@ -187,7 +195,13 @@ mod tests {
             tint: [1.0; 3],
             ior: 1.5,
         };
-        s.materials = vec![lambert("ice"), lambert("white"), lambert("air"), glassy, lambert("kept")];
+        s.materials = vec![
+            lambert("ice"),
+            lambert("white"),
+            lambert("air"),
+            glassy,
+            lambert("kept"),
+        ];
         s.nodes = vec![
             node("p0", 0, vec![Some(0)], None),
             node("p1", 0, vec![Some(1)], None),
@@ -205,7 +219,8 @@ mod tests {
         let mut s = scene();
         let before = s.clone();
         let notice = pieces_as_ice(&mut s, &[0, 1, 3, 5, 6], &[4]).expect("something changed");
-        let kind = |node: usize| s.materials[s.nodes[node].instance.as_ref().unwrap().materials[0].unwrap()].kind;
+        let kind =
+            |node: usize| s.materials[s.nodes[node].instance.as_ref().unwrap().materials[0].unwrap()].kind;
         assert_eq!(kind(0), ice_kind());
         assert_eq!(kind(1), ice_kind());
         assert_eq!(kind(3), ice_kind());
@@ -220,7 +235,10 @@ mod tests {
         assert_eq!(kind(6), before.materials[4].kind);
         assert_eq!(notice.materials, ["ice", "white", "ice (default)", "air"]);
         let line = notice.line("t.dae", "t.materials.toml");
-        assert!(line.contains("IOR 1.31") && line.contains("t.materials.toml") && line.contains("[ice]"), "{line}");
+        assert!(
+            line.contains("IOR 1.31") && line.contains("t.materials.toml") && line.contains("[ice]"),
+            "{line}"
+        );
         assert!(!line.contains('\n'));
         // Once done, nothing is left to change.
         assert_eq!(pieces_as_ice(&mut s, &[0, 1, 3, 5, 6], &[4]), None);

@@ -28,7 +28,10 @@ pub fn load(path: &Path, materials: Option<&Path>) -> Result<Scene, SceneError> 
 }
 
 /// [`load`], also returning the indices of the materials the overrides replaced.
-pub fn load_noting_overrides(path: &Path, materials: Option<&Path>) -> Result<(Scene, Vec<usize>), SceneError> {
+pub fn load_noting_overrides(
+    path: &Path,
+    materials: Option<&Path>,
+) -> Result<(Scene, Vec<usize>), SceneError> {
     let mut scene = collada_read::read_file(path)?;
     let beside = overrides::beside(path);
     let overridden = match materials {
