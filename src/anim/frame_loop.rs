@@ -23,7 +23,7 @@ use super::resume::{
     FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, LENGTH_TAG, frame_status, remove_leftovers,
 };
 use super::shard::Shard;
-use crate::render::{RenderSettings, Renderer};
+use crate::render::{RenderSettings, Renderer, ViewTransform};
 use crate::scene::Scene;
 use crate::sim::SimParams;
 use crate::sim::run::{Outputs, simulate};
@@ -43,6 +43,8 @@ pub struct AnimJob {
     /// Of those, only this interleaved slice (a task of a job array).
     pub shard: Option<Shard>,
     pub render: RenderSettings,
+    /// How the linear frames become 8-bit PNGs.
+    pub view: ViewTransform,
     pub dither: bool,
     /// Log lines instead of progress bars.
     pub quiet: bool,
@@ -62,8 +64,14 @@ pub struct AnimReport {
 
 /// The fingerprint of everything that decides the frames' pixels: the completed scene (its
 /// geometry, materials, lights and camera, but not the path it was read from), the physics and
-/// the render settings (not the thread count: the renderer's output does not depend on it).
-pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSettings) -> JobFingerprint {
+/// the render settings (not the thread count: the renderer's output does not depend on it) and
+/// the view transform.
+pub fn job_fingerprint(
+    scene: &Scene,
+    params: &SimParams,
+    render: &RenderSettings,
+    view: &ViewTransform,
+) -> JobFingerprint {
     let mut anonymous = scene.clone();
     anonymous.file.clear();
     FingerprintBuilder::new()
@@ -72,8 +80,16 @@ pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSetting
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?}",
-                render.width, render.height, render.spp, render.max_depth, render.seed, render.clamp_indirect
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} view {} exposure {}",
+                render.width,
+                render.height,
+                render.spp,
+                render.max_depth,
+                render.seed,
+                render.clamp_indirect,
+                render.show_lamps,
+                view.view.name(),
+                view.exposure_ev
             )
             .as_bytes(),
         )
@@ -145,7 +161,7 @@ pub fn run(
             job.frames_dir.display()
         );
     }
-    let fingerprint = job_fingerprint(&scene, params, &job.render);
+    let fingerprint = job_fingerprint(&scene, params, &job.render, &job.view);
     let tags = |k: u64| {
         let mut tags = fingerprint.tags(k);
         tags.push((LENGTH_TAG, job.frames.to_string()));
@@ -178,7 +194,7 @@ pub fn run(
             progress.start_frame(k);
             let film = renderer.render(&job.render, &|samples| progress.samples(samples));
             let path = frame_path(&job.frames_dir, k);
-            write_png_tagged(&path, &film.to_srgb8(), &tags(k))?;
+            write_png_tagged(&path, &film.to_display8(&job.view), &tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);
         }
         progress.finish(started);
