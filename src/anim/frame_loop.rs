@@ -17,6 +17,7 @@ use super::defaults::{complete_for_render, motion_bounds};
 use super::frames::{frame_path, write_png_tagged};
 use super::gif::{GifOptions, frame_delays_cs, write_gif};
 use super::resume::{FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, frame_status};
+use crate::render::denoise::denoise;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene::Scene;
 use crate::sim::SimParams;
@@ -35,6 +36,8 @@ pub struct AnimJob {
     /// Which frames this run renders (default: all).
     pub range: Option<FrameRange>,
     pub render: RenderSettings,
+    /// Denoise each frame (on the linear film, before it becomes 8-bit).
+    pub denoise: bool,
     pub dither: bool,
     /// Log lines instead of progress bars.
     pub quiet: bool,
@@ -54,8 +57,14 @@ pub struct AnimReport {
 
 /// The fingerprint of everything that decides the frames' pixels: the completed scene (its
 /// geometry, materials, lights and camera, but not the path it was read from), the physics and
-/// the render settings (not the thread count: the renderer's output does not depend on it).
-pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSettings) -> JobFingerprint {
+/// the render settings (not the thread count: the renderer's output does not depend on it) and
+/// whether the frames are denoised.
+pub fn job_fingerprint(
+    scene: &Scene,
+    params: &SimParams,
+    render: &RenderSettings,
+    denoise: bool,
+) -> JobFingerprint {
     let mut anonymous = scene.clone();
     anonymous.file.clear();
     FingerprintBuilder::new()
@@ -64,7 +73,7 @@ pub fn job_fingerprint(scene: &Scene, params: &SimParams, render: &RenderSetting
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?}",
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} denoise {denoise}",
                 render.width, render.height, render.spp, render.max_depth, render.seed, render.clamp_indirect
             )
             .as_bytes(),
@@ -123,7 +132,7 @@ pub fn run(
         .collect();
 
     // 3. Which frames are missing or stale.
-    let fingerprint = job_fingerprint(&scene, params, &job.render);
+    let fingerprint = job_fingerprint(&scene, params, &job.render, job.denoise);
     let mut todo = Vec::new();
     for k in range.iter() {
         match frame_status(&job.frames_dir, k, &fingerprint)? {
@@ -149,7 +158,13 @@ pub fn run(
         for (done, &k) in todo.iter().enumerate() {
             renderer.set_node_transforms(&poses[(k - 1) as usize]);
             progress.start_frame(k);
-            let film = renderer.render(&job.render, &|samples| progress.samples(samples));
+            let film = if job.denoise {
+                let (film, features) =
+                    renderer.render_with_features(&job.render, &|samples| progress.samples(samples));
+                denoise(&film, &features)
+            } else {
+                renderer.render(&job.render, &|samples| progress.samples(samples))
+            };
             let path = frame_path(&job.frames_dir, k);
             write_png_tagged(&path, &film.to_srgb8(), &fingerprint.tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);

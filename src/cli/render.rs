@@ -1,5 +1,6 @@
 //! `icefall render SCENE.dae -o OUT.png|OUT.exr --spp 64 --size 320x180 [--max-depth 16]
-//! [--materials FILE] [--seed 0] [--threads N]`: path traces one frame. A scene without a camera
+//! [--materials FILE] [--seed 0] [--denoise] [--threads N]`: path traces one frame (and denoises it
+//! on request). A scene without a camera
 //! or lights gets the defaults `icefall sim` gives it (src/anim/defaults.rs).
 
 use std::path::PathBuf;
@@ -9,6 +10,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::anim::defaults::complete_still;
+use crate::render::denoise::denoise;
 use crate::render::{RenderSettings, Renderer};
 use crate::scene;
 
@@ -38,6 +40,10 @@ pub struct Args {
     /// after its first bounce. Biased: the energy above it is lost (default: no clamp, unbiased)
     #[arg(long, value_name = "X", value_parser = parse_clamp)]
     pub clamp_indirect: Option<f32>,
+    /// Denoise the image (guided by the albedo, normals and depth the path tracer writes beside
+    /// it); an EXR then holds the denoised linear image. Default: the unbiased path-traced image
+    #[arg(long)]
+    pub denoise: bool,
     /// Worker threads (default: all cores)
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
@@ -127,7 +133,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .expect("valid progress template"),
     );
     let start = Instant::now();
-    let film = renderer.render(&settings, &|done| bar.set_position(done));
+    let film = if args.denoise {
+        let (film, features) = renderer.render_with_features(&settings, &|done| bar.set_position(done));
+        denoise(&film, &features)
+    } else {
+        renderer.render(&settings, &|done| bar.set_position(done))
+    };
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     film.save(&args.output)?;

@@ -73,6 +73,10 @@ pub struct Args {
     /// written by the run that completes the animation, or later by `icefall gif OUT/frames`
     #[arg(long, value_name = "A..B")]
     pub frame_range: Option<FrameRange>,
+    /// Keep the frames as the path tracer leaves them (default: each frame is denoised, guided
+    /// by the albedo, normals and depth the path tracer writes beside it)
+    #[arg(long)]
+    pub no_denoise: bool,
     /// Floyd–Steinberg dithering in the GIF (smoother gradients, shimmering grain)
     #[arg(long)]
     pub dither: bool,
@@ -136,6 +140,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 clamp_indirect: Some(args.clamp_indirect).filter(|c| c.is_finite()),
                 threads: args.threads.map(|t| t as usize),
             },
+            denoise: !args.no_denoise,
             dither: args.dither,
             quiet: args.quiet,
         };

@@ -17,6 +17,7 @@ use glam::{Vec2, Vec3A};
 use super::{
     accel::Accel,
     accel::{Hit, Skip},
+    features::Record,
     frame::Frame,
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
@@ -162,8 +163,15 @@ impl PathTracer<'_> {
         }
     }
 
-    /// Radiance arriving at `origin` from direction `dir` (unit).
-    pub fn radiance(&self, mut origin: Vec3A, mut dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
+    /// Radiance arriving at `origin` from direction `dir` (unit). `record` is told about the
+    /// vertices the path meets (the denoiser's features); `()` records nothing, at no cost.
+    pub fn radiance<R: Record>(
+        &self,
+        mut origin: Vec3A,
+        mut dir: Vec3A,
+        sampler: &mut PixelSampler,
+        record: &mut R,
+    ) -> Vec3A {
         let mut radiance = SampleRadiance {
             total: Vec3A::ZERO,
             indirect: Vec3A::ZERO,
@@ -210,6 +218,7 @@ impl PathTracer<'_> {
             // turned normal and the ray offsets.
             let cos_wo = wo.dot(hit.n);
             let instance = &self.instances[hit.instance as usize];
+            record.vertex(&hit, dir, instance.surface(hit.triangle), beta);
             let bsdf = match instance.surface(hit.triangle) {
                 Surface::Emitter(le) => {
                     if cos_wo > 0.0 {

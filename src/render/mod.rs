@@ -24,6 +24,8 @@
 pub mod accel;
 pub mod bsdf;
 pub mod camera;
+pub mod denoise;
+pub mod features;
 pub mod film;
 pub mod frame;
 pub mod integrator;

@@ -14,6 +14,7 @@ use super::{
     RenderError, RenderSettings,
     accel::{Accel, Shape, blas::Blas},
     camera::PinholeCamera,
+    features::{Features, PathFeatures, PixelSums},
     film::Film,
     integrator::PathTracer,
     lights::{AreaEmitter, Light, Lights},
@@ -291,6 +292,26 @@ impl Renderer {
 
     /// Renders the film. `progress` is called with the number of samples finished so far.
     pub fn render(&self, settings: &RenderSettings, progress: &(dyn Fn(u64) + Sync)) -> Film {
+        self.render_film(settings, progress, false).0
+    }
+
+    /// Renders the film and the denoiser's feature images (albedo, normal, distance, variance).
+    /// The film is the same bytes as [`Renderer::render`]'s.
+    pub fn render_with_features(
+        &self,
+        settings: &RenderSettings,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (Film, Features) {
+        let (film, features) = self.render_film(settings, progress, true);
+        (film, features.expect("features were asked for"))
+    }
+
+    fn render_film(
+        &self,
+        settings: &RenderSettings,
+        progress: &(dyn Fn(u64) + Sync),
+        with_features: bool,
+    ) -> (Film, Option<Features>) {
         let (w, h) = (settings.width.max(1), settings.height.max(1));
         let camera = PinholeCamera::new(&self.camera, w, h);
         let tracer = PathTracer {
@@ -311,6 +332,7 @@ impl Renderer {
             for y in y0..y1 {
                 for x in x0..x1 {
                     let mut sum = glam::DVec3::ZERO;
+                    let mut sums = PixelSums::default();
                     let stream = PixelStream::new(x, y, settings.seed);
                     // A sample's sample stream and camera ray: a chain of hashes, divisions and a
                     // square root that the first closest-hit query waits for.
@@ -325,18 +347,26 @@ impl Renderer {
                         // nothing this path computes, so its latency hides behind the path's work.
                         let next = (s + 1 < spp).then(|| camera_ray(s + 1));
                         let (sampler, dir) = &mut current;
-                        let l = tracer.radiance(camera.origin(), *dir, sampler);
+                        let mut path = PathFeatures::default();
+                        let l = if with_features {
+                            tracer.radiance(camera.origin(), *dir, sampler, &mut path)
+                        } else {
+                            tracer.radiance(camera.origin(), *dir, sampler, &mut ())
+                        };
                         // A non-finite sample is a bug; keep it out of the image in release.
                         debug_assert!(l.is_finite(), "non-finite radiance at ({x}, {y}) sample {s}");
                         if l.is_finite() {
                             sum += l.as_dvec3();
+                            if with_features {
+                                sums.add(l, &path);
+                            }
                         }
                         if let Some(next) = next {
                             current = next;
                         }
                     }
                     let p = (sum / spp as f64).as_vec3();
-                    out.push([p.x, p.y, p.z]);
+                    out.push(([p.x, p.y, p.z], with_features.then(|| sums.finish())));
                 }
             }
             let n = done.fetch_add(out.len() as u64 * spp as u64, Ordering::Relaxed)
@@ -353,17 +383,25 @@ impl Renderer {
             None => run(),
         };
         let mut pixels = vec![[0.0f32; 3]; (w * h) as usize];
+        let mut features = with_features.then(|| Features::new(w, h));
         for (&(x0, y0), tile) in tiles.iter().zip(tile_pixels) {
             let x1 = (x0 + TILE).min(w);
-            for (k, p) in tile.into_iter().enumerate() {
+            for (k, (p, f)) in tile.into_iter().enumerate() {
                 let (dx, dy) = (k as u32 % (x1 - x0), k as u32 / (x1 - x0));
-                pixels[((y0 + dy) * w + x0 + dx) as usize] = p;
+                let i = ((y0 + dy) * w + x0 + dx) as usize;
+                pixels[i] = p;
+                if let (Some(features), Some(f)) = (&mut features, f) {
+                    features.set(i, &f);
+                }
             }
         }
-        Film {
-            width: w,
-            height: h,
-            pixels,
-        }
+        (
+            Film {
+                width: w,
+                height: h,
+                pixels,
+            },
+            features,
+        )
     }
 }

@@ -10,10 +10,16 @@
 //! Monte Carlo estimator's variance falls as 1/spp, so relMSE should fall with slope −1 against
 //! spp (and against time, which is proportional to spp). The reference's own noise adds about
 //! `relMSE(spp) · spp / reference_spp`: keep `spp ≤ reference_spp / 16` for a bias under ~6 %.
+//!
+//! Each spp is measured twice: the plain path tracer (method `path-tracer`) and the path tracer
+//! writing its feature images followed by the denoiser (`path-tracer+denoiser`, its time
+//! including both), so the two curves of error against time show what the denoiser buys.
+//! Denoised error falls more slowly than 1/spp: what is left is mostly the filter's bias.
 
 use std::time::Instant;
 
 use super::Run;
+use crate::render::denoise::denoise;
 use crate::render::{RenderError, RenderSettings, Renderer};
 use crate::scene::Scene;
 
@@ -22,6 +28,9 @@ const REFERENCE_SEED: u64 = 0x5eed_0f4e;
 
 /// Independent renders (seeds) averaged per spp.
 const RENDERS_PER_SPP: u64 = 4;
+
+/// The method name of the denoised renders.
+pub const DENOISED: &str = "path-tracer+denoiser";
 
 /// The ε of the relative MSE.
 pub const EPSILON: f64 = 0.01;
@@ -69,29 +78,35 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         &settings(sweep.reference_spp, sweep.seed ^ REFERENCE_SEED),
         &|_| {},
     );
-    Ok(sweep
-        .spp
-        .iter()
-        .map(|&spp| {
+    let mut runs = Vec::new();
+    for denoised in [false, true] {
+        for &spp in &sweep.spp {
             // The mean over a few independent renders: one image's relMSE is itself noisy when
             // a few caustic paths (fireflies) dominate it.
             let (mut seconds, mut error) = (0.0, 0.0);
             for k in 0..RENDERS_PER_SPP {
+                let s = settings(spp, sweep.seed.wrapping_add(k));
                 let t0 = Instant::now();
-                let film = renderer.render(&settings(spp, sweep.seed.wrapping_add(k)), &|_| {});
+                let film = if denoised {
+                    let (film, features) = renderer.render_with_features(&s, &|_| {});
+                    denoise(&film, &features)
+                } else {
+                    renderer.render(&s, &|_| {})
+                };
                 seconds += t0.elapsed().as_secs_f64();
                 error += relative_mse(&film.pixels, &reference.pixels);
             }
             let n = RENDERS_PER_SPP as f64;
-            Run {
+            runs.push(Run {
                 kind: "render",
-                method: "path-tracer",
+                method: if denoised { DENOISED } else { "path-tracer" },
                 dt_or_spp: f64::from(spp),
                 wall_seconds: seconds / n,
                 error: error / n,
-            }
-        })
-        .collect())
+            });
+        }
+    }
+    Ok(runs)
 }
 
 #[cfg(test)]

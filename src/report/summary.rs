@@ -369,8 +369,8 @@ pub fn text(report: &Report) -> String {
             for run in report.runs.iter().filter(|x| x.kind == "render") {
                 let _ = writeln!(
                     s,
-                    "  {:>5} spp  {:>8.3} s  relative MSE {:.3e}",
-                    run.dt_or_spp, run.wall_seconds, run.error
+                    "  {:<20} {:>5} spp  {:>8.3} s  relative MSE {:.3e}",
+                    run.method, run.dt_or_spp, run.wall_seconds, run.error
                 );
             }
             let _ = writeln!(
