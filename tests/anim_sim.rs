@@ -182,6 +182,14 @@ fn changed_settings_render_again() {
         counts(&sim(&out, &["--spp", "3", "--burst", "3", "--threads", "1"])),
         (0, FRAMES)
     );
+    // Frames denoised (the default) are not kept for a run without the denoiser, nor the other
+    // way round.
+    let args = ["--spp", "3", "--burst", "3"];
+    assert_eq!(
+        counts(&sim(&out, &[&args[..], &["--no-denoise"]].concat())),
+        (FRAMES, 0)
+    );
+    assert_eq!(counts(&sim(&out, &args)), (FRAMES, 0));
 }
 
 #[test]
