@@ -192,8 +192,8 @@ fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params) -> Vec<
                         let sigma_l = params.sigma_colour * var[p].min(var[q]).sqrt() + 1e-6;
                         kx * ky * guides.geometry_weight(p, q, dx, dy, params) * (-dl / sigma_l).exp()
                     };
-                    for c in 0..3 {
-                        sum[c] += weight * sq.light[c];
+                    for (s, l) in sum.iter_mut().zip(sq.light) {
+                        *s += weight * l;
                     }
                     wsum += weight;
                     var_sum += weight * weight * sq.variance;
@@ -294,7 +294,7 @@ mod tests {
         // Constant light on a checkerboard albedo: the light divided out is constant, so the
         // filter returns the image as it was (to rounding), checks and all.
         let check = |x: u32, y: u32| {
-            if (x / 3 + y / 3) % 2 == 0 {
+            if (x / 3 + y / 3).is_multiple_of(2) {
                 [0.8, 0.2, 0.1]
             } else {
                 [0.1, 0.5, 0.9]
