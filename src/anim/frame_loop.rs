@@ -24,6 +24,7 @@ use super::resume::{
 };
 use super::shard::Shard;
 use crate::render::{RenderSettings, Renderer, ViewTransform};
+use crate::render::denoise::denoise;
 use crate::scene::Scene;
 use crate::sim::SimParams;
 use crate::sim::run::{Outputs, simulate};
@@ -45,6 +46,8 @@ pub struct AnimJob {
     pub render: RenderSettings,
     /// How the linear frames become 8-bit PNGs.
     pub view: ViewTransform,
+    /// Denoise each frame (on the linear film, before it becomes 8-bit).
+    pub denoise: bool,
     pub dither: bool,
     /// Log lines instead of progress bars.
     pub quiet: bool,
@@ -65,12 +68,13 @@ pub struct AnimReport {
 /// The fingerprint of everything that decides the frames' pixels: the completed scene (its
 /// geometry, materials, lights and camera, but not the path it was read from), the physics and
 /// the render settings (not the thread count: the renderer's output does not depend on it) and
-/// the view transform.
+/// the view transform and whether the frames are denoised.
 pub fn job_fingerprint(
     scene: &Scene,
     params: &SimParams,
     render: &RenderSettings,
     view: &ViewTransform,
+    denoise: bool,
 ) -> JobFingerprint {
     let mut anonymous = scene.clone();
     anonymous.file.clear();
@@ -80,7 +84,7 @@ pub fn job_fingerprint(
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} view {} exposure {}",
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} view {} exposure {} denoise {denoise}",
                 render.width,
                 render.height,
                 render.spp,
@@ -161,7 +165,7 @@ pub fn run(
             job.frames_dir.display()
         );
     }
-    let fingerprint = job_fingerprint(&scene, params, &job.render, &job.view);
+    let fingerprint = job_fingerprint(&scene, params, &job.render, &job.view, job.denoise);
     let tags = |k: u64| {
         let mut tags = fingerprint.tags(k);
         tags.push((LENGTH_TAG, job.frames.to_string()));
@@ -192,7 +196,13 @@ pub fn run(
         for (done, &k) in todo.iter().enumerate() {
             renderer.set_node_transforms(&poses[(k - 1) as usize]);
             progress.start_frame(k);
-            let film = renderer.render(&job.render, &|samples| progress.samples(samples));
+            let film = if job.denoise {
+                let (film, features) =
+                    renderer.render_with_features(&job.render, &|samples| progress.samples(samples));
+                denoise(&film, &features)
+            } else {
+                renderer.render(&job.render, &|samples| progress.samples(samples))
+            };
             let path = frame_path(&job.frames_dir, k);
             write_png_tagged(&path, &film.to_display8(&job.view), &tags(k))?;
             progress.finish_frame(k, done as u64 + 1, started);

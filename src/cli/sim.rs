@@ -87,6 +87,10 @@ pub struct Args {
     /// [default: ICEFALL_SHARD_COUNT]
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub shard_count: Option<u64>,
+    /// Keep the frames as the path tracer leaves them (default: each frame is denoised, guided
+    /// by the albedo, normals and depth the path tracer writes beside it)
+    #[arg(long)]
+    pub no_denoise: bool,
     /// Floyd–Steinberg dithering in the GIF (smoother gradients, shimmering grain)
     #[arg(long)]
     pub dither: bool,
@@ -178,6 +182,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 show_lamps: args.look.show_lamps,
             },
             view: args.look.view_transform(),
+            denoise: !args.no_denoise,
             dither: args.dither,
             quiet: args.quiet,
         };

@@ -25,6 +25,7 @@ use glam::{Vec2, Vec3A};
 use super::{
     accel::Accel,
     accel::{Hit, Skip},
+    features::Record,
     frame::Frame,
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
@@ -173,19 +174,27 @@ impl PathTracer<'_> {
         }
     }
 
-    /// Radiance arriving at `origin` from direction `dir` (unit).
-    pub fn radiance(&self, origin: Vec3A, dir: Vec3A, sampler: &mut PixelSampler) -> Vec3A {
-        self.trace::<true>(origin, dir, sampler)
+    /// Radiance arriving at `origin` from direction `dir` (unit). `record` is told about the
+    /// vertices the path meets (the denoiser's features); `()` records nothing, at no cost.
+    pub fn radiance<R: Record>(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        sampler: &mut PixelSampler,
+        record: &mut R,
+    ) -> Vec3A {
+        self.trace::<true, R>(origin, dir, sampler, record)
     }
 
     /// The path tracer; `ETA_SCALED` false judges a path by β alone at the roulette, the rule
     /// that kills paths inside ice (kept for the test that measures what the η'² factor buys).
     #[inline(always)]
-    fn trace<const ETA_SCALED: bool>(
+    fn trace<const ETA_SCALED: bool, R: Record>(
         &self,
         mut origin: Vec3A,
         mut dir: Vec3A,
         sampler: &mut PixelSampler,
+        record: &mut R,
     ) -> Vec3A {
         let mut radiance = SampleRadiance {
             total: Vec3A::ZERO,
@@ -236,6 +245,7 @@ impl PathTracer<'_> {
             // turned normal and the ray offsets.
             let cos_wo = wo.dot(hit.n);
             let instance = &self.instances[hit.instance as usize];
+            record.vertex(&hit, dir, instance.surface(hit.triangle), beta);
             let bsdf = match instance.surface(hit.triangle) {
                 // A lamp hidden from the camera: the camera ray goes on through its plane.
                 Surface::Emitter(_) if depth == 0 && hit.instance >= self.hidden_from_camera => {
@@ -408,9 +418,9 @@ mod tests {
             let u = sampler.next_4d();
             let dir = Vec3A::new(1.0, 0.7 * (u[0] - 0.5), 0.7 * (u[1] - 0.5)).normalize();
             let l = if eta_scaled {
-                tracer.trace::<true>(origin, dir, &mut sampler)
+                tracer.trace::<true, ()>(origin, dir, &mut sampler, &mut ())
             } else {
-                tracer.trace::<false>(origin, dir, &mut sampler)
+                tracer.trace::<false, ()>(origin, dir, &mut sampler, &mut ())
             };
             let v = f64::from(l.x);
             sum += v;
