@@ -8,10 +8,12 @@
 pub mod collada_read;
 pub mod collada_write;
 pub mod error;
+pub mod gltf_read;
 mod icosphere;
 mod mesh;
 pub use mesh::box_mesh;
 pub mod overrides;
+mod sidecar_lights;
 mod types;
 
 use std::path::Path;
@@ -23,7 +25,7 @@ pub use types::*;
 /// Reads a scene and applies its material overrides: `materials` when given, else
 /// `SCENE.materials.toml` beside the scene when that file exists.
 pub fn load(path: &Path, materials: Option<&Path>) -> Result<Scene, SceneError> {
-    let mut scene = collada_read::read_file(path)?;
+    let mut scene = read_file(path)?;
     let beside = overrides::beside(path);
     match materials {
         Some(file) => overrides::apply_file(&mut scene, file)?,
@@ -31,4 +33,17 @@ pub fn load(path: &Path, materials: Option<&Path>) -> Result<Scene, SceneError> 
         None => {}
     }
     Ok(scene)
+}
+
+/// Reads a COLLADA or glTF file (told apart by extension and magic bytes), without overrides.
+pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
+    let mut head = [0u8; 4];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .unwrap_or(0);
+    if gltf_read::is_gltf(path, &head[..n]) {
+        gltf_read::read_file(path)
+    } else {
+        collada_read::read_file(path)
+    }
 }

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Distribution, Material, MaterialKind, Scene, SceneError};
+use super::{Distribution, Material, MaterialKind, Scene, SceneError, sidecar_lights};
 
 /// `SCENE.materials.toml` for `SCENE.dae`.
 pub fn beside(scene_path: &Path) -> PathBuf {
@@ -52,6 +52,21 @@ pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<(), SceneE
         element,
         message,
     };
+    // `[lights.NAME]` tables (see `sidecar_lights`) are read on their own, from the same text.
+    let (materials_text, lights_text) = sidecar_lights::split(text);
+    let mut with_lights = scene.clone();
+    sidecar_lights::apply(&mut with_lights, &lights_text).map_err(|(span, element, message)| err(span, element, message))?;
+    apply_materials(&mut with_lights, &materials_text, &err)?;
+    *scene = with_lights;
+    Ok(())
+}
+
+/// The material tables of the sidecar (`text` has the light tables blanked out).
+fn apply_materials(
+    scene: &mut Scene,
+    text: &str,
+    err: &dyn Fn(Range<usize>, String, String) -> SceneError,
+) -> Result<(), SceneError> {
     let mut entries: Vec<(Spanned<String>, Spanned<Entry>)> =
         toml::from_str::<std::collections::BTreeMap<Spanned<String>, Spanned<Entry>>>(text)
             .map_err(|e| {

@@ -15,6 +15,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     pub camera: Option<Camera>,
+    /// What the reader read but could not use (skipped primitives, unsupported extensions):
+    /// one sentence each, for the command line to show.
+    pub warnings: Vec<String>,
 }
 
 /// A `<geometry>`: a triangle mesh or an analytic sphere, in its own local coordinates.
@@ -194,6 +197,7 @@ impl Scene {
             materials: Vec::new(),
             lights: Vec::new(),
             camera: None,
+            warnings: Vec::new(),
         }
     }
 

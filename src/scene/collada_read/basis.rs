@@ -16,7 +16,7 @@
 use glam::{DMat3, DMat4, DVec3};
 
 #[derive(Debug, Clone)]
-pub(super) struct Basis {
+pub(crate) struct Basis {
     pub up_axis: String,
     pub meter: f64,
     /// File coordinates → Z-up metres.
@@ -61,7 +61,7 @@ impl Basis {
 
 /// A rigid (rotation + translation) frame with the same origin, the same local −Z direction and
 /// the same local +Y direction (made orthogonal to Z) as `m`. `None` when `m` collapses Z or Y.
-pub(super) fn rigid_frame(m: DMat4) -> Option<DMat4> {
+pub(crate) fn rigid_frame(m: DMat4) -> Option<DMat4> {
     let z = m.transform_vector3(DVec3::Z).try_normalize()?;
     let y_raw = m.transform_vector3(DVec3::Y);
     let y = (y_raw - z * y_raw.dot(z)).try_normalize()?;

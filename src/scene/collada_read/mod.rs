@@ -6,7 +6,7 @@
 //! sources, references against the ids present, nesting and `<instance_node>` expansion against
 //! fixed limits), so malformed input never panics, hangs or allocates without bound.
 
-mod basis;
+pub(crate) mod basis;
 mod camera;
 mod geometry;
 mod lights;
@@ -99,6 +99,7 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
         materials: parts.materials,
         lights: parts.lights,
         camera: parts.camera,
+        warnings: Vec::new(),
     })
 }
 
