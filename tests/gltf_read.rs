@@ -125,3 +125,33 @@ fn cracked_pieces_are_closed_after_welding() {
         assert_eq!(n["closed"], true, "{} is not closed", n["name"]);
     }
 }
+
+#[test]
+fn a_lights_table_turns_blenders_leftover_empty_into_its_area_light() {
+    let all = facts();
+    let area = by_name(&all["cornell.glb"]["blender_scene"]["lights"], "Area").unwrap().clone();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("cornell.glb");
+    std::fs::copy(dir().join("cornell.glb"), &scene).unwrap();
+    std::fs::write(
+        tmp.path().join("cornell.materials.toml"),
+        "[lights.Area]\npower = 200.0\nsize = 1.0\n",
+    )
+    .unwrap();
+    let ours = info(&scene);
+    let light = by_name(&ours["lights"], "Area").expect("the area light is back");
+    assert_eq!(light["kind"], "area");
+    assert_eq!(light["power_w"].as_f64(), area["power_w"].as_f64());
+    assert_close("Area position", vec3(&light["position"]), vec3(&area["position"]), 1e-4);
+    assert_eq!(ours["lights"].as_array().unwrap().len(), 4);
+
+    // It faces where Blender's light faced: down, onto the floor.
+    let s = icefall::scene::load(&scene, None).unwrap();
+    let l = s.lights.iter().find(|l| l.name == "Area").unwrap();
+    let forward = l.world.transform_vector3(-glam::DVec3::Z).to_array();
+    assert_close("Area forward", forward, vec3(&area["forward"]), 1e-4);
+
+    std::fs::write(tmp.path().join("cornell.materials.toml"), "[lights.Nope]\npower = 1.0\n").unwrap();
+    let err = icefall::scene::load(&scene, None).unwrap_err().to_string();
+    assert!(err.contains("[lights.Nope]") && err.contains("Area"), "{err}");
+}

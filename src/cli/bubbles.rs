@@ -6,7 +6,7 @@ use anyhow::{Context, bail};
 use glam::DVec3;
 
 use crate::ice::bubbles::{BubbleOptions, Cloud, CloudMean, RadiusRange, add_bubbles, closed_mesh_nodes};
-use crate::scene::{self, collada_write};
+use crate::scene::collada_write;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("--attempts must be a positive integer, got {}", args.attempts))?,
     };
     refuse_to_overwrite(&args.input, &args.output)?;
-    let mut scene = scene::load(&args.input, args.materials.as_deref())?;
+    let mut scene = super::load::scene(&args.input, args.materials.as_deref())?;
     let mut pieces = closed_mesh_nodes(&scene);
     if let Some(pattern) = &args.nodes {
         let glob = globset::Glob::new(pattern)

@@ -8,7 +8,7 @@ use glam::DVec3;
 use crate::ice::bubbles::closed_mesh_nodes;
 use crate::ice::fracture::fracture_node;
 use crate::scene::box_mesh;
-use crate::scene::{self, Scene, collada_write};
+use crate::scene::{Scene, collada_write};
 
 use super::shape::single_object_scene;
 
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Some(input), _) => {
             super::bubbles::refuse_to_overwrite(input, &args.output)?;
             (
-                scene::load(input, args.materials.as_deref())?,
+                super::load::scene(input, args.materials.as_deref())?,
                 input.display().to_string(),
             )
         }

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 use glam::{DMat4, DVec3};
 use serde::Serialize;
 
-use crate::scene::{self, LightKind, Scene, Shape};
+use crate::scene::{LightKind, MaterialKind, Scene, Shape};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The COLLADA scene (.dae)
+    /// The scene (.dae, .glb or .gltf), or a shipped scene's name
     pub scene: PathBuf,
     /// Print JSON (for tools and tests) instead of a table
     #[arg(long)]
@@ -21,7 +21,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let scene = super::load::scene(&args.scene, args.materials.as_deref())?;
     let info = Info::of(&scene);
     let text = if args.json {
         serde_json::to_string_pretty(&info)? + "\n"
@@ -42,6 +42,40 @@ pub struct Info {
     pub nodes: Vec<NodeInfo>,
     pub lights: Vec<LightInfo>,
     pub camera: Option<CameraInfo>,
+    /// Every material as the renderer will use it (after overrides).
+    pub materials: Vec<MaterialInfo>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct MaterialInfo {
+    pub name: String,
+    /// lambert, mirror, glass, rough-glass, conductor or emitter (the override file's names)
+    pub kind: &'static str,
+    /// Reflectance, tint or emitted radiance (linear RGB); `None` for a conductor.
+    pub color: Option<[f64; 3]>,
+    pub ior: Option<f64>,
+    /// Microfacet roughness α of rough glass and conductors.
+    pub alpha: Option<f64>,
+}
+
+impl MaterialInfo {
+    fn of(m: &crate::scene::Material) -> MaterialInfo {
+        let (kind, color, ior, alpha) = match m.kind {
+            MaterialKind::Lambert { reflectance } => ("lambert", Some(reflectance), None, None),
+            MaterialKind::Mirror { reflectance } => ("mirror", Some(reflectance), None, None),
+            MaterialKind::Glass { tint, ior } => ("glass", Some(tint), Some(ior), None),
+            MaterialKind::RoughGlass { tint, ior, alpha, .. } => ("rough-glass", Some(tint), Some(ior), Some(alpha)),
+            MaterialKind::Conductor { alpha, .. } => ("conductor", None, None, Some(alpha)),
+            MaterialKind::Emitter { radiance } => ("emitter", Some(radiance), None, None),
+        };
+        MaterialInfo {
+            name: m.name.clone(),
+            kind,
+            color,
+            ior,
+            alpha,
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -144,6 +178,7 @@ impl Info {
             nodes,
             lights,
             camera,
+            materials: scene.materials.iter().map(MaterialInfo::of).collect(),
         }
     }
 
@@ -208,6 +243,20 @@ impl Info {
                 );
             }
             None => s.push_str("no camera\n"),
+        }
+        let _ = writeln!(s, "{} materials", self.materials.len());
+        for m in &self.materials {
+            let mut extra = String::new();
+            if let Some(c) = m.color {
+                let _ = write!(extra, " colour {}", v(c));
+            }
+            if let Some(ior) = m.ior {
+                let _ = write!(extra, " ior {ior:.4}");
+            }
+            if let Some(a) = m.alpha {
+                let _ = write!(extra, " alpha {a:.4}");
+            }
+            let _ = writeln!(s, "  {:<24} {:<11}{extra}", m.name, m.kind);
         }
         s
     }

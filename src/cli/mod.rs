@@ -6,6 +6,7 @@ pub mod bubbles;
 pub mod fracture;
 pub mod gif;
 pub mod info;
+pub mod load;
 pub mod physics_args;
 pub mod render;
 pub mod report;

@@ -10,7 +10,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::anim::defaults::complete_still;
 use crate::render::{RenderSettings, Renderer};
-use crate::scene;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -95,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let mut scene = scene::load(&args.scene, args.materials.as_deref())?;
+    let mut scene = super::load::scene(&args.scene, args.materials.as_deref())?;
     // A bare scene (no camera or no lights) gets the defaults `icefall sim` gives it.
     if scene.camera.is_none() || scene.lights.is_empty() {
         let aspect = match args.size.height {

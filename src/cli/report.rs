@@ -30,7 +30,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (scene, label) = match &args.scene {
         Some(path) => {
-            let scene = crate::scene::load(path, args.materials.as_deref())
+            let scene = super::load::scene(path, args.materials.as_deref())
                 .with_context(|| format!("cannot load {}", path.display()))?;
             (scene, path.display().to_string())
         }

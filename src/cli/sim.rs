@@ -24,7 +24,7 @@ quality costs time in proportion to pixels x samples: --size 480 --spp 128 --max
 about 25 minutes, --size 640 --spp 256 --max-depth 16 about an hour and a half. Split a long \
 render across machines with --frame-range A..B into one shared OUT, then `icefall gif OUT/frames`.")]
 pub struct Args {
-    /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
+    /// The scene (.dae, .glb or .gltf); a name that is no file but a shipped scene (`icefall scenes`) uses that
     pub scene: PathBuf,
     /// Number of frames to simulate after the initial one (and to render)
     #[arg(long, default_value_t = 72, allow_negative_numbers = true)]
@@ -47,6 +47,10 @@ pub struct Args {
     /// Write DIR/frame_NNNN.dae per frame, with every piece's node moved
     #[arg(long, value_name = "DIR")]
     pub export_dae: Option<PathBuf>,
+    /// Write the whole scene with the animation (one node per piece, translation and rotation
+    /// keys at every frame) as a glTF binary, for Blender 5 (File -> Import -> glTF 2.0)
+    #[arg(long, value_name = "OUT.glb")]
+    pub export_gltf: Option<PathBuf>,
     /// Material overrides (TOML) [default: SCENE.materials.toml beside the scene, if any]
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
@@ -96,6 +100,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let scene = shipped::load(&source, args.materials.as_deref())?;
+    super::load::print_warnings(&scene);
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from("anim").join(source.name()));
@@ -113,6 +118,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let materials = args.materials.clone().unwrap_or_else(|| overrides::beside(path));
         let gif = (!args.no_render).then_some(gif.as_path());
         spare_inputs(&[path, &materials], &outputs, gif, frames)?;
+    }
+
+    if let Some(out) = &args.export_gltf {
+        export_gltf(&scene, &params, frames, out, &source)?;
     }
 
     let summary = if args.no_render {
@@ -167,6 +176,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trajectory.display(),
         summary_path.display(),
     );
+    Ok(())
+}
+
+/// Simulates the run once more on its own (the simulation is deterministic and cheap beside the
+/// rendering) and writes the scene with every frame's poses as a `.glb`.
+fn export_gltf(
+    scene: &crate::scene::Scene,
+    params: &crate::sim::SimParams,
+    frames: u64,
+    out: &Path,
+    source: &SceneSource,
+) -> anyhow::Result<()> {
+    use crate::scene::gltf_write::{self, Animation};
+    if let SceneSource::File(input) = source
+        && std::fs::canonicalize(input).ok() == std::fs::canonicalize(out).ok()
+    {
+        anyhow::bail!("--export-gltf {} is the input scene: choose another path", out.display());
+    }
+    let mut animation = Animation {
+        fps: params.fps,
+        frames: Vec::new(),
+    };
+    simulate(scene, params, frames, &Outputs::default(), |_, world| {
+        animation.frames.push(world.deltas());
+        Ok(())
+    })
+    .with_context(|| format!("simulating {}", scene.file))?;
+    let warnings = gltf_write::write_file(scene, &animation, out).with_context(|| format!("writing {}", out.display()))?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", out.display());
+    }
+    eprintln!("wrote {} ({} frames)", out.display(), animation.frames.len());
     Ok(())
 }
 

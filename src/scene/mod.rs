@@ -9,6 +9,7 @@ pub mod collada_read;
 pub mod collada_write;
 pub mod error;
 pub mod gltf_read;
+pub mod gltf_write;
 mod icosphere;
 mod mesh;
 pub use mesh::box_mesh;
