@@ -48,7 +48,7 @@ pub fn parse_bytes(bytes: &[u8], file: &str, dir: Option<&Path>) -> Result<Scene
         element: e.at,
         message: e.message,
     };
-    let mut gltf = gltf::Gltf::from_slice(bytes).map_err(|e| located(crate_error(e, bytes)))?;
+    let mut gltf = parse_and_validate(bytes).map_err(located)?;
     let buffers: Buffers = buffers::load(&mut gltf, dir).map_err(located)?;
     let mut warnings = Vec::new();
     let parts = nodes::walk(&gltf.document, &buffers, &mut warnings).map_err(located)?;
@@ -74,6 +74,32 @@ pub fn parse_bytes(bytes: &[u8], file: &str, dir: Option<&Path>) -> Result<Scene
         lights: parts.lights,
         camera: parts.camera,
         warnings,
+    })
+}
+
+/// The `gltf` crate's parse and validation. Its validation indexes `accessors` with a primitive's
+/// POSITION attribute before checking it (gltf-json 1.4.1 `primitive_validate_hook`), so that
+/// index is checked here first.
+fn parse_and_validate(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| crate_error(e, bytes))?;
+    let root = unchecked.document.into_json();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if let Some(a) = primitive.attributes.get(&position)
+                && a.value() >= root.accessors.len()
+            {
+                return Err(GltfError::new(
+                    &pointer(&["meshes", &m.to_string(), "primitives", &p.to_string(), "attributes", "POSITION"]),
+                    format!("accessor {} does not exist ({} accessors)", a.value(), root.accessors.len()),
+                ));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(root).map_err(|e| crate_error(e, bytes))?;
+    Ok(gltf::Gltf {
+        document,
+        blob: unchecked.blob,
     })
 }
 
