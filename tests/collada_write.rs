@@ -207,6 +207,7 @@ fn sample_scene() -> Scene {
         materials,
         lights,
         camera: Some(camera),
+        warnings: Vec::new(),
     }
 }
 

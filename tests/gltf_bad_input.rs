@@ -26,7 +26,9 @@ fn mutated(change: impl FnOnce(&mut Value, &mut Vec<u8>)) -> Vec<u8> {
 }
 
 fn position_accessor(json: &Value) -> usize {
-    json["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap() as usize
+    json["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize
 }
 
 #[test]
@@ -48,7 +50,10 @@ fn a_truncated_glb_names_the_header() {
 #[test]
 fn a_corrupt_json_chunk_is_located() {
     let (_, bin) = gltf_support::split(CUBE);
-    let e = err(&gltf_support::join_text(b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [", &bin));
+    let e = err(&gltf_support::join_text(
+        b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [",
+        &bin,
+    ));
     assert!(e.starts_with("bad.glb: GLB JSON chunk: "), "{e}");
 }
 
@@ -78,7 +83,10 @@ fn a_buffer_view_past_the_buffer_is_named() {
         json["bufferViews"][0]["byteLength"] = json!(10_000_000);
     });
     let e = err(&bytes);
-    assert!(e.contains(": /bufferViews/0: ") && e.contains("outside buffer 0"), "{e}");
+    assert!(
+        e.contains(": /bufferViews/0: ") && e.contains("outside buffer 0"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -91,7 +99,10 @@ fn a_nan_position_is_named() {
         bin[at + 4..at + 8].copy_from_slice(&f32::NAN.to_le_bytes());
     });
     let e = err(&bytes);
-    assert!(e.contains(": /accessors/") && e.contains("element 0 is not finite"), "{e}");
+    assert!(
+        e.contains(": /accessors/") && e.contains("element 0 is not finite"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -155,7 +166,11 @@ fn a_scene_without_a_scene_list_is_read_with_a_warning() {
     });
     let scene = gltf_read::parse_bytes(&bytes, "noscene.glb", None).unwrap();
     assert_eq!(scene.nodes.len(), 12);
-    assert!(scene.warnings.iter().any(|w| w.contains("no scene")), "{:?}", scene.warnings);
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("no scene")),
+        "{:?}",
+        scene.warnings
+    );
 }
 
 #[test]
@@ -164,5 +179,9 @@ fn line_primitives_are_skipped_with_a_warning() {
         json["meshes"][0]["primitives"][0]["mode"] = json!(1);
     });
     let scene = gltf_read::parse_bytes(&bytes, "lines.glb", None).unwrap();
-    assert!(scene.warnings.iter().any(|w| w.contains("Lines skipped")), "{:?}", scene.warnings);
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("Lines skipped")),
+        "{:?}",
+        scene.warnings
+    );
 }

@@ -40,13 +40,26 @@ fn replacements() -> Vec<Value> {
 
 #[derive(Debug, Clone)]
 enum Mutation {
-    FlipByte { at: usize, xor: u8 },
-    Overwrite { at: usize, word: u32 },
-    Truncate { at: usize },
+    FlipByte {
+        at: usize,
+        xor: u8,
+    },
+    Overwrite {
+        at: usize,
+        word: u32,
+    },
+    Truncate {
+        at: usize,
+    },
     /// Replace the n-th number of the JSON by replacement r.
-    Number { n: usize, r: usize },
+    Number {
+        n: usize,
+        r: usize,
+    },
     /// Remove the n-th object member of the JSON.
-    Remove { n: usize },
+    Remove {
+        n: usize,
+    },
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {
@@ -194,9 +207,18 @@ fn check_consistent(scene: &Scene) {
     for g in &scene.geometries {
         if let Shape::Mesh(mesh) = &g.shape {
             assert!(mesh.positions.iter().all(|p| p.is_finite()));
-            assert!(mesh.triangles.iter().flatten().all(|&i| (i as usize) < mesh.positions.len()));
+            assert!(
+                mesh.triangles
+                    .iter()
+                    .flatten()
+                    .all(|&i| (i as usize) < mesh.positions.len())
+            );
             assert_eq!(mesh.triangle_group.len(), mesh.triangles.len());
-            assert!(mesh.triangle_group.iter().all(|&g| (g as usize) < mesh.groups.len()));
+            assert!(
+                mesh.triangle_group
+                    .iter()
+                    .all(|&g| (g as usize) < mesh.groups.len())
+            );
         }
     }
     for l in &scene.lights {

@@ -46,30 +46,64 @@ fn check(file: &str) {
     let blender = &all[file];
     let ours = info(&dir().join(file));
     let meshes = blender["meshes"].as_array().unwrap();
-    assert_eq!(ours["nodes"].as_array().unwrap().len(), meshes.len(), "{file}: mesh nodes");
+    assert_eq!(
+        ours["nodes"].as_array().unwrap().len(),
+        meshes.len(),
+        "{file}: mesh nodes"
+    );
     for m in meshes {
         let name = m["name"].as_str().unwrap();
         let n = by_name(&ours["nodes"], name).unwrap_or_else(|| panic!("{file}: no node {name}"));
         assert_eq!(n["triangles"], m["triangles"], "{file} {name}: triangles");
-        assert_close(&format!("{file} {name} min"), vec3(&n["bbox_min"]), vec3(&m["bbox_min"]), 1e-4);
-        assert_close(&format!("{file} {name} max"), vec3(&n["bbox_max"]), vec3(&m["bbox_max"]), 1e-4);
+        assert_close(
+            &format!("{file} {name} min"),
+            vec3(&n["bbox_min"]),
+            vec3(&m["bbox_min"]),
+            1e-4,
+        );
+        assert_close(
+            &format!("{file} {name} max"),
+            vec3(&n["bbox_max"]),
+            vec3(&m["bbox_max"]),
+            1e-4,
+        );
     }
     let lights = blender["lights"].as_array().unwrap();
-    assert_eq!(ours["lights"].as_array().unwrap().len(), lights.len(), "{file}: lights");
+    assert_eq!(
+        ours["lights"].as_array().unwrap().len(),
+        lights.len(),
+        "{file}: lights"
+    );
     for l in lights {
         let name = l["name"].as_str().unwrap();
         let o = by_name(&ours["lights"], name).unwrap_or_else(|| panic!("{file}: no light {name}"));
         assert_eq!(o["kind"], l["kind"], "{file} {name}");
         let (p, q) = (o["power_w"].as_f64().unwrap(), l["power_w"].as_f64().unwrap());
-        assert!((p - q).abs() <= 0.01 * q, "{file} {name}: power {p} W vs Blender's {q} W");
-        assert_close(&format!("{file} {name} position"), vec3(&o["position"]), vec3(&l["position"]), 1e-4);
+        assert!(
+            (p - q).abs() <= 0.01 * q,
+            "{file} {name}: power {p} W vs Blender's {q} W"
+        );
+        assert_close(
+            &format!("{file} {name} position"),
+            vec3(&o["position"]),
+            vec3(&l["position"]),
+            1e-4,
+        );
     }
     match (&ours["camera"], &blender["camera"]) {
         (Value::Null, Value::Null) => {}
         (o, b) => {
-            assert!(!o.is_null() && !b.is_null(), "{file}: camera {o} vs Blender's {b}");
+            assert!(
+                !o.is_null() && !b.is_null(),
+                "{file}: camera {o} vs Blender's {b}"
+            );
             for key in ["position", "forward", "up"] {
-                assert_close(&format!("{file} camera {key}"), vec3(&o[key]), vec3(&b[key]), 1e-4);
+                assert_close(
+                    &format!("{file} camera {key}"),
+                    vec3(&o[key]),
+                    vec3(&b[key]),
+                    1e-4,
+                );
             }
             let (x, y) = (o["xfov_deg"].as_f64().unwrap(), b["xfov_deg"].as_f64().unwrap());
             assert!((x - y).abs() < 0.01, "{file}: camera xfov {x}° vs Blender's {y}°");
@@ -110,7 +144,10 @@ fn lights_and_camera_are_what_was_set_in_blender() {
         }
         let o = by_name(&ours["lights"], name).unwrap();
         let (p, q) = (o["power_w"].as_f64().unwrap(), l["power_w"].as_f64().unwrap());
-        assert!((p - q).abs() <= 0.01 * q, "{name}: {p} W vs the {q} W set in Blender");
+        assert!(
+            (p - q).abs() <= 0.01 * q,
+            "{name}: {p} W vs the {q} W set in Blender"
+        );
     }
     let x = ours["camera"]["xfov_deg"].as_f64().unwrap();
     let y = before["camera"]["xfov_deg"].as_f64().unwrap();
@@ -129,7 +166,9 @@ fn cracked_pieces_are_closed_after_welding() {
 #[test]
 fn a_lights_table_turns_blenders_leftover_empty_into_its_area_light() {
     let all = facts();
-    let area = by_name(&all["cornell.glb"]["blender_scene"]["lights"], "Area").unwrap().clone();
+    let area = by_name(&all["cornell.glb"]["blender_scene"]["lights"], "Area")
+        .unwrap()
+        .clone();
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("cornell.glb");
     std::fs::copy(dir().join("cornell.glb"), &scene).unwrap();
@@ -142,7 +181,12 @@ fn a_lights_table_turns_blenders_leftover_empty_into_its_area_light() {
     let light = by_name(&ours["lights"], "Area").expect("the area light is back");
     assert_eq!(light["kind"], "area");
     assert_eq!(light["power_w"].as_f64(), area["power_w"].as_f64());
-    assert_close("Area position", vec3(&light["position"]), vec3(&area["position"]), 1e-4);
+    assert_close(
+        "Area position",
+        vec3(&light["position"]),
+        vec3(&area["position"]),
+        1e-4,
+    );
     assert_eq!(ours["lights"].as_array().unwrap().len(), 4);
 
     // It faces where Blender's light faced: down, onto the floor.
@@ -151,7 +195,11 @@ fn a_lights_table_turns_blenders_leftover_empty_into_its_area_light() {
     let forward = l.world.transform_vector3(-glam::DVec3::Z).to_array();
     assert_close("Area forward", forward, vec3(&area["forward"]), 1e-4);
 
-    std::fs::write(tmp.path().join("cornell.materials.toml"), "[lights.Nope]\npower = 1.0\n").unwrap();
+    std::fs::write(
+        tmp.path().join("cornell.materials.toml"),
+        "[lights.Nope]\npower = 1.0\n",
+    )
+    .unwrap();
     let err = icefall::scene::load(&scene, None).unwrap_err().to_string();
     assert!(err.contains("[lights.Nope]") && err.contains("Area"), "{err}");
 }

@@ -31,6 +31,7 @@ fn scene() -> Scene {
         ],
         lights: vec![],
         camera: None,
+        warnings: Vec::new(),
     }
 }
 

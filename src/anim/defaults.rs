@@ -417,6 +417,7 @@ mod tests {
             materials: vec![],
             lights: vec![],
             camera: None,
+            warnings: Vec::new(),
         }
     }
 

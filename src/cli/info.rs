@@ -64,7 +64,9 @@ impl MaterialInfo {
             MaterialKind::Lambert { reflectance } => ("lambert", Some(reflectance), None, None),
             MaterialKind::Mirror { reflectance } => ("mirror", Some(reflectance), None, None),
             MaterialKind::Glass { tint, ior } => ("glass", Some(tint), Some(ior), None),
-            MaterialKind::RoughGlass { tint, ior, alpha, .. } => ("rough-glass", Some(tint), Some(ior), Some(alpha)),
+            MaterialKind::RoughGlass { tint, ior, alpha, .. } => {
+                ("rough-glass", Some(tint), Some(ior), Some(alpha))
+            }
             MaterialKind::Conductor { alpha, .. } => ("conductor", None, None, Some(alpha)),
             MaterialKind::Emitter { radiance } => ("emitter", Some(radiance), None, None),
         };

@@ -192,7 +192,10 @@ fn export_gltf(
     if let SceneSource::File(input) = source
         && std::fs::canonicalize(input).ok() == std::fs::canonicalize(out).ok()
     {
-        anyhow::bail!("--export-gltf {} is the input scene: choose another path", out.display());
+        anyhow::bail!(
+            "--export-gltf {} is the input scene: choose another path",
+            out.display()
+        );
     }
     let mut animation = Animation {
         fps: params.fps,
@@ -203,7 +206,8 @@ fn export_gltf(
         Ok(())
     })
     .with_context(|| format!("simulating {}", scene.file))?;
-    let warnings = gltf_write::write_file(scene, &animation, out).with_context(|| format!("writing {}", out.display()))?;
+    let warnings = gltf_write::write_file(scene, &animation, out)
+        .with_context(|| format!("writing {}", out.display()))?;
     for w in warnings {
         eprintln!("warning: {}: {w}", out.display());
     }

@@ -150,6 +150,7 @@ mod tests {
             ],
             lights: vec![],
             camera: None,
+            warnings: Vec::new(),
         };
         assert_eq!(outside_ior(&scene, 0), 1.0);
         assert_eq!(outside_ior(&scene, 1), 1.31);

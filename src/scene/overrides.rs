@@ -55,7 +55,8 @@ pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<(), SceneE
     // `[lights.NAME]` tables (see `sidecar_lights`) are read on their own, from the same text.
     let (materials_text, lights_text) = sidecar_lights::split(text);
     let mut with_lights = scene.clone();
-    sidecar_lights::apply(&mut with_lights, &lights_text).map_err(|(span, element, message)| err(span, element, message))?;
+    sidecar_lights::apply(&mut with_lights, &lights_text)
+        .map_err(|(span, element, message)| err(span, element, message))?;
     apply_materials(&mut with_lights, &materials_text, &err)?;
     *scene = with_lights;
     Ok(())

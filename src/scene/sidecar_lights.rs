@@ -62,7 +62,11 @@ pub(super) fn split(text: &str) -> (String, String) {
         if line.trim_start().starts_with('[') {
             in_lights = is_lights_header(line);
         }
-        let (keep, drop) = if in_lights { (&mut lights, &mut materials) } else { (&mut materials, &mut lights) };
+        let (keep, drop) = if in_lights {
+            (&mut lights, &mut materials)
+        } else {
+            (&mut materials, &mut lights)
+        };
         keep.push_str(line);
         drop.push_str(&blank(line));
     }
@@ -79,14 +83,18 @@ pub(super) fn apply(scene: &mut Scene, text: &str) -> Result<(), TableError> {
             e.message().trim().replace('\n', "; "),
         )
     })?;
-    let basis = Basis::new(&scene.up_axis, scene.meter).unwrap_or_else(|| Basis::new("Z_UP", 1.0).expect("Z_UP"));
+    let basis =
+        Basis::new(&scene.up_axis, scene.meter).unwrap_or_else(|| Basis::new("Z_UP", 1.0).expect("Z_UP"));
     let mut made = Vec::new();
     for (name, entry) in &file.lights {
         let table = format!("[lights.{}]", name.get_ref());
-        let light = entry
-            .get_ref()
-            .to_light(scene, name.get_ref(), &basis)
-            .map_err(|(span, key, message)| (span.unwrap_or(name.span()), format!("{table} {key}"), message))?;
+        let light =
+            entry
+                .get_ref()
+                .to_light(scene, name.get_ref(), &basis)
+                .map_err(|(span, key, message)| {
+                    (span.unwrap_or(name.span()), format!("{table} {key}"), message)
+                })?;
         made.push(light);
     }
     for light in made {
@@ -108,15 +116,23 @@ impl Entry {
             None => match scene.nodes.iter().find(|n| n.name == name) {
                 Some(n) => basis.frame(n.world),
                 None => {
-                    let mut empties: Vec<&str> =
-                        scene.nodes.iter().filter(|n| n.instance.is_none()).map(|n| n.name.as_str()).collect();
+                    let mut empties: Vec<&str> = scene
+                        .nodes
+                        .iter()
+                        .filter(|n| n.instance.is_none())
+                        .map(|n| n.name.as_str())
+                        .collect();
                     empties.sort_unstable();
                     return Err((
                         None,
                         "",
                         format!(
                             "the scene has no node or light named `{name}` (nodes without geometry: {})",
-                            if empties.is_empty() { "none".to_string() } else { empties.join(", ") }
+                            if empties.is_empty() {
+                                "none".to_string()
+                            } else {
+                                empties.join(", ")
+                            }
                         ),
                     ));
                 }
@@ -128,7 +144,11 @@ impl Entry {
             if x.is_finite() && x > 0.0 {
                 Ok(x)
             } else {
-                Err((Some(v.span()), key, format!("must be a finite number above 0 (got {x})")))
+                Err((
+                    Some(v.span()),
+                    key,
+                    format!("must be a finite number above 0 (got {x})"),
+                ))
             }
         };
         let power = positive(&self.power, "power")?;
@@ -148,13 +168,21 @@ impl Entry {
             }
         };
         if let (AreaShape::Square | AreaShape::Disk, Some(s)) = (shape, &self.size_y) {
-            return Err((Some(s.span()), "size_y", "applies to rectangle and ellipse only".into()));
+            return Err((
+                Some(s.span()),
+                "size_y",
+                "applies to rectangle and ellipse only".into(),
+            ));
         }
         let color = match &self.color {
             Some(c) => {
                 let rgb = *c.get_ref();
                 if !rgb.iter().all(|v| v.is_finite() && *v >= 0.0) {
-                    return Err((Some(c.span()), "color", format!("must be finite and not negative (got {rgb:?})")));
+                    return Err((
+                        Some(c.span()),
+                        "color",
+                        format!("must be finite and not negative (got {rgb:?})"),
+                    ));
                 }
                 rgb
             }

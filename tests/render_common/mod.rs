@@ -92,6 +92,7 @@ impl SceneBuilder {
             materials: self.materials,
             lights: self.lights,
             camera: Some(camera),
+            warnings: Vec::new(),
         }
     }
 }

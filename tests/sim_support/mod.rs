@@ -193,6 +193,7 @@ pub fn scene_of(parts: Vec<(String, TriMesh, DMat4)>) -> Scene {
         materials: vec![],
         lights: vec![],
         camera: None,
+        warnings: Vec::new(),
     };
     for (name, mesh, world) in parts {
         add_node(&mut scene, &name, Shape::Mesh(mesh), world, None);

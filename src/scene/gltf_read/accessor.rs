@@ -5,8 +5,8 @@
 //! is trusted: the last element must end inside the view and the view inside the buffer's bytes,
 //! so a count the file cannot back is refused before anything is allocated for it.
 
-use gltf::accessor::{DataType, Dimensions};
 use gltf::Accessor;
+use gltf::accessor::{DataType, Dimensions};
 
 use super::{Buffers, GltfError, pointer};
 
@@ -88,7 +88,10 @@ pub(super) fn read_vec3(accessor: &Accessor, buffers: &Buffers) -> Result<Vec<[f
     if accessor.data_type() != DataType::F32 || accessor.normalized() {
         return Err(GltfError::new(
             &at,
-            format!("component type {:?} where FLOAT was expected", accessor.data_type()),
+            format!(
+                "component type {:?} where FLOAT was expected",
+                accessor.data_type()
+            ),
         ));
     }
     let (bytes, stride, _, count) = elements(accessor, buffers, &[Dimensions::Vec3])?;

@@ -61,7 +61,9 @@ fn read_uri(uri: &str, dir: Option<&Path>) -> Result<Vec<u8>, String> {
         return Err(format!("URI `{uri}` is not a file beside the scene"));
     }
     let name = percent_decode(uri);
-    let path = dir.ok_or_else(|| format!("refers to `{name}`, but the scene is not a file"))?.join(&name);
+    let path = dir
+        .ok_or_else(|| format!("refers to `{name}`, but the scene is not a file"))?
+        .join(&name);
     std::fs::read(&path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))
 }
 

@@ -18,13 +18,17 @@ const SMOOTH_ROUGHNESS: f64 = 1e-4;
 
 pub(super) fn read_material(m: &gltf::Material, warnings: &mut Vec<String>) -> Material {
     let index = m.index().unwrap_or(0);
-    let name = m.name().map_or_else(|| format!("material_{index}"), str::to_string);
+    let name = m
+        .name()
+        .map_or_else(|| format!("material_{index}"), str::to_string);
     let pbr = m.pbr_metallic_roughness();
     let base = pbr.base_color_factor().map(f64::from);
     let tint = [base[0], base[1], base[2]];
     let roughness = f64::from(pbr.roughness_factor()).clamp(0.0, 1.0);
     let metallic = f64::from(pbr.metallic_factor()).clamp(0.0, 1.0);
-    let transmission = m.transmission().map_or(0.0, |t| f64::from(t.transmission_factor()));
+    let transmission = m
+        .transmission()
+        .map_or(0.0, |t| f64::from(t.transmission_factor()));
     let ior = m.ior().map(f64::from);
     let strength = m.emissive_strength().map_or(1.0, f64::from);
     let radiance = m.emissive_factor().map(|c| f64::from(c) * strength);
@@ -91,7 +95,9 @@ pub(super) fn conductor_ior(r: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let r = r[c].clamp(0.0, 0.999);
         let n = (1.0 - r) / (1.0 + r);
         eta[c] = n;
-        k[c] = ((r * (n + 1.0).powi(2) - (n - 1.0).powi(2)) / (1.0 - r)).max(0.0).sqrt();
+        k[c] = ((r * (n + 1.0).powi(2) - (n - 1.0).powi(2)) / (1.0 - r))
+            .max(0.0)
+            .sqrt();
     }
     (eta, k)
 }

@@ -90,8 +90,19 @@ fn parse_and_validate(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
                 && a.value() >= root.accessors.len()
             {
                 return Err(GltfError::new(
-                    &pointer(&["meshes", &m.to_string(), "primitives", &p.to_string(), "attributes", "POSITION"]),
-                    format!("accessor {} does not exist ({} accessors)", a.value(), root.accessors.len()),
+                    &pointer(&[
+                        "meshes",
+                        &m.to_string(),
+                        "primitives",
+                        &p.to_string(),
+                        "attributes",
+                        "POSITION",
+                    ]),
+                    format!(
+                        "accessor {} does not exist ({} accessors)",
+                        a.value(),
+                        root.accessors.len()
+                    ),
                 ));
             }
         }
@@ -140,7 +151,9 @@ fn crate_error(e: gltf::Error, bytes: &[u8]) -> GltfError {
                 B::Length { length, length_read } => {
                     format!("declares {length} bytes but the file has {length_read} (truncated?)")
                 }
-                B::ChunkLength { length, length_read, .. } => {
+                B::ChunkLength {
+                    length, length_read, ..
+                } => {
                     format!("declares {length} bytes but only {length_read} follow (truncated?)")
                 }
                 B::Magic(m) => format!("magic {m:?} is not `glTF`"),
@@ -199,7 +212,10 @@ mod tests {
             json_pointer("meshes[0].primitives[12].attributes[\"POSITION\"]").0,
             "/meshes/0/primitives/12/attributes/POSITION"
         );
-        assert_eq!(json_pointer("nodes[3].mesh"), ("/nodes/3/mesh".into(), String::new()));
+        assert_eq!(
+            json_pointer("nodes[3].mesh"),
+            ("/nodes/3/mesh".into(), String::new())
+        );
         assert_eq!(json_pointer("extensionsRequired[0] = \"X\"").1, ": \"X\"");
     }
 

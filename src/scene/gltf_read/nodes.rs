@@ -32,9 +32,16 @@ struct MeshEntry {
     materials: Vec<Option<usize>>,
 }
 
-pub(super) fn walk(doc: &gltf::Document, buffers: &Buffers, warnings: &mut Vec<String>) -> Result<Parts, GltfError> {
+pub(super) fn walk(
+    doc: &gltf::Document,
+    buffers: &Buffers,
+    warnings: &mut Vec<String>,
+) -> Result<Parts, GltfError> {
     let basis = Basis::new("Y_UP", 1.0).expect("Y_UP is a basis");
-    let materials: Vec<Material> = doc.materials().map(|m| materials::read_material(&m, warnings)).collect();
+    let materials: Vec<Material> = doc
+        .materials()
+        .map(|m| materials::read_material(&m, warnings))
+        .collect();
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
         None => {
@@ -59,8 +66,11 @@ pub(super) fn walk(doc: &gltf::Document, buffers: &Buffers, warnings: &mut Vec<S
     let mut meshes: HashMap<usize, MeshEntry> = HashMap::new();
     let mut visited = vec![false; doc.nodes().len()];
     // (glTF node, parent index in `parts.nodes`, parent's glTF world)
-    let mut stack: Vec<(gltf::Node, Option<usize>, DMat4)> =
-        roots.into_iter().rev().map(|n| (n, None, DMat4::IDENTITY)).collect();
+    let mut stack: Vec<(gltf::Node, Option<usize>, DMat4)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, None, DMat4::IDENTITY))
+        .collect();
     while let Some((node, parent, parent_world)) = stack.pop() {
         let at = pointer(&["nodes", &node.index().to_string()]);
         if std::mem::replace(&mut visited[node.index()], true) {
@@ -69,10 +79,14 @@ pub(super) fn walk(doc: &gltf::Document, buffers: &Buffers, warnings: &mut Vec<S
                 "is reached twice in the node graph (a cycle, or a node with two parents)",
             ));
         }
-        let local = local_transform(&node).ok_or_else(|| GltfError::new(&at, "its transform is not finite"))?;
+        let local =
+            local_transform(&node).ok_or_else(|| GltfError::new(&at, "its transform is not finite"))?;
         let world = parent_world * local;
-        let name = node.name().map_or_else(|| format!("node_{}", node.index()), str::to_string);
-        let frame = || rigid_frame(basis.c * world).ok_or_else(|| GltfError::new(&at, "its transform is singular"));
+        let name = node
+            .name()
+            .map_or_else(|| format!("node_{}", node.index()), str::to_string);
+        let frame =
+            || rigid_frame(basis.c * world).ok_or_else(|| GltfError::new(&at, "its transform is singular"));
 
         let instance = match node.mesh() {
             Some(mesh) => {
@@ -107,6 +121,9 @@ pub(super) fn walk(doc: &gltf::Document, buffers: &Buffers, warnings: &mut Vec<S
         if let Some(light) = node.light() {
             parts.lights.push(lights::read_light(&light, &name, frame()?)?);
         }
+        if let Some(area) = lights::read_area_extra(&node, &name, &at, frame)? {
+            parts.lights.push(area);
+        }
         let index = parts.nodes.len();
         parts.nodes.push(Node {
             id: name.clone(),
@@ -125,7 +142,9 @@ pub(super) fn walk(doc: &gltf::Document, buffers: &Buffers, warnings: &mut Vec<S
 /// The node's matrix, or its translation · rotation · scale, composed in f64.
 fn local_transform(node: &gltf::Node) -> Option<DMat4> {
     let m = match node.transform() {
-        gltf::scene::Transform::Matrix { matrix } => DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from))),
+        gltf::scene::Transform::Matrix { matrix } => {
+            DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)))
+        }
         gltf::scene::Transform::Decomposed {
             translation,
             rotation,
@@ -134,7 +153,11 @@ fn local_transform(node: &gltf::Node) -> Option<DMat4> {
             let [x, y, z, w] = rotation.map(f64::from);
             let q = DQuat::from_xyzw(x, y, z, w);
             // glTF requires unit quaternions; exporters round them, so normalise (not zero).
-            let q = if q.length() > 1e-6 { q.normalize() } else { return None };
+            let q = if q.length() > 1e-6 {
+                q.normalize()
+            } else {
+                return None;
+            };
             DMat4::from_scale_rotation_translation(
                 DVec3::from_array(scale.map(f64::from)),
                 q,
@@ -155,7 +178,9 @@ fn read_mesh(
     materials: &[Material],
     warnings: &mut Vec<String>,
 ) -> Result<(Geometry, Vec<Option<usize>>), GltfError> {
-    let name = mesh.name().map_or_else(|| format!("mesh_{}", mesh.index()), str::to_string);
+    let name = mesh
+        .name()
+        .map_or_else(|| format!("mesh_{}", mesh.index()), str::to_string);
     let mut out = TriMesh::default();
     let mut bound = Vec::new();
     let mut welded: HashMap<[u64; 3], u32> = HashMap::new();
@@ -168,7 +193,10 @@ fn read_mesh(
         ]);
         let mode = primitive.mode();
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
-            warnings.push(format!("mesh `{name}` primitive {}: mode {mode:?} skipped (not triangles)", primitive.index()));
+            warnings.push(format!(
+                "mesh `{name}` primitive {}: mode {mode:?} skipped (not triangles)",
+                primitive.index()
+            ));
             continue;
         }
         let positions = primitive
@@ -186,7 +214,10 @@ fn read_mesh(
             ));
         }
         let triangles = assemble(mode, &indices).ok_or_else(|| {
-            GltfError::new(&at, format!("{} indices do not make whole triangles", indices.len()))
+            GltfError::new(
+                &at,
+                format!("{} indices do not make whole triangles", indices.len()),
+            )
         })?;
         let local: Vec<u32> = positions
             .iter()
@@ -200,25 +231,45 @@ fn read_mesh(
             .collect();
         let group = out.groups.len() as u32;
         let material = primitive.material().index();
-        out.groups.push(material.map_or_else(String::new, |m| materials[m].name.clone()));
+        out.groups
+            .push(material.map_or_else(String::new, |m| materials[m].name.clone()));
         bound.push(material);
         for t in triangles {
             out.triangles.push(t.map(|i| local[i as usize]));
             out.triangle_group.push(group);
         }
     }
+    let shape = match sphere_radius(mesh) {
+        Some(radius) => Shape::Sphere {
+            radius,
+            proxy: Some(out),
+        },
+        None => Shape::Mesh(out),
+    };
     let geometry = Geometry {
         id: name.clone(),
         name,
-        shape: Shape::Mesh(out),
+        shape,
     };
     Ok((geometry, bound))
+}
+
+/// The radius of an analytic sphere that icefall's writer marked in the mesh's `extras`.
+fn sphere_radius(mesh: &gltf::Mesh) -> Option<f64> {
+    let extras: serde_json::Value = serde_json::from_str(mesh.extras().as_ref()?.get()).ok()?;
+    let r = extras
+        .get(crate::scene::gltf_write::SPHERE_EXTRA)?
+        .get("radius")?
+        .as_f64()?;
+    (r.is_finite() && r > 0.0).then_some(r)
 }
 
 /// Triangles from a list, strip or fan of indices; `None` when a list is not a multiple of 3.
 fn assemble(mode: Mode, idx: &[u32]) -> Option<Vec<[u32; 3]>> {
     match mode {
-        Mode::Triangles if idx.len() % 3 == 0 => Some(idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()),
+        Mode::Triangles if idx.len() % 3 == 0 => {
+            Some(idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
+        }
         Mode::Triangles => None,
         // Every other strip triangle is flipped to keep one winding.
         Mode::TriangleStrip => Some(
@@ -243,7 +294,10 @@ mod tests {
         // A quad 0-1-2-3 (counter-clockwise) as a strip 0,1,3,2 and as a fan 0,1,2,3.
         let strip = assemble(Mode::TriangleStrip, &[0, 1, 3, 2]).unwrap();
         assert_eq!(strip, vec![[0, 1, 3], [3, 1, 2]]);
-        assert_eq!(assemble(Mode::TriangleFan, &[0, 1, 2, 3]).unwrap(), vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(
+            assemble(Mode::TriangleFan, &[0, 1, 2, 3]).unwrap(),
+            vec![[0, 1, 2], [0, 2, 3]]
+        );
         assert!(assemble(Mode::Triangles, &[0, 1]).is_none());
     }
 }

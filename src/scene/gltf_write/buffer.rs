@@ -31,7 +31,14 @@ impl BinBuilder {
         self.views.len() - 1
     }
 
-    fn accessor(&mut self, view: usize, component: u32, count: usize, ty: &str, bounds: Option<(Vec<f32>, Vec<f32>)>) -> usize {
+    fn accessor(
+        &mut self,
+        view: usize,
+        component: u32,
+        count: usize,
+        ty: &str,
+        bounds: Option<(Vec<f32>, Vec<f32>)>,
+    ) -> usize {
         let mut a = json!({"bufferView": view, "componentType": component, "count": count, "type": ty});
         if let Some((min, max)) = bounds {
             a["min"] = json!(min);

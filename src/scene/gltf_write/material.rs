@@ -6,9 +6,7 @@ use serde_json::{Value, json};
 use crate::scene::{Material, MaterialKind};
 
 pub(super) fn write(m: &Material) -> Value {
-    let pbr = |color: [f64; 3], metallic: f64, roughness: f64| {
-        json!({"baseColorFactor": [color[0], color[1], color[2], 1.0], "metallicFactor": metallic, "roughnessFactor": roughness})
-    };
+    let pbr = |color: [f64; 3], metallic: f64, roughness: f64| json!({"baseColorFactor": [color[0], color[1], color[2], 1.0], "metallicFactor": metallic, "roughnessFactor": roughness});
     let glass = |tint: [f64; 3], ior: f64, roughness: f64| {
         json!({
             "name": m.name,
@@ -31,7 +29,8 @@ pub(super) fn write(m: &Material) -> Value {
         MaterialKind::RoughGlass { tint, ior, alpha, .. } => glass(tint, ior, alpha.sqrt()),
         MaterialKind::Conductor { eta, k, alpha, .. } => {
             // The normal-incidence reflectance of η + iκ is the base colour.
-            let f0 = |c: usize| ((eta[c] - 1.0).powi(2) + k[c].powi(2)) / ((eta[c] + 1.0).powi(2) + k[c].powi(2));
+            let f0 =
+                |c: usize| ((eta[c] - 1.0).powi(2) + k[c].powi(2)) / ((eta[c] + 1.0).powi(2) + k[c].powi(2));
             json!({"name": m.name, "doubleSided": true, "pbrMetallicRoughness": pbr([f0(0), f0(1), f0(2)], 1.0, alpha.sqrt())})
         }
         MaterialKind::Emitter { radiance } => {
@@ -51,10 +50,15 @@ pub(super) fn write(m: &Material) -> Value {
 
 /// The material extensions the materials use, for `extensionsUsed`.
 pub(super) fn extensions_used(materials: &[Material]) -> Vec<&'static str> {
-    let glass = materials
+    let glass = materials.iter().any(|m| {
+        matches!(
+            m.kind,
+            MaterialKind::Glass { .. } | MaterialKind::RoughGlass { .. }
+        )
+    });
+    let emitter = materials
         .iter()
-        .any(|m| matches!(m.kind, MaterialKind::Glass { .. } | MaterialKind::RoughGlass { .. }));
-    let emitter = materials.iter().any(|m| matches!(m.kind, MaterialKind::Emitter { .. }));
+        .any(|m| matches!(m.kind, MaterialKind::Emitter { .. }));
     let mut used = Vec::new();
     if glass {
         used.extend(["KHR_materials_transmission", "KHR_materials_ior"]);

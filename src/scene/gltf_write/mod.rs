@@ -10,13 +10,15 @@
 //!   with shear cannot be, and is an error).
 //! - Animation: one sampler per animated node and property (translation and rotation), sampled
 //!   at every frame, LINEAR (glTF slerps rotations); times are frame / fps.
+//! - Analytic spheres (bubbles) are written as their icosphere proxy, marked in the mesh's
+//!   `extras` ([`SPHERE_EXTRA`]) so icefall reads them back as spheres.
 //! - Materials as Blender's Principled BSDF would export them: diffuse = base colour with
 //!   roughness 1; mirror and conductor = metallic; glass = `KHR_materials_transmission` 1,
 //!   `KHR_materials_ior`, roughness √α; emitter = `emissiveFactor` ×
 //!   `KHR_materials_emissive_strength`. Lights as `KHR_lights_punctual` in the units Blender's
 //!   importer inverts (see `gltf_read::lights`); glTF has no area lights, so an area light is an
-//!   empty node of its name (which a `[lights.NAME]` table turns back into the light) and a
-//!   warning.
+//!   empty node of its name whose `extras` hold it ([`AREA_LIGHT_EXTRA`]: shape, full sizes in
+//!   metres, watts, colour), which icefall reads back and Blender keeps as custom properties.
 
 mod buffer;
 mod material;
@@ -28,7 +30,7 @@ use serde_json::{Value, json};
 
 use super::collada_read::basis::Basis;
 use super::gltf_read::WATTS_TO_LUMENS;
-use super::{Camera, Light, LightKind, Scene, Shape, icosphere};
+use super::{AreaShape, Camera, Light, LightKind, Scene, Shape, icosphere};
 use buffer::BinBuilder;
 
 /// The simulated motion: for frame k, the (node, loaded-world → current-world) pairs of
@@ -95,7 +97,11 @@ pub fn write_glb(scene: &Scene, animation: &Animation) -> Result<(Vec<u8>, Vec<S
                     (!idx.is_empty()).then(|| json!({"attributes": {"POSITION": pos}, "indices": bin.index_accessor(&idx), "mode": 4}))
                 })
                 .collect();
-            json!({"name": g.name, "primitives": primitives})
+            let mut m = json!({"name": g.name, "primitives": primitives});
+            if let Shape::Sphere { radius, .. } = g.shape {
+                m["extras"] = json!({SPHERE_EXTRA: {"radius": radius}});
+            }
+            m
         })
         .collect();
     // Bind each instance's materials: a mesh is written once per distinct binding.
@@ -112,7 +118,14 @@ pub fn write_glb(scene: &Scene, animation: &Animation) -> Result<(Vec<u8>, Vec<S
     let mut nodes: Vec<Value> = Vec::new();
     let mut gltf_index = vec![0usize; scene.nodes.len()];
     let mut roots = Vec::new();
-    for (i, n) in scene.nodes.iter().enumerate() {
+    // Nodes without geometry are not written: the camera and lights get nodes of their own, and
+    // every other node is written at its world transform, so no empty parent is needed.
+    for (i, n) in scene
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.instance.is_some())
+    {
         let child_of_animated = n.parent.filter(|&p| animated[p]);
         let m = match child_of_animated {
             Some(_) => to_gltf(n.local),
@@ -166,11 +179,24 @@ pub fn write_glb(scene: &Scene, animation: &Animation) -> Result<(Vec<u8>, Vec<S
                 node["extensions"] = json!({"KHR_lights_punctual": {"light": lights.len()}});
                 lights.push(light);
             }
-            None => warnings.push(format!(
-                "area light `{}` is written as an empty node (glTF has no area lights; a \
-                 [lights.{}] table in SCENE.materials.toml gives it back)",
-                l.name, l.name
-            )),
+            None => {
+                if let LightKind::Area {
+                    shape,
+                    size_x,
+                    size_y,
+                } = l.kind
+                {
+                    node["extras"] = json!({AREA_LIGHT_EXTRA: {
+                        "shape": shape_name(shape), "size_x": size_x, "size_y": size_y,
+                        "power_w": l.power_w, "color": l.color,
+                    }});
+                }
+                warnings.push(format!(
+                    "area light `{}` is written as an empty node with icefall's extras (glTF has no \
+                     area lights; other tools see an empty)",
+                    l.name
+                ))
+            }
         }
         roots.push(nodes.len());
         nodes.push(node);
@@ -204,7 +230,26 @@ pub fn write_glb(scene: &Scene, animation: &Animation) -> Result<(Vec<u8>, Vec<S
     root["bufferViews"] = json!(views);
     root["accessors"] = json!(accessors);
     root["buffers"] = json!([{"byteLength": data.len()}]);
-    Ok((buffer::glb(&serde_json::to_vec(&root).expect("JSON values serialise"), &data), warnings))
+    Ok((
+        buffer::glb(&serde_json::to_vec(&root).expect("JSON values serialise"), &data),
+        warnings,
+    ))
+}
+
+/// The mesh `extras` key marking an analytic sphere (a bubble) written as its tessellation, with
+/// its `radius`; `gltf_read` reads it back as the sphere.
+pub const SPHERE_EXTRA: &str = "icefall_sphere";
+
+/// The node `extras` key under which an area light is written (and read back by `gltf_read`).
+pub const AREA_LIGHT_EXTRA: &str = "icefall_area_light";
+
+fn shape_name(shape: AreaShape) -> &'static str {
+    match shape {
+        AreaShape::Square => "square",
+        AreaShape::Rectangle => "rectangle",
+        AreaShape::Disk => "disk",
+        AreaShape::Ellipse => "ellipse",
+    }
 }
 
 fn push_child(parent: &mut Value, child: usize) {
@@ -271,7 +316,9 @@ fn animate(
     if animation.frames.len() < 2 || !animation.fps.is_finite() || animation.fps <= 0.0 {
         return Ok(Vec::new());
     }
-    let times: Vec<f32> = (0..animation.frames.len()).map(|k| (k as f64 / animation.fps) as f32).collect();
+    let times: Vec<f32> = (0..animation.frames.len())
+        .map(|k| (k as f64 / animation.fps) as f32)
+        .collect();
     let input = bin.scalar_accessor(&times);
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
@@ -279,9 +326,13 @@ fn animate(
         let mut translations = Vec::with_capacity(times.len());
         let mut rotations: Vec<[f32; 4]> = Vec::with_capacity(times.len());
         for frame in &animation.frames {
-            let delta = frame.iter().find(|(n, _)| *n == node).map_or(DMat4::IDENTITY, |(_, d)| *d);
+            let delta = frame
+                .iter()
+                .find(|(n, _)| *n == node)
+                .map_or(DMat4::IDENTITY, |(_, d)| *d);
             let m = to_gltf(delta * scene.nodes[node].world);
-            let (_, mut r, t) = decompose(m).ok_or_else(|| WriteError::NotTrs(scene.nodes[node].name.clone()))?;
+            let (_, mut r, t) =
+                decompose(m).ok_or_else(|| WriteError::NotTrs(scene.nodes[node].name.clone()))?;
             // Keep consecutive quaternions in one hemisphere, so interpolation takes the short way.
             if let Some(prev) = rotations.last()
                 && DQuat::from_array(prev.map(f64::from)).dot(r) < 0.0
@@ -295,9 +346,12 @@ fn animate(
             ("translation", bin.vec3_keys(&translations)),
             ("rotation", bin.vec4_accessor(&rotations)),
         ] {
-            channels.push(json!({"sampler": samplers.len(), "target": {"node": gltf_index[node], "path": path}}));
+            channels
+                .push(json!({"sampler": samplers.len(), "target": {"node": gltf_index[node], "path": path}}));
             samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
         }
     }
-    Ok(vec![json!({"name": "icefall", "samplers": samplers, "channels": channels})])
+    Ok(vec![
+        json!({"name": "icefall", "samplers": samplers, "channels": channels}),
+    ])
 }
