@@ -1090,7 +1090,7 @@ mod random_scenes {
                 add_host("Camera", world, &mut nodes);
                 Camera { name: "Camera".into(), world, xfov_deg, aspect_ratio }
             });
-            Scene { file: "random.dae".into(), up_axis: "Z_UP".into(), meter: 1.0, geometries, nodes, materials, lights, camera }
+            Scene { file: "random.dae".into(), up_axis: "Z_UP".into(), meter: 1.0, geometries, nodes, materials, lights, camera, warnings: Vec::new() }
         }
     }
 
