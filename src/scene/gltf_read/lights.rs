@@ -113,9 +113,9 @@ pub(super) fn read_area_extra(
         other => return Err(GltfError::new(&at, format!("unknown shape `{other}`"))),
     };
     let ok = |x: f64| x.is_finite() && x > 0.0;
-    if !(ok(a.size_x) && ok(a.size_y) && ok(a.size_x * a.size_y) && a.power_w.is_finite() && a.power_w >= 0.0)
-        || !a.color.iter().all(|c| c.is_finite() && *c >= 0.0)
-    {
+    let valid =
+        ok(a.size_x) && ok(a.size_y) && ok(a.size_x * a.size_y) && a.power_w.is_finite() && a.power_w >= 0.0;
+    if !(valid && a.color.iter().all(|c| c.is_finite() && *c >= 0.0)) {
         return Err(GltfError::new(
             &at,
             "sizes must be above 0, power and colour finite and not negative",

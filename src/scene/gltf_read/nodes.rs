@@ -90,6 +90,7 @@ pub(super) fn walk(
 
         let instance = match node.mesh() {
             Some(mesh) => {
+                #[allow(clippy::map_entry)] // the entry is made from `parts`, borrowed again inside
                 if !meshes.contains_key(&mesh.index()) {
                     let entry = read_mesh(&mesh, buffers, &basis, &parts.materials, warnings)?;
                     parts.geometries.push(entry.0);
@@ -267,7 +268,7 @@ fn sphere_radius(mesh: &gltf::Mesh) -> Option<f64> {
 /// Triangles from a list, strip or fan of indices; `None` when a list is not a multiple of 3.
 fn assemble(mode: Mode, idx: &[u32]) -> Option<Vec<[u32; 3]>> {
     match mode {
-        Mode::Triangles if idx.len() % 3 == 0 => {
+        Mode::Triangles if idx.len().is_multiple_of(3) => {
             Some(idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
         }
         Mode::Triangles => None,
