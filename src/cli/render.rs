@@ -13,7 +13,6 @@ use super::look_args::LookArgs;
 use crate::anim::defaults::complete_still;
 use crate::render::denoise::denoise;
 use crate::render::{RenderSettings, Renderer};
-use crate::scene;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -104,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let (mut scene, overridden) = scene::load_noting_overrides(&args.scene, args.materials.as_deref())?;
+    let (mut scene, overridden) = super::load::scene_noting_overrides(&args.scene, args.materials.as_deref())?;
     // Pieces (closed meshes, as `icefall sim` picks them) without a material of their own
     // render as ice.
     if let Ok(pieces) = crate::sim::pieces::select(&scene, None, None)

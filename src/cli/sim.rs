@@ -29,7 +29,7 @@ on 2 cores. Higher quality costs time in proportion to pixels x samples: --size 
 OUT with --shard (or --frame-range A..B), then `icefall gif OUT/frames`; tools/slurm/ has a Slurm \
 array job that does both.")]
 pub struct Args {
-    /// The scene (.dae); a name that is no file but a shipped scene (`icefall scenes`) uses that
+    /// The scene (.dae, .glb or .gltf); a name that is no file but a shipped scene (`icefall scenes`) uses that
     pub scene: PathBuf,
     /// Number of frames to simulate after the initial one (and to render)
     #[arg(long, default_value_t = 72, allow_negative_numbers = true)]
@@ -52,6 +52,10 @@ pub struct Args {
     /// Write DIR/frame_NNNN.dae per frame, with every piece's node moved
     #[arg(long, value_name = "DIR")]
     pub export_dae: Option<PathBuf>,
+    /// Write the whole scene with the animation (one node per piece, translation and rotation
+    /// keys at every frame) as a glTF binary, for Blender 5 (File -> Import -> glTF 2.0)
+    #[arg(long, value_name = "OUT.glb")]
+    pub export_gltf: Option<PathBuf>,
     /// Material overrides (TOML) [default: SCENE.materials.toml beside the scene, if any]
     #[arg(long, value_name = "FILE")]
     pub materials: Option<PathBuf>,
@@ -125,6 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let (mut scene, overridden) = shipped::load_noting_overrides(&source, args.materials.as_deref())?;
     // The default anim/NAME is made with its parent; a given --out needs an existing parent.
+    super::load::print_warnings(&scene);
     let default_out = args.out.is_none();
     let dir = args
         .out
@@ -145,6 +150,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         spare_inputs(&[path, &materials], &outputs, gif, frames)?;
     }
     out_dir::prepare(&dir, default_out)?;
+
+    if let Some(out) = &args.export_gltf {
+        export_gltf(&scene, &params, frames, out, &source)?;
+    }
 
     let summary = if args.no_render {
         simulate(&scene, &params, frames, &outputs, |_, _| Ok(()))
@@ -214,6 +223,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trajectory.display(),
         summary_path.display(),
     );
+    Ok(())
+}
+
+/// Simulates the run once more on its own (the simulation is deterministic and cheap beside the
+/// rendering) and writes the scene with every frame's poses as a `.glb`.
+fn export_gltf(
+    scene: &crate::scene::Scene,
+    params: &crate::sim::SimParams,
+    frames: u64,
+    out: &Path,
+    source: &SceneSource,
+) -> anyhow::Result<()> {
+    use crate::scene::gltf_write::{self, Animation};
+    if let SceneSource::File(input) = source
+        && std::fs::canonicalize(input).ok() == std::fs::canonicalize(out).ok()
+    {
+        anyhow::bail!(
+            "--export-gltf {} is the input scene: choose another path",
+            out.display()
+        );
+    }
+    let mut animation = Animation {
+        fps: params.fps,
+        frames: Vec::new(),
+    };
+    simulate(scene, params, frames, &Outputs::default(), |_, world| {
+        animation.frames.push(world.deltas());
+        Ok(())
+    })
+    .with_context(|| format!("simulating {}", scene.file))?;
+    let warnings = gltf_write::write_file(scene, &animation, out)
+        .with_context(|| format!("writing {}", out.display()))?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", out.display());
+    }
+    eprintln!("wrote {} ({} frames)", out.display(), animation.frames.len());
     Ok(())
 }
 

@@ -8,11 +8,14 @@
 pub mod collada_read;
 pub mod collada_write;
 pub mod error;
+pub mod gltf_read;
+pub mod gltf_write;
 pub mod ice_default;
 mod icosphere;
 mod mesh;
 pub use mesh::box_mesh;
 pub mod overrides;
+mod sidecar_lights;
 mod types;
 
 use std::path::Path;
@@ -32,7 +35,7 @@ pub fn load_noting_overrides(
     path: &Path,
     materials: Option<&Path>,
 ) -> Result<(Scene, Vec<usize>), SceneError> {
-    let mut scene = collada_read::read_file(path)?;
+    let mut scene = read_file(path)?;
     let beside = overrides::beside(path);
     let overridden = match materials {
         Some(file) => overrides::apply_file(&mut scene, file)?,
@@ -40,4 +43,17 @@ pub fn load_noting_overrides(
         None => Vec::new(),
     };
     Ok((scene, overridden))
+}
+
+/// Reads a COLLADA or glTF file (told apart by extension and magic bytes), without overrides.
+pub fn read_file(path: &Path) -> Result<Scene, SceneError> {
+    let mut head = [0u8; 4];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .unwrap_or(0);
+    if gltf_read::is_gltf(path, &head[..n]) {
+        gltf_read::read_file(path)
+    } else {
+        collada_read::read_file(path)
+    }
 }
