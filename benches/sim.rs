@@ -1,6 +1,7 @@
 //! Simulation step benchmark: 1,000 Voronoi pieces of a 1 m ice cube, 60 frames × 10 substeps,
-//! falling from 1.2 m, bursting and landing (target: under 50 ms on one core; measured 48.3–49.0 ms
-//! on an idle machine in session 9, see the README's Performance section). Run: `cargo bench --bench sim`.
+//! falling from 1.2 m, bursting and landing, with the floor only (piece contacts off) and with
+//! the pieces colliding with each other. Measurements are in `docs/performance.md`.
+//! Run: `cargo bench --bench sim`.
 
 #[path = "../tests/sim_support/mod.rs"]
 mod sim_support;
@@ -25,17 +26,23 @@ fn sixty_frames(c: &mut Criterion, name: &str, world: World) {
 }
 
 fn bench(c: &mut Criterion) {
-    // The target case: fall, burst, landing, sliding and settling on the floor.
+    // The floor-only case: fall, burst, landing, sliding and settling on the floor.
     sixty_frames(
         c,
         "sim 1000 pieces x 60 frames x 10 substeps",
-        thousand_pieces(0.0),
+        thousand_pieces(0.0, false),
     );
     // For comparison, the same pieces never reaching a floor: fall and spin only.
     sixty_frames(
         c,
         "sim 1000 pieces x 60 frames x 10 substeps, free fall only",
-        thousand_pieces(-1e6),
+        thousand_pieces(-1e6, false),
+    );
+    // The pieces colliding with each other and with the floor.
+    sixty_frames(
+        c,
+        "sim 1000 pieces x 60 frames x 10 substeps, piece contacts",
+        thousand_pieces(0.0, true),
     );
 }
 

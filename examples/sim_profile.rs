@@ -7,6 +7,8 @@
 //! `cargo run --release --example sim_profile -- 20` runs it 20 times, each from a copy of the
 //! same world, and prints the best and the median time too (two builds compared best of N,
 //! runs interleaved, tell differences of a percent on a noisy machine);
+//! `cargo run --release --example sim_profile -- 5 contacts` runs the same world with the pieces
+//! colliding with each other (without `contacts`: the floor only, piece contacts off);
 //! `valgrind --tool=callgrind target/release/examples/sim_profile` profiles it (built with
 //! `RUSTFLAGS="-C target-cpu=x86-64-v3"`: valgrind cannot run the native AVX-512 build).
 
@@ -26,7 +28,15 @@ fn main() {
             std::process::exit(1);
         }
     };
-    let world = sim_support::thousand_pieces(0.0);
+    let contacts = match std::env::args().nth(2).as_deref() {
+        None => false,
+        Some("contacts") => true,
+        Some(_) => {
+            eprintln!("usage: sim_profile [RUNS [contacts]]");
+            std::process::exit(1);
+        }
+    };
+    let world = sim_support::thousand_pieces(0.0, contacts);
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
     for _ in 0..runs {

@@ -54,6 +54,16 @@ pub struct PhysicsArgs {
     /// Glob over node names that stay static
     #[arg(long = "static", value_name = "GLOB")]
     pub statics: Option<String>,
+    /// Whether the pieces collide with each other after the impact (off: they meet the floor only)
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub piece_contacts: OnOff,
+}
+
+/// A switch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
 }
 
 impl PhysicsArgs {
@@ -93,6 +103,7 @@ impl PhysicsArgs {
             seed: self.seed,
             pieces: self.pieces.clone(),
             statics: self.statics.clone(),
+            piece_contacts: self.piece_contacts == OnOff::On,
         };
         params.validate()?;
         if let Some(warning) = self.dt_rounding(&params) {

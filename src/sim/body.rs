@@ -416,6 +416,29 @@ impl Body {
         }
     }
 
+    /// The vertices relative to the centre of mass, in principal axes (the body frame of
+    /// [`Body::q_body`]).
+    pub(crate) fn body_vertices(&self) -> impl Iterator<Item = DVec3> + '_ {
+        self.quads
+            .iter()
+            .flat_map(|q| (0..4).map(|k| q.vertex(k)))
+            .take(self.vertex_count as usize)
+    }
+
+    /// Moves the body by `dx` and turns it by the rotation vector `dtheta` (world axes) about
+    /// its centre of mass: a position correction, which leaves velocities as they are.
+    pub(crate) fn nudge(&mut self, dx: DVec3, dtheta: DVec3) {
+        self.x += dx;
+        if dtheta != DVec3::ZERO {
+            self.set_orientation((DQuat::from_scaled_axis(dtheta) * self.q_body).normalize());
+        }
+    }
+
+    /// Sets the linear velocity and the angular momentum (world).
+    pub(crate) fn set_momenta(&mut self, v: DVec3, l: DVec3) {
+        (self.v, self.l) = (v, l);
+    }
+
     /// Inverse inertia tensor in the current pose (world axes).
     pub(crate) fn inv_inertia(&self) -> DMat3 {
         self.rot * DMat3::from_diagonal(self.inv_principal) * self.rot.transpose()

@@ -21,8 +21,9 @@
 //! The pipeline, one file per stage: [`pieces`] picks the piece nodes, [`mass_properties`] gives
 //! each its volume, centre and inertia, [`floor`] finds the floor, [`body`] holds a rigid body's
 //! state, [`integrator`] and [`rotation`] advance it in free flight ([`flight`]: many turns at
-//! once), [`impact`] applies the burst, [`contact`] resolves the floor, [`world`] steps them
-//! all, [`trajectory`] and [`run`] write the results. Pieces meet the floor only: they do not collide with each other.
+//! once), [`impact`] applies the burst, [`contact`] resolves the floor, [`pipeline`] makes the pieces collide with each other
+//! (broad phase, narrow phase, islands, solve, integrate, sleep), [`world`] steps them all,
+//! [`trajectory`] and [`run`] write the results.
 //!
 //! For measurements (error against run time, stability): build
 //! `World::from_scene(&scene, &SimParams { integrator, fps, substeps, .. })`, set a state by hand
@@ -39,6 +40,7 @@ pub mod impact;
 pub mod integrator;
 pub mod mass_properties;
 pub mod pieces;
+pub mod pipeline;
 pub mod rotation;
 pub mod run;
 pub mod trajectory;
@@ -102,6 +104,9 @@ pub struct SimParams {
     pub pieces: Option<String>,
     /// Glob over node names that stay static even if closed.
     pub statics: Option<String>,
+    /// Whether the pieces collide with each other after the impact ([`pipeline`]); without,
+    /// they meet the floor only.
+    pub piece_contacts: bool,
 }
 
 impl Default for SimParams {
@@ -122,6 +127,7 @@ impl Default for SimParams {
             seed: 0,
             pieces: None,
             statics: None,
+            piece_contacts: true,
         }
     }
 }

@@ -20,6 +20,7 @@ use super::body::Body;
 use super::contact::{self, Floor};
 use super::flight::{Flock, Turn};
 use super::impact::{self, Burst};
+use super::pipeline::Pipeline;
 use super::{SimError, SimParams, floor, pieces};
 use crate::scene::Scene;
 
@@ -47,6 +48,8 @@ pub struct World {
     steps: u64,
     impact: Option<Impact>,
     warnings: Vec<String>,
+    /// The pair stages, with piece contacts on and more than one piece.
+    pipeline: Option<Pipeline>,
 }
 
 impl World {
@@ -70,7 +73,9 @@ impl World {
         let floor_z = params.floor.unwrap_or_else(|| floor::find(scene, &nodes, lo, hi));
         lift_onto_floor(&mut bodies, floor_z, &mut warnings);
         pieces::make_names_unique(bodies.iter_mut().map(|b| &mut b.name));
+        let pipeline = (params.piece_contacts && bodies.len() > 1).then(|| Pipeline::new(&bodies));
         Ok(World {
+            pipeline,
             floor: Floor {
                 z: floor_z,
                 restitution: params.restitution,
@@ -99,17 +104,38 @@ impl World {
         let (integrator, gravity, h) = (self.params.integrator, self.gravity, self.dt);
         if self.impact.is_some() {
             let floor = self.floor;
-            // Each piece's step up to its contact solve, then the solves together, then the
-            // steps' ends (the pieces do not interact: the bits of one step after another).
+            let Some(pipeline) = &mut self.pipeline else {
+                // Each piece's step up to its contact solve, then the solves together, then the
+                // steps' ends (the pieces do not interact: the bits of one step after another).
+                contact::with_batch(|batch| {
+                    each_turned_ahead(
+                        &mut self.bodies,
+                        h,
+                        |_, body| contact::starts_in_flight(body, &floor),
+                        |i, body, turn| batch.begin(i, body, integrator, gravity, h, &floor, turn),
+                    );
+                    batch.finish(&mut self.bodies, &floor);
+                });
+                self.steps += 1;
+                return;
+            };
+            // The pieces near another (in an island) are stepped by the pipeline; the others,
+            // which meet nothing but the floor within the step, take the floor-only step.
+            let grouped = pipeline.detect(&self.bodies, self.params.gravity, h);
             contact::with_batch(|batch| {
                 each_turned_ahead(
                     &mut self.bodies,
                     h,
-                    |body| contact::starts_in_flight(body, &floor),
-                    |i, body, turn| batch.begin(i, body, integrator, gravity, h, &floor, turn),
+                    |i, body| !grouped[i] && contact::starts_in_flight(body, &floor),
+                    |i, body, turn| {
+                        if !grouped[i] {
+                            batch.begin(i, body, integrator, gravity, h, &floor, turn);
+                        }
+                    },
                 );
                 batch.finish(&mut self.bodies, &floor);
             });
+            pipeline.solve(&mut self.bodies, &floor, gravity, h);
             self.steps += 1;
             return;
         }
@@ -152,6 +178,27 @@ impl World {
             seed: self.params.seed,
         };
         impact::apply(&mut self.bodies, velocity.length(), &burst);
+    }
+
+    /// Declares the impact now, with no rebound, burst or spin: from here on each piece moves on
+    /// its own and meets the floor and the other pieces. For states set up by hand (tests,
+    /// reports); does nothing after the impact.
+    pub fn release(&mut self) {
+        if self.impact.is_none() {
+            let (_, velocity) = impact::centre_of_mass(&self.bodies);
+            self.impact = Some(Impact {
+                time: self.time(),
+                frame: self.steps.div_ceil(u64::from(self.params.substeps)),
+                step: self.steps,
+                speed: velocity.length(),
+            });
+        }
+    }
+
+    /// The normal impulses of the last step's contacts between pieces and of pieces in an
+    /// island with the floor: (piece, other piece or `None` for the floor, impulse in N·s).
+    pub fn contact_impulses(&self) -> &[(usize, Option<usize>, f64)] {
+        self.pipeline.as_ref().map_or(&[], |p| p.impulses())
     }
 
     /// Frames done so far.
@@ -244,14 +291,14 @@ fn lift_onto_floor(bodies: &mut [Body], floor_z: f64, warnings: &mut Vec<String>
 fn each_turned_ahead(
     bodies: &mut [Body],
     h: f64,
-    flies: impl Fn(&Body) -> bool,
+    flies: impl Fn(usize, &Body) -> bool,
     mut step: impl FnMut(usize, &mut Body, Option<Turn>),
 ) {
     let mut flock = Flock::default();
     // The bodies before `next` have stepped.
     let mut next = 0;
     for i in 0..bodies.len() {
-        if flies(&bodies[i]) && bodies[i].join(i, &mut flock) {
+        if flies(i, &bodies[i]) && bodies[i].join(i, &mut flock) {
             flock.turn(h, |i| bodies[i].turn_inputs());
             step_with(&mut bodies[..=i], next, &flock, &mut step);
             flock.clear();
@@ -331,6 +378,7 @@ mod tests {
                 speed: 1.0,
             }),
             warnings: Vec::new(),
+            pipeline: None,
         }
     }
 

@@ -237,9 +237,9 @@ pub fn pieces_scene(meshes: Vec<TriMesh>) -> Scene {
 }
 
 /// The simulation benchmark's world: 1,000 Voronoi pieces of a 1 m ice cube whose bottom is
-/// 1.2 m above `floor`, with the default parameters (shared by `benches/sim.rs` and
-/// `examples/sim_profile.rs`).
-pub fn thousand_pieces(floor: f64) -> World {
+/// 1.2 m above `floor`, with the default parameters and piece contacts on or off (shared by
+/// `benches/sim.rs` and `examples/sim_profile.rs`).
+pub fn thousand_pieces(floor: f64, piece_contacts: bool) -> World {
     // Seeds on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
     let mut rng = Lcg(1);
     let lo = DVec3::new(-0.5, -0.5, 1.2);
@@ -253,6 +253,7 @@ pub fn thousand_pieces(floor: f64) -> World {
     // Impact 1 m above the floor; with the floor far below, the pieces only fall.
     let params = SimParams {
         floor: Some(floor),
+        piece_contacts,
         ..SimParams::default()
     };
     World::from_scene(&pieces_scene(cells), &params).unwrap()

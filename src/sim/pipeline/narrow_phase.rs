@@ -1,0 +1,126 @@
+//! Narrow phase: the contact points of each candidate pair, and of the floor.
+//!
+//! Between two pieces: parry's contact manifold of their convex hulls (GJK for the closest
+//! features, then the polygons of the two features clipped against each other: up to one point
+//! per corner of the touching area), with a prediction distance equal to the pair's reach in
+//! the step, so that every point that could touch within it is a (speculative) contact. The
+//! manifolds are kept from step to step: parry reuses them while the pair barely moves and
+//! carries each point's impulses over to the next step (warm starting) by feature.
+//!
+//! With the floor: every hull vertex within the piece's reach of the plane.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use parry3d_f64::query::ContactManifold;
+use parry3d_f64::query::details::contact_manifold_pfm_pfm;
+use parry3d_f64::shape::ConvexPolyhedron;
+
+use super::shapes::{from_parry, pose};
+use crate::sim::body::Body;
+
+/// What a contact point carries from one step to the next: its accumulated impulses.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Warm {
+    pub normal: f64,
+    pub tangent: [f64; 3],
+}
+
+/// A pair's manifold, and whether the pair has touched since the impact (a crack: its faces
+/// were one surface, they do not bounce off each other while they stay in touch).
+#[derive(Debug, Clone)]
+pub(crate) struct Pair {
+    pub manifold: ContactManifold<(), Warm>,
+    pub crack: bool,
+    /// The step at which the pair was last found.
+    stamp: u64,
+}
+
+/// A contact point in world coordinates: on the first piece of the pair, on the second, the
+/// normal from the first to the second and the signed gap (negative: penetration).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Point {
+    pub p1: DVec3,
+    pub p2: DVec3,
+    pub n: DVec3,
+    pub gap: f64,
+}
+
+/// The kept manifolds of the pairs that are near.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Pairs {
+    map: HashMap<(u32, u32), Pair>,
+    stamp: u64,
+}
+
+impl Pairs {
+    /// Updates the manifold of every candidate pair (`pairs`, with each body's `reach`) and
+    /// forgets the others; returns the pairs with at least one contact point, into `touching`.
+    /// `crack` marks the new pairs as cracks (the first step after the impact).
+    pub(crate) fn update(
+        &mut self,
+        bodies: &[Body],
+        hulls: &[Option<ConvexPolyhedron>],
+        reach: &[f64],
+        pairs: &[(u32, u32)],
+        crack: bool,
+        touching: &mut Vec<(u32, u32)>,
+    ) {
+        self.stamp += 1;
+        touching.clear();
+        for &(i, j) in pairs {
+            let (Some(h1), Some(h2)) = (&hulls[i as usize], &hulls[j as usize]) else {
+                continue;
+            };
+            let (b1, b2) = (&bodies[i as usize], &bodies[j as usize]);
+            let prediction = reach[i as usize] + reach[j as usize];
+            let pair = self.map.entry((i, j)).or_insert_with(|| Pair {
+                manifold: ContactManifold::new(),
+                crack,
+                stamp: 0,
+            });
+            pair.stamp = self.stamp;
+            let pos12 = pose(b1).inv_mul(&pose(b2));
+            contact_manifold_pfm_pfm(&pos12, h1, 0.0, None, h2, 0.0, None, prediction, &mut pair.manifold);
+            pair.manifold.points.retain(|p| p.dist < prediction);
+            if !pair.manifold.points.is_empty() {
+                touching.push((i, j));
+            }
+        }
+        // A pair no longer near, or near without a point, starts afresh (and is no crack).
+        let stamp = self.stamp;
+        self.map
+            .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
+    }
+
+    pub(crate) fn get_mut(&mut self, pair: (u32, u32)) -> Option<&mut Pair> {
+        self.map.get_mut(&pair)
+    }
+
+    pub(crate) fn get(&self, pair: (u32, u32)) -> Option<&Pair> {
+        self.map.get(&pair)
+    }
+}
+
+/// The world contact points of `pair`'s manifold between `b1` and `b2`.
+pub(crate) fn points<'a>(pair: &'a Pair, b1: &Body, b2: &Body) -> impl Iterator<Item = Point> + 'a {
+    let (pos1, pos2) = (pose(b1), pose(b2));
+    let n = from_parry(pos1.rotation * pair.manifold.local_n1);
+    pair.manifold.points.iter().map(move |c| Point {
+        p1: from_parry(pos1 * c.local_p1),
+        p2: from_parry(pos2 * c.local_p2),
+        n,
+        gap: c.dist,
+    })
+}
+
+/// Calls `visit(vertex, offset from the centre of mass (world), gap)` for every vertex of `body`
+/// within `reach` of the floor at `floor_z`.
+pub(crate) fn floor_points(body: &Body, floor_z: f64, reach: f64, mut visit: impl FnMut(u32, DVec3, f64)) {
+    let rot = body.rotation();
+    let x = body.position();
+    body.vertices_not_above(floor_z + reach - x.z, |vertex, b| {
+        let r = rot * b;
+        visit(vertex, r, x.z + r.z - floor_z);
+    });
+}

@@ -1,0 +1,342 @@
+//! Pieces colliding with each other: closed forms (a head-on hit exchanges momentum with
+//! restitution e; a box on another presses with its weight), invariants (contacts add no
+//! energy; nothing passes through; no piece ends inside another) and rest (a stack stands, a
+//! pile sleeps).
+
+mod sim_support;
+
+use glam::{DMat4, DQuat, DVec3};
+use icefall::sim::{Integrator, SimParams, World};
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::ConvexPolyhedron;
+use sim_support::*;
+
+/// A world of axis-aligned boxes (half-size, centre) with `params` and the floor at 0.
+fn boxes(parts: &[(DVec3, DVec3)], params: SimParams) -> World {
+    let scene = scene_of(
+        parts
+            .iter()
+            .enumerate()
+            .map(|(i, &(half, centre))| (format!("box_{i}"), box_mesh(-half, half), DMat4::from_translation(centre)))
+            .collect(),
+    );
+    World::from_scene(
+        &scene,
+        &SimParams {
+            floor: Some(0.0),
+            ..params
+        },
+    )
+    .unwrap()
+}
+
+fn momentum(world: &World) -> DVec3 {
+    world.bodies().iter().map(|b| b.mass * b.velocity()).sum()
+}
+
+#[test]
+fn two_boxes_meeting_head_on_exchange_momentum_with_restitution_e() {
+    // No gravity, high above the floor: boxes of masses m and 3.375 m approach along x at
+    // 3 m/s. Newton's law of restitution for a central impact: momentum is kept and the
+    // separation speed is e times the approach speed.
+    for e in [0.0, 0.4, 0.8] {
+        let params = SimParams {
+            gravity: 0.0,
+            restitution: e,
+            friction: 0.5,
+            ..SimParams::default()
+        };
+        let mut world = boxes(
+            &[
+                (DVec3::splat(0.1), DVec3::new(-0.5, 0.0, 5.0)),
+                (DVec3::splat(0.15), DVec3::new(0.5, 0.0, 5.0)),
+            ],
+            params,
+        );
+        world.bodies_mut()[0].set_velocity(DVec3::new(2.0, 0.0, 0.0), DVec3::ZERO);
+        world.bodies_mut()[1].set_velocity(DVec3::new(-1.0, 0.0, 0.0), DVec3::ZERO);
+        world.release();
+        let p0 = momentum(&world);
+        for _ in 0..240 {
+            world.step();
+        }
+        let (a, b) = (&world.bodies()[0], &world.bodies()[1]);
+        assert!((momentum(&world) - p0).length() < 1e-9 * p0.length().max(1.0), "e {e}");
+        let separation = b.velocity().x - a.velocity().x;
+        assert!((separation - 3.0 * e).abs() < 0.01 * 3.0, "e {e}: separation speed {separation}");
+        // A central hit of faces: no spin, no sideways motion (up to what the sweeps leave of
+        // the order in which they visit the corners).
+        for body in [a, b] {
+            assert!(body.angular_velocity().length() < 1e-3, "e {e}: spin {}", body.angular_velocity());
+            assert!(body.velocity().y.abs() + body.velocity().z.abs() < 1e-4, "e {e}: {}", body.velocity());
+        }
+        // Box 0 stays on the left of box 1: they never overlap.
+        assert!(b.position().x - a.position().x >= 0.25 - 1e-3 * 0.25);
+    }
+}
+
+#[test]
+fn a_box_resting_on_another_presses_with_its_weight() {
+    // Two boxes stacked on the floor, at rest: once settled, the impulses between them over a
+    // step are the top box's weight times the step (m g dt), and those on the floor carry both.
+    let params = SimParams {
+        burst: 0.0,
+        spin: 0.0,
+        restitution: 0.0,
+        ..SimParams::default()
+    };
+    let mut world = boxes(
+        &[
+            (DVec3::new(0.2, 0.2, 0.1), DVec3::new(0.0, 0.0, 0.1)),
+            (DVec3::new(0.1, 0.15, 0.05), DVec3::new(0.02, -0.01, 0.25)),
+        ],
+        params,
+    );
+    let (m0, m1) = (world.bodies()[0].mass, world.bodies()[1].mass);
+    let (g, h) = (9.81, world.dt());
+    let mut checked = 0;
+    for step in 0..240 {
+        world.step();
+        let impulses = world.contact_impulses();
+        if step < 60 || impulses.is_empty() {
+            continue;
+        }
+        let between: f64 = impulses.iter().filter(|c| c.1.is_some()).map(|c| c.2).sum();
+        let floor: f64 = impulses.iter().filter(|c| c.1.is_none()).map(|c| c.2).sum();
+        assert!((between / h - m1 * g).abs() < 0.01 * m1 * g, "step {step}: {} vs {}", between / h, m1 * g);
+        assert!((floor / h - (m0 + m1) * g).abs() < 0.01 * (m0 + m1) * g, "step {step}");
+        checked += 1;
+    }
+    assert!(checked > 10, "{checked}");
+}
+
+/// A stack of `n` boxes standing on the floor, slightly different sizes and offsets.
+fn stack(n: usize) -> Vec<(DVec3, DVec3)> {
+    let mut z = 0.0;
+    (0..n)
+        .map(|i| {
+            let f = i as f64;
+            let half = DVec3::new(0.12 - 0.01 * f, 0.1 + 0.005 * f, 0.05);
+            let centre = DVec3::new(0.01 * (f % 2.0), -0.005 * f, z + half.z);
+            z += 2.0 * half.z;
+            (half, centre)
+        })
+        .collect()
+}
+
+#[test]
+fn a_stack_of_boxes_stands_for_five_seconds_within_a_centimetre() {
+    let parts = stack(5);
+    let params = SimParams {
+        burst: 0.0,
+        spin: 0.0,
+        restitution: 0.0,
+        ..SimParams::default()
+    };
+    let mut world = boxes(&parts, params);
+    let start: Vec<DVec3> = world.bodies().iter().map(|b| b.position()).collect();
+    let frames = (5.0 * world.params().fps) as usize;
+    for frame in 0..frames {
+        world.step_frame();
+        for (b, &x) in world.bodies().iter().zip(&start) {
+            let moved = (b.position() - x).length();
+            assert!(moved < 0.01, "frame {frame}: {} moved {moved} m", b.name);
+        }
+    }
+    assert!(world.bodies().iter().all(|b| b.is_asleep()), "the stack ends asleep");
+}
+
+#[test]
+fn a_fast_box_thrown_at_another_does_not_pass_through_it() {
+    // A 2 cm thick plate standing still, a 4 cm box thrown at it at 60 m/s (25 cm per step, six
+    // times the plate's thickness), no gravity: the box ends on its side of the plate.
+    for speed in [20.0, 60.0, 200.0] {
+        let params = SimParams {
+            gravity: 0.0,
+            restitution: 0.3,
+            ..SimParams::default()
+        };
+        let mut world = boxes(
+            &[
+                (DVec3::new(0.01, 0.3, 0.3), DVec3::new(0.0, 0.0, 5.0)),
+                (DVec3::splat(0.02), DVec3::new(-1.0, 0.05, 5.0)),
+            ],
+            params,
+        );
+        world.bodies_mut()[1].set_velocity(DVec3::new(speed, 0.0, 0.0), DVec3::new(0.0, 3.0, 1.0));
+        world.release();
+        for _ in 0..120 {
+            world.step();
+            let (plate, thrown) = (&world.bodies()[0], &world.bodies()[1]);
+            assert!(thrown.position().x < plate.position().x - 0.01, "speed {speed}: passed through");
+        }
+        // The plate was hit: it moves along +x.
+        assert!(world.bodies()[0].velocity().x > 0.0, "speed {speed}");
+    }
+}
+
+/// Hulls of a world's pieces at their current poses, from the loaded meshes moved by
+/// [`World::deltas`] (not the simulation's own body-frame hulls).
+fn posed_hulls(world: &World, meshes: &[icefall::scene::TriMesh]) -> Vec<(Pose, ConvexPolyhedron)> {
+    world
+        .deltas()
+        .iter()
+        .zip(meshes)
+        .map(|(&(_, delta), mesh)| {
+            let (_, q, t) = delta.to_scale_rotation_translation();
+            let points: Vec<Vector> = mesh.positions.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
+            let pose = Pose::from_parts(Vector::new(t.x, t.y, t.z), Rotation::from_xyzw(q.x, q.y, q.z, q.w));
+            (pose, ConvexPolyhedron::from_convex_hull(&points).expect("a solid piece"))
+        })
+        .collect()
+}
+
+/// The deepest penetration between any two pieces (m), and the pair.
+fn deepest_penetration(world: &World, meshes: &[icefall::scene::TriMesh]) -> (f64, usize, usize) {
+    let hulls = posed_hulls(world, meshes);
+    let mut worst = (0.0, 0, 0);
+    for i in 0..hulls.len() {
+        for j in i + 1..hulls.len() {
+            let (pi, hi) = &hulls[i];
+            let (pj, hj) = &hulls[j];
+            if let Ok(Some(c)) = query::contact(pi, hi, pj, hj, 0.0)
+                && -c.dist > worst.0
+            {
+                worst = (-c.dist, i, j);
+            }
+        }
+    }
+    worst
+}
+
+/// A cube of `n` Voronoi cells (edge `size`) dropped from `height`, with `params`.
+fn dropped_cells(n: usize, size: f64, height: f64, seed: u64, params: SimParams) -> (World, Vec<icefall::scene::TriMesh>) {
+    let lo = DVec3::new(-0.5 * size, -0.5 * size, height);
+    let cells = fractured_cube(lo, lo + size, n, seed);
+    let world = World::from_scene(
+        &pieces_scene(cells.clone()),
+        &SimParams {
+            floor: Some(0.0),
+            ..params
+        },
+    )
+    .unwrap();
+    (world, cells)
+}
+
+#[test]
+fn a_pile_of_cells_settles_sleeps_and_no_piece_ends_inside_another() {
+    // 40 Voronoi cells of a 30 cm cube dropped from 1.5 m with the default burst and spin. From
+    // 0.25 s after the impact on, at every frame, no two pieces overlap by more than 2 % of the
+    // smallest piece's size; after 8 s every piece is asleep.
+    let (mut world, cells) = dropped_cells(40, 0.3, 1.5, 7, SimParams::default());
+    let smallest = world.bodies().iter().map(|b| b.volume.cbrt()).fold(f64::INFINITY, f64::min);
+    let frames = (8.0 * world.params().fps) as u64;
+    let mut worst: f64 = 0.0;
+    for _ in 0..frames {
+        world.step_frame();
+        let Some(impact) = world.impact() else { continue };
+        if world.time() < impact.time + 0.25 {
+            continue;
+        }
+        let (depth, i, j) = deepest_penetration(&world, &cells);
+        assert!(
+            depth < 0.02 * smallest,
+            "t = {:.3} s: pieces {i} and {j} overlap by {depth} m (smallest piece {smallest} m)",
+            world.time()
+        );
+        worst = worst.max(depth);
+    }
+    eprintln!("deepest penetration {worst} m, smallest piece {smallest} m");
+    let awake: Vec<&str> = world.bodies().iter().filter(|b| !b.is_asleep()).map(|b| b.name.as_str()).collect();
+    assert!(awake.is_empty(), "awake after 8 s: {awake:?}");
+}
+
+#[test]
+fn contacts_between_pieces_never_add_energy() {
+    // Semi-implicit Euler (which, unlike explicit Euler, gains no energy in flight): after the
+    // impact the total energy may only go down, step by step, up to what the position
+    // correction lifts (a few mm·m·g at most over the whole run) and rounding.
+    let params = SimParams {
+        integrator: Integrator::SemiImplicitEuler,
+        ..SimParams::default()
+    };
+    let (mut world, _) = dropped_cells(30, 0.3, 1.2, 3, params);
+    while world.impact().is_none() {
+        world.step();
+    }
+    let mass: f64 = world.bodies().iter().map(|b| b.mass).sum();
+    let allowance = 1e-6 * mass * 9.81;
+    let mut energy = world.energy();
+    let mut gained = 0.0;
+    for step in 0..2400 {
+        world.step();
+        let now = world.energy();
+        assert!(now <= energy + allowance, "step {step}: energy {energy} -> {now} J");
+        gained += (now - energy).max(0.0);
+        energy = now;
+    }
+    assert!(gained < 1e-3 * mass * 9.81, "gained {gained} J in all");
+}
+
+#[test]
+fn piece_contacts_leave_pieces_that_never_meet_as_they_were() {
+    // Boxes far apart take the floor-only step: the same bits with piece contacts on and off.
+    let parts: Vec<(DVec3, DVec3)> = (0..6)
+        .map(|i| (DVec3::new(0.05, 0.07, 0.04), DVec3::new(2.0 * i as f64, 0.0, 1.5)))
+        .collect();
+    let on = boxes(&parts, SimParams::default());
+    let off = boxes(
+        &parts,
+        SimParams {
+            piece_contacts: false,
+            ..SimParams::default()
+        },
+    );
+    let (mut on, mut off) = (on, off);
+    for _ in 0..200 {
+        on.step_frame();
+        off.step_frame();
+    }
+    for (a, b) in on.bodies().iter().zip(off.bodies()) {
+        assert_eq!(a.position().to_array().map(f64::to_bits), b.position().to_array().map(f64::to_bits));
+        assert_eq!(a.orientation().to_array().map(f64::to_bits), b.orientation().to_array().map(f64::to_bits));
+    }
+}
+
+#[test]
+fn a_box_dropped_on_a_resting_box_wakes_it_and_both_come_to_rest() {
+    // A box dropped tilted from 1 m onto a box resting on the floor, which is asleep by the time
+    // it is hit (the fall takes ~0.4 s, the sleep time is 0.3 s): the lower box is woken, then
+    // both come to rest and sleep, neither inside the floor.
+    let params = SimParams {
+        burst: 0.0,
+        spin: 0.0,
+        ..SimParams::default()
+    };
+    let scene = scene_of(vec![
+        ("base".into(), box_mesh(DVec3::splat(-0.1), DVec3::splat(0.1)), DMat4::from_translation(DVec3::new(0.0, 0.0, 0.1))),
+        (
+            "top".into(),
+            box_mesh(DVec3::splat(-0.05), DVec3::splat(0.05)),
+            DMat4::from_rotation_translation(DQuat::from_rotation_y(0.4), DVec3::new(0.06, 0.0, 1.0)),
+        ),
+    ]);
+    let mut world = World::from_scene(&scene, &SimParams { floor: Some(0.0), ..params }).unwrap();
+    let (mut slept, mut woken) = (false, false);
+    for _ in 0..(6.0 * world.params().fps) as usize * world.params().substeps as usize {
+        world.step();
+        let (base, top) = (&world.bodies()[0], &world.bodies()[1]);
+        if top.position().z > 0.5 {
+            slept |= base.is_asleep();
+        } else {
+            woken |= slept && !base.is_asleep();
+        }
+    }
+    assert!(slept && woken, "asleep before the hit: {slept}, woken by it: {woken}");
+    assert!(world.bodies().iter().all(|b| b.is_asleep()));
+    for b in world.bodies() {
+        assert!(b.lowest_z() > -1e-3, "{}: {}", b.name, b.lowest_z());
+    }
+}
