@@ -21,7 +21,12 @@ pub(crate) fn reach(body: &Body, gravity: f64, h: f64) -> f64 {
 }
 
 /// The candidate pairs (i < j, ascending) among `bodies`, whose reaches are `reach`, into `pairs`.
-pub(crate) fn pairs(bodies: &[Body], reach: &[f64], order: &mut Vec<(f64, u32)>, pairs: &mut Vec<(u32, u32)>) {
+pub(crate) fn pairs(
+    bodies: &[Body],
+    reach: &[f64],
+    order: &mut Vec<(f64, u32)>,
+    pairs: &mut Vec<(u32, u32)>,
+) {
     pairs.clear();
     order.clear();
     let bound = |i: usize| bodies[i].radius() + reach[i];
@@ -66,7 +71,9 @@ mod tests {
         // A scattered cloud: compare with the O(n²) test of every pair.
         let mut rng = 12345u64;
         let mut next = || {
-            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (rng >> 11) as f64 / (1u64 << 53) as f64
         };
         let bodies: Vec<Body> = (0..60)

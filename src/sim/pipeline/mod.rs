@@ -104,8 +104,14 @@ impl Pipeline {
         broad_phase::pairs(bodies, &self.reach, &mut self.order, &mut self.candidates);
         let crack = !self.started;
         self.started = true;
-        self.pairs
-            .update(bodies, &self.hulls, &self.reach, &self.candidates, crack, &mut self.touching);
+        self.pairs.update(
+            bodies,
+            &self.hulls,
+            &self.reach,
+            &self.candidates,
+            crack,
+            &mut self.touching,
+        );
         self.islands = islands::islands(bodies.len(), self.touching.iter().copied());
         self.grouped.iter_mut().for_each(|g| *g = false);
         for &i in self.islands.iter().flatten() {
@@ -248,7 +254,9 @@ impl Pipeline {
                 }
                 Source::Floor(i, vertex) => {
                     if row.jn > 0.0 {
-                        bodies[i].warm.push((vertex, row.jn, DVec2::new(tangent.x, tangent.y)));
+                        bodies[i]
+                            .warm
+                            .push((vertex, row.jn, DVec2::new(tangent.x, tangent.y)));
                     }
                 }
             }

@@ -81,7 +81,17 @@ impl Pairs {
             });
             pair.stamp = self.stamp;
             let pos12 = pose(b1).inv_mul(&pose(b2));
-            contact_manifold_pfm_pfm(&pos12, h1, 0.0, None, h2, 0.0, None, prediction, &mut pair.manifold);
+            contact_manifold_pfm_pfm(
+                &pos12,
+                h1,
+                0.0,
+                None,
+                h2,
+                0.0,
+                None,
+                prediction,
+                &mut pair.manifold,
+            );
             pair.manifold.points.retain(|p| p.dist < prediction);
             if !pair.manifold.points.is_empty() {
                 touching.push((i, j));

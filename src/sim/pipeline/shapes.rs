@@ -21,10 +21,7 @@ pub(crate) fn hull(body: &Body) -> Option<ConvexPolyhedron> {
 /// The body's pose: body frame → world.
 pub(crate) fn pose(body: &Body) -> Pose {
     let q: DQuat = body.q_body();
-    Pose::from_parts(
-        to_parry(body.position()),
-        Rotation::from_xyzw(q.x, q.y, q.z, q.w),
-    )
+    Pose::from_parts(to_parry(body.position()), Rotation::from_xyzw(q.x, q.y, q.z, q.w))
 }
 
 /// parry's vector type (its own glam version) from ours.

@@ -187,7 +187,11 @@ pub(crate) fn solve_velocities(bodies: &mut [SolverBody], rows: &mut [Row], fric
         // The warm start is clamped to this step's cone.
         let jt = DVec3::new(row.jt[0], row.jt[1], 0.0);
         let limit = friction * row.jn;
-        let jt = if jt.length() > limit { jt * (limit / jt.length()) } else { jt };
+        let jt = if jt.length() > limit {
+            jt * (limit / jt.length())
+        } else {
+            jt
+        };
         row.jt = [jt.x, jt.y];
         row.apply(bodies, row.impulse(), false);
     }
@@ -255,7 +259,10 @@ mod tests {
         // Newton's law of restitution for a central impact of masses 1 and 3.
         for e in [0.0, 0.4, 0.9] {
             // Body 0 on the left moving right, body 1 on its right moving left: they approach at 3 m/s.
-            let mut bodies = vec![ball(1.0, DVec3::new(2.0, 0.0, 0.0)), ball(3.0, DVec3::new(-1.0, 0.0, 0.0))];
+            let mut bodies = vec![
+                ball(1.0, DVec3::new(2.0, 0.0, 0.0)),
+                ball(3.0, DVec3::new(-1.0, 0.0, 0.0)),
+            ];
             // The normal points from b (body 0) to a (body 1).
             let n = DVec3::X;
             let mut rows = [Row::new(
