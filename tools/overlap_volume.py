@@ -24,15 +24,16 @@ from dae_facts import NS, _apply, _identity, _local, _mat_mul, _mesh  # noqa: E4
 
 
 def pieces(path):
-    """[(name, Manifold)] of the closed meshes of a frame, in world coordinates."""
+    """[(name, Manifold)] of the closed meshes of a frame, in world coordinates; a solid nested in
+    another (an air bubble, a child of its piece) is part of that piece, not a piece."""
     root = ET.parse(path).getroot()
     geometries = {g.get("id"): g for g in root.iter(NS + "geometry")}
     out = []
 
-    def walk(node, parent):
+    def walk(node, parent, in_piece=False):
         world = _mat_mul(parent, _local(node))
         ig = node.find(NS + "instance_geometry")
-        if ig is not None:
+        if ig is not None and not in_piece:
             positions, tris = _mesh(geometries[ig.get("url")[1:]])
             verts = np.array([_apply(world, p) for p in positions], dtype=np.float64)
             mesh = Mesh(vert_properties=verts.astype(np.float32), tri_verts=np.array(tris, dtype=np.uint32))
@@ -40,8 +41,9 @@ def pieces(path):
             solid = Manifold(mesh)
             if solid.status().name == "NoError" and solid.volume() > 0:
                 out.append((node.get("name"), solid))
+                in_piece = True
         for child in node.findall(NS + "node"):
-            walk(child, world)
+            walk(child, world, in_piece)
 
     for vs in root.iter(NS + "visual_scene"):
         for node in vs.findall(NS + "node"):
