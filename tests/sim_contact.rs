@@ -274,9 +274,15 @@ fn an_object_1e5_m_from_the_origin() {
     // follows the run at the origin to 1e-9 m: mass properties and integration lose nothing to
     // the offset beyond the 1.5e-11 m spacing of doubles at 1e5 m. (After landing, contact
     // sequences are chaotic, so later poses are compared only for sanity.)
+    // The comparison is of the flight, so the pieces do not meet each other here (contacts
+    // between pieces after the impact are as chaotic as landings).
+    let flight = SimParams {
+        piece_contacts: false,
+        ..SimParams::default()
+    };
     let (mut a, mut b) = (
-        fractured_drop(SimParams::default(), 0.3, far, 0.0),
-        fractured_drop(SimParams::default(), 0.3, DVec3::ZERO, 0.0),
+        fractured_drop(flight.clone(), 0.3, far, 0.0),
+        fractured_drop(flight, 0.3, DVec3::ZERO, 0.0),
     );
     while a.impact().is_none() || a.time() < a.impact().unwrap().time + 0.3 {
         a.step();

@@ -109,7 +109,13 @@ pub fn render_sweep(quick: bool) -> render_error::Sweep {
 
 /// Measures everything on `scene` (named `label`) and writes the files into `out`.
 pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<Report, ReportError> {
-    let params = SimParams::default();
+    // The integrators' error and order are measured on the pieces' own motion (flight, the
+    // floor): contacts between pieces make the runs chaotic, so no two step sizes could be
+    // compared. The stability table has its own cases.
+    let params = SimParams {
+        piece_contacts: false,
+        ..SimParams::default()
+    };
     let pieces = crate::sim::World::from_scene(scene, &params)?.bodies().len();
     let sim = sim_sweep(options.quick);
     let mut runs = sim_error::sweep(scene, &params, &sim)?;

@@ -375,7 +375,11 @@ fn naive_rotation(body: &Body, omega_world: DVec3, dt: f64, steps: u64) -> Drift
 /// piece cases use synthetic boxes. `quick` shortens the runs for the test suite.
 pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
     let long = if quick { 0.6 } else { 2.0 };
-    let base = SimParams::default();
+    // The integrators' cases: the pieces' own motion, without contacts between them.
+    let base = SimParams {
+        piece_contacts: false,
+        ..SimParams::default()
+    };
     let world =
         |name: &str, parameters: String, dt: f64, duration: f64, scene: Scene, params: SimParams| Case {
             name: name.into(),

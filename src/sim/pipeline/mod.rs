@@ -268,6 +268,13 @@ impl Pipeline {
             body.set_momenta(s.v, s.l0 + s.dl);
             body.nudge(h * (s.v + s.vp), h * s.wp);
             body.rotate(h);
+            // The impulses meet the floor at the velocity level and the correction is kept
+            // within the slop, so a vertex may end a hair below the floor; the floor is solid,
+            // so the piece is lifted onto it (a position change only: no velocity, no energy).
+            let below = floor.z - body.lowest_z();
+            if below > 0.0 {
+                body.nudge(DVec3::Z * below, DVec3::ZERO);
+            }
             // The floor-only step's own clocks and memo start afresh if it takes the piece again.
             body.calm = 0.0;
             body.calm_anchor = (body.position(), body.q_body());
