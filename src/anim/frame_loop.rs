@@ -23,8 +23,8 @@ use super::resume::{
     FingerprintBuilder, FrameRange, FrameStatus, JobFingerprint, LENGTH_TAG, frame_status, remove_leftovers,
 };
 use super::shard::Shard;
-use crate::render::{RenderSettings, Renderer, ViewTransform};
 use crate::render::denoise::denoise;
+use crate::render::{RenderSettings, Renderer, ViewTransform};
 use crate::scene::Scene;
 use crate::sim::SimParams;
 use crate::sim::run::{Outputs, simulate};

@@ -103,16 +103,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let (mut scene, overridden) = super::load::scene_noting_overrides(&args.scene, args.materials.as_deref())?;
+    let (mut scene, overridden) =
+        super::load::scene_noting_overrides(&args.scene, args.materials.as_deref())?;
     // Pieces (closed meshes, as `icefall sim` picks them) without a material of their own
     // render as ice.
     if let Ok(pieces) = crate::sim::pieces::select(&scene, None, None)
-        && let Some(ice) = scene::ice_default::pieces_as_ice(&mut scene, &pieces, &overridden)
+        && let Some(ice) = crate::scene::ice_default::pieces_as_ice(&mut scene, &pieces, &overridden)
     {
         let file = args
             .materials
             .clone()
-            .unwrap_or_else(|| scene::overrides::beside(&args.scene));
+            .unwrap_or_else(|| crate::scene::overrides::beside(&args.scene));
         eprintln!("{}", ice.line(&scene.file, &file.display().to_string()));
     }
     // A bare scene (no camera or no lights) gets the defaults `icefall sim` gives it.

@@ -59,9 +59,9 @@ pub fn apply_str(scene: &mut Scene, text: &str, file: &str) -> Result<Vec<usize>
     let mut with_lights = scene.clone();
     sidecar_lights::apply(&mut with_lights, &lights_text)
         .map_err(|(span, element, message)| err(span, element, message))?;
-    apply_materials(&mut with_lights, &materials_text, &err)?;
+    let replaced = apply_materials(&mut with_lights, &materials_text, &err)?;
     *scene = with_lights;
-    Ok(())
+    Ok(replaced)
 }
 
 /// The material tables of the sidecar (`text` has the light tables blanked out).
@@ -69,7 +69,7 @@ fn apply_materials(
     scene: &mut Scene,
     text: &str,
     err: &dyn Fn(Range<usize>, String, String) -> SceneError,
-) -> Result<(), SceneError> {
+) -> Result<Vec<usize>, SceneError> {
     let mut entries: Vec<(Spanned<String>, Spanned<Entry>)> =
         toml::from_str::<std::collections::BTreeMap<Spanned<String>, Spanned<Entry>>>(text)
             .map_err(|e| {
