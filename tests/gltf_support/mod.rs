@@ -23,11 +23,11 @@ pub fn split(glb: &[u8]) -> (Value, Vec<u8>) {
 /// A GLB of the given JSON text and BIN chunk, chunks padded to 4 bytes as the spec asks.
 pub fn join_text(json: &[u8], bin: &[u8]) -> Vec<u8> {
     let mut json = json.to_vec();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
