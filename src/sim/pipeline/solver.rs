@@ -151,6 +151,16 @@ impl Row {
     }
 
     /// Applies the impulse `j` to A at its point and −j to B.
+    /// One projected Gauss–Seidel update of a normal impulse accumulated so far as `total`:
+    /// the impulse that brings the normal (pseudo-)velocity to `target`, kept ≥ 0 (a contact
+    /// only pushes), applied to the bodies. Returns the new total.
+    fn push_along_normal(&self, bodies: &mut [SolverBody], total: f64, target: f64, pseudo: bool) -> f64 {
+        let un = self.relative_velocity(bodies, pseudo).dot(self.n);
+        let new = (total + self.mass_n * (target - un)).max(0.0);
+        self.apply(bodies, self.n * (new - total), pseudo);
+        new
+    }
+
     fn apply(&self, bodies: &mut [SolverBody], j: DVec3, pseudo: bool) {
         let push = |body: &mut SolverBody, r: DVec3, j: DVec3| {
             let torque = r.cross(j);
@@ -198,11 +208,7 @@ pub(crate) fn solve_velocities(bodies: &mut [SolverBody], rows: &mut [Row], fric
     for _ in 0..VELOCITY_ITERATIONS {
         for row in rows.iter_mut() {
             // Normal: u·n ≥ target, λ_n ≥ 0.
-            let un = row.relative_velocity(bodies, false).dot(row.n);
-            let jn = (row.jn + row.mass_n * (row.target - un)).max(0.0);
-            let dn = jn - row.jn;
-            row.jn = jn;
-            row.apply(bodies, row.n * dn, false);
+            row.jn = row.push_along_normal(bodies, row.jn, row.target, false);
             // Friction: stop the sliding within the cone |λ_t| ≤ μ λ_n.
             let u = row.relative_velocity(bodies, false);
             let mut jt = [
@@ -228,11 +234,7 @@ pub(crate) fn solve_positions(bodies: &mut [SolverBody], rows: &mut [Row]) {
     }
     for _ in 0..POSITION_ITERATIONS {
         for row in rows.iter_mut() {
-            let un = row.relative_velocity(bodies, true).dot(row.n);
-            let jp = (row.jp + row.mass_n * (row.push - un)).max(0.0);
-            let d = jp - row.jp;
-            row.jp = jp;
-            row.apply(bodies, row.n * d, true);
+            row.jp = row.push_along_normal(bodies, row.jp, row.push, true);
         }
     }
 }
