@@ -10,7 +10,9 @@
 //! `Z` combined standard errors plus `REL` of the reference: noise alone fails this with a
 //! probability of about 1e-6 per block, a real difference of a few percent does not pass it.
 //! Where both have converged (relative standard error below 0.5 %) the blocks must also be within
-//! 3 %, the issue's "within a few percent". No pixel may be NaN or negative.
+//! 3 %, the issue's "within a few percent". Over a scene, the median block differs by at most
+//! 0.5 % and none by more than 2 %, and icefall's own noise is capped, so that a noisier renderer
+//! cannot pass on a wider allowance. No pixel may be NaN or negative.
 //!
 //! `cargo test --release --test render_reference -- --ignored --nocapture` runs the same check at
 //! 16 times the samples (about 16 times longer) and prints the per-scene table either way.
@@ -33,6 +35,13 @@ const REL: f64 = 0.01;
 const CONVERGED: f64 = 0.005;
 /// Largest relative difference of a converged block.
 const CONVERGED_BOUND: f64 = 0.03;
+/// The median and the largest relative difference of a block's mean (channels summed).
+const MEDIAN_BOUND: f64 = 0.005;
+const MAX_BOUND: f64 = 0.02;
+/// icefall's relative standard error of a block mean (channels summed) at the test's sample count:
+/// median and largest. Twice the noise (a roulette that kills paths too early) fails it.
+const NOISE_MEDIAN_BOUND: f64 = 0.005;
+const NOISE_MAX_BOUND: f64 = 0.02;
 
 #[derive(Deserialize)]
 struct Manifest {
@@ -177,6 +186,7 @@ fn compare(entry: &Entry, spp: u32) -> String {
     );
     let bw = reference.width / BLOCK;
     let mut rel = Vec::new();
+    let mut noise = Vec::new();
     let mut worst_z = 0.0f64;
     let mut failures = Vec::new();
     for (b, (r, o)) in ref_blocks.iter().zip(&our_blocks).enumerate() {
@@ -207,6 +217,8 @@ fn compare(entry: &Entry, spp: u32) -> String {
         }
         let (mo, mr) = (o.iter().sum::<f64>(), r.iter().sum::<f64>());
         rel.push((mo - mr).abs() / mr.max(1e-9));
+        let se_o = our_err[b].iter().map(|s| s * s).sum::<f64>().sqrt();
+        noise.push(se_o / mo.max(1e-9));
     }
     assert!(
         failures.is_empty(),
@@ -215,14 +227,39 @@ fn compare(entry: &Entry, spp: u32) -> String {
         failures.join("\n")
     );
     rel.sort_by(f64::total_cmp);
+    noise.sort_by(f64::total_cmp);
+    let (median, max) = (rel[rel.len() / 2], rel[rel.len() - 1]);
+    let (noise_median, noise_max) = (noise[noise.len() / 2], noise[noise.len() - 1]);
+    // What the README states: the blocks agree to 0.5 % (median) and 2 % at most, and icefall's
+    // own noise is small enough that the `Z`-sigma allowance above cannot hide such a difference.
+    assert!(
+        median <= MEDIAN_BOUND && max <= MAX_BOUND,
+        "{}: block differences median {:.2} %, max {:.2} % (allowed {:.1} % and {:.1} %)",
+        entry.name,
+        100.0 * median,
+        100.0 * max,
+        100.0 * MEDIAN_BOUND,
+        100.0 * MAX_BOUND
+    );
+    assert!(
+        noise_median <= NOISE_MEDIAN_BOUND && noise_max <= NOISE_MAX_BOUND,
+        "{}: icefall's block standard error median {:.2} %, max {:.2} % (allowed {:.1} % and {:.1} %)",
+        entry.name,
+        100.0 * noise_median,
+        100.0 * noise_max,
+        100.0 * NOISE_MEDIAN_BOUND,
+        100.0 * NOISE_MAX_BOUND
+    );
     format!(
-        "{:<16} blocks {:>3}  median {:.2} %  max {:.2} %  within 3 %: {:.0} %  worst {:.1} sigma",
+        "{:<16} blocks {:>3}  median {:.2} %  max {:.2} %  within 3 %: {:.0} %  worst {:.1} sigma  \
+         noise median {:.2} %",
         entry.name,
         rel.len(),
-        100.0 * rel[rel.len() / 2],
-        100.0 * rel[rel.len() - 1],
+        100.0 * median,
+        100.0 * max,
         100.0 * rel.iter().filter(|&&r| r <= 0.03).count() as f64 / rel.len() as f64,
-        worst_z
+        worst_z,
+        100.0 * noise_median
     )
 }
 

@@ -4,14 +4,22 @@
 //! by tools/mitsuba_bsdf_reference.py. Mitsuba's eval includes |cos θi| and its `si.wi` is our
 //! `wo` (see the script).
 //!
-//! Tolerance: GGX to a relative 1e-4 (f32 rounding; measured 1e-5). Beckmann to a relative 1%
+//! Tolerance: GGX to a relative 1.5e-5 (f32 rounding; measured 1e-5). Beckmann to a relative 1%
 //! (measured 0.55%): Mitsuba's Smith G1 for Beckmann is Walter's rational approximation,
 //! icefall's the exact erf form that its visible-normal sampler inverts (so that the sampler
-//! and the pdf agree). Values below 1e-4 (far tails) are compared absolutely to 1e-4.
+//! and the pdf agree). Both plus 2e-7 absolute for the ill-conditioned far tails (`ABSOLUTE`).
 
 use glam::Vec3A;
 
 use super::{Distribution, gold, rough_glass};
+
+/// GGX: both sides are the same formulas in f32, measured to agree within 1e-5.
+const GGX_RELATIVE: f32 = 1.5e-5;
+/// The far tails (values far below the median, about 6e-3): transmission within a degree of the
+/// critical angle, where 1 - F has an infinite slope in cos θt, differs by up to 0.4 % relative
+/// (2e-7 absolute) between the two f32 evaluations, each off a double-precision evaluation by a few
+/// 0.1 %.
+const ABSOLUTE: f32 = 2e-7;
 
 const DIELECTRIC: &str = include_str!("../../../../tests/fixtures/mitsuba_roughdielectric.json");
 const CONDUCTOR: &str = include_str!("../../../../tests/fixtures/mitsuba_roughconductor.json");
@@ -25,7 +33,7 @@ fn rows(fixture: &str) -> Vec<(Distribution, f32, Vec<f32>)> {
             let row = row.as_array().expect("row");
             let (distribution, rel) = match row[0].as_str() {
                 Some("beckmann") => (Distribution::Beckmann, 1e-2),
-                Some("ggx") => (Distribution::Ggx, 1e-4),
+                Some("ggx") => (Distribution::Ggx, GGX_RELATIVE),
                 other => panic!("distribution {other:?}"),
             };
             let nums = row[1..]
@@ -38,7 +46,7 @@ fn rows(fixture: &str) -> Vec<(Distribution, f32, Vec<f32>)> {
 }
 
 fn close(ours: f32, theirs: f32, rel: f32) -> bool {
-    (ours - theirs).abs() <= rel * ours.abs().max(theirs.abs()) + 1e-4
+    (ours - theirs).abs() <= rel * ours.abs().max(theirs.abs()) + ABSOLUTE
 }
 
 #[test]
