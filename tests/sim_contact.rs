@@ -72,8 +72,11 @@ fn a_floor_bounce_never_adds_energy() {
 
 #[test]
 fn explicit_euler_gains_only_its_known_flight_drift() {
-    // Explicit Euler adds exactly ½·m·g²·dt² per flight step (z' = z + dt·v, v' = v − dt·g):
-    // over the whole run energy may exceed the impact energy by at most that per step.
+    // Explicit Euler adds exactly ½·m·g²·dt² per flight step (z' = z + dt·v, v' = v − dt·g), at
+    // most that on a step that flies part of the way to the floor, and nothing on a step that
+    // starts on the floor (the contact step is velocity-level: it only takes energy away). So
+    // each step may gain at most the flight drift, and the whole run at most the drift of the
+    // steps that began clear of the floor: the floor itself adds nothing, up to rounding.
     let params = SimParams {
         spin: 10.0,
         ..SimParams::default()
@@ -83,12 +86,27 @@ fn explicit_euler_gains_only_its_known_flight_drift() {
         world.step();
     }
     let (e0, m, h) = (world.energy(), world.bodies()[0].mass, params.dt());
+    let per_step = 0.5 * m * (params.gravity * h).powi(2);
+    let rounding = 1e-12 * e0;
+    let (mut energy, mut allowed, mut flying_steps) = (e0, 0.0, 0);
     for n in 1..=2400 {
+        let clear = lowest(&world) > 1e-9;
         world.step();
-        let drift = n as f64 * 0.5 * m * (params.gravity * h).powi(2);
-        assert!(world.energy() <= e0 + drift + 1e-9 * e0, "step {n}");
+        let now = world.energy();
+        let may_gain = if clear { per_step } else { 0.0 };
+        assert!(
+            now <= energy + may_gain + rounding,
+            "step {n} (clear of the floor: {clear}): gained {} J, allowed {may_gain} J",
+            now - energy
+        );
+        allowed += may_gain;
+        flying_steps += usize::from(clear);
+        energy = now;
+        assert!(now <= e0 + allowed + n as f64 * rounding, "step {n}");
     }
     assert!(world.bodies()[0].is_asleep());
+    // The run did rest on the floor for most of it (so the floor's steps were checked).
+    assert!(flying_steps < 1200, "{flying_steps} steps clear of the floor");
 }
 
 #[test]
@@ -261,7 +279,9 @@ fn pieces_of_1_mm_and_of_100_m() {
         spin: 0.2,
         ..SimParams::default()
     };
-    let world = fractured_drop(huge, 100.0, DVec3::ZERO, 30.0);
+    // Rocking on the floor takes ~√(L/g) a swing: 3 s for 100 m pieces (0.2 s at 30 cm), so
+    // they are given 40 s, a dozen swings, to come to rest.
+    let world = fractured_drop(huge, 100.0, DVec3::ZERO, 40.0);
     assert!(all_asleep(&world), "100 m pieces not at rest");
 }
 

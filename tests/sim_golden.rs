@@ -1,5 +1,7 @@
 //! Golden trajectories: the shipped scene and synthetic cases, compared number by number with the
-//! files in tests/golden/.
+//! files in tests/golden/. They are the code's own output, so they detect change, not correctness
+//! (the closed forms and invariants of the other sim tests carry the claims): an intended change
+//! of the model regenerates them, an unintended one shows here.
 //!
 //! Tolerance: every number within 1e-9·(1 + |expected|). Runs are deterministic (same bytes on a
 //! machine), so the slack only absorbs libm differences between platforms (sin, cos, atan2 in
@@ -15,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DQuat, DVec3};
 use icefall::scene::{self, Scene};
-use icefall::sim::trajectory::TrajectoryWriter;
+use icefall::sim::trajectory::{self, TrajectoryWriter};
 use icefall::sim::{Integrator, SimParams, World};
 use sim_support::*;
 
@@ -45,7 +47,13 @@ fn check(name: &str, got: String) {
         .unwrap_or_else(|e| panic!("{}: {e} (regenerate with ICEFALL_REGEN_GOLDEN=1)", path.display()));
     let (got_lines, want_lines): (Vec<_>, Vec<_>) = (got.lines().collect(), want.lines().collect());
     assert_eq!(got_lines.len(), want_lines.len(), "{name}: row count");
+    // The README's trajectory.csv columns: frame,time,piece,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz.
+    let fields = 16;
+    assert_eq!(trajectory::HEADER.split(',').count(), fields);
     for (i, (g, w)) in got_lines.iter().zip(&want_lines).enumerate() {
+        // Every row has every column (a field dropped from both would otherwise pass).
+        assert_eq!(g.split(',').count(), fields, "{name} line {}: {g}", i + 1);
+        assert_eq!(w.split(',').count(), fields, "{name} golden line {}: {w}", i + 1);
         for (a, b) in g.split(',').zip(w.split(',')) {
             match (a.parse::<f64>(), b.parse::<f64>()) {
                 (Ok(x), Ok(y)) => assert!(

@@ -4,6 +4,7 @@
 mod sim_support;
 
 use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot};
+use icefall::report::reference::{rotation_angle_between, symmetric_top_omega, symmetric_top_orientation};
 use icefall::sim::{SimParams, World};
 use sim_support::*;
 
@@ -94,23 +95,18 @@ fn orientation_stays_orthonormal() {
     assert!(err.to_cols_array().iter().all(|e| e.abs() < 1e-14));
 }
 
-/// Energy and |L| in the body frame both depend on the orientation: their drift measures it.
-fn drift(w: &mut World, seconds: f64) -> (f64, f64, f64) {
-    let b0 = w.bodies()[0].clone();
-    let (e0, l0) = (b0.kinetic_energy(), b0.angular_momentum());
+/// Kinetic energy ½ L·I(q)⁻¹L depends on the orientation (L is kept exactly in torque-free
+/// flight, so it measures nothing): its largest relative drift, and |ω| at the end (how far the
+/// piece tumbled: Dzhanibekov flips).
+fn drift(w: &mut World, seconds: f64) -> (f64, f64) {
+    let e0 = w.bodies()[0].kinetic_energy();
     let frames = (seconds * w.params().fps).round() as u64;
     let mut worst_e: f64 = 0.0;
-    let mut worst_l: f64 = 0.0;
     for _ in 0..frames {
         w.step_frame();
-        let b = &w.bodies()[0];
-        worst_e = worst_e.max((b.kinetic_energy() / e0 - 1.0).abs());
-        // L recomputed from the state: I(q)·ω, with ω from the orientation.
-        let l = b.inertia() * b.angular_velocity();
-        worst_l = worst_l.max((l - l0).length() / l0.length());
+        worst_e = worst_e.max((w.bodies()[0].kinetic_energy() / e0 - 1.0).abs());
     }
-    // |ω| about the intermediate axis: how far it tumbled (Dzhanibekov flips).
-    (worst_e, worst_l, w.bodies()[0].angular_velocity().length())
+    (worst_e, w.bodies()[0].angular_velocity().length())
 }
 
 #[test]
@@ -125,14 +121,13 @@ fn sliver_about_its_intermediate_axis_neither_gains_energy_nor_momentum() {
     let axis = DQuat::from_rotation_z(0.4) * DVec3::Y;
     let omega = axis * 100.0 + DVec3::splat(1e-4);
     w.bodies_mut()[0].set_velocity(DVec3::ZERO, omega);
-    let (e, l, omega) = drift(&mut w, 5.0);
+    let (e, omega) = drift(&mut w, 5.0);
     assert!(
         (omega / 100.0 - 1.0).abs() < 0.5,
         "|ω| stays near 100 rad/s: {omega}"
     );
-    // Bounds: the midpoint rule keeps energy to its Newton tolerance; 1e-9 over 12,000 steps.
+    // Bound: the midpoint rule keeps energy to its Newton tolerance; 1e-9 over 12,000 steps.
     assert!(e < 1e-9, "energy drift {e}");
-    assert!(l < 1e-9, "momentum drift {l}");
 }
 
 #[test]
@@ -156,37 +151,72 @@ fn explicit_euler_on_eulers_equations_would_gain_energy() {
 #[test]
 fn spin_1000_rad_per_s_stays_bounded() {
     let mut w = spinning_piece(DVec3::new(600.0, 700.0, -400.0), DVec3::new(0.1, 0.07, 0.02));
-    let (e, l, omega) = drift(&mut w, 2.0);
-    assert!(e < 1e-9 && l < 1e-9, "{e} {l}");
+    let (e, omega) = drift(&mut w, 2.0);
+    assert!(e < 1e-9, "{e}");
     assert!(omega < 1000.0 * 1.5, "{omega}");
 }
 
-#[test]
-fn rotation_converges_at_second_order() {
-    // Orientation after 0.5 s of asymmetric tumbling against a 4x finer run: error ratio ≈ 4.
-    let run = |substeps: u32| {
-        let world = DMat4::IDENTITY;
-        let scene = scene_of(vec![(
-            "p".into(),
-            box_mesh(DVec3::ZERO, DVec3::new(0.6, 0.2, 0.1)),
-            world,
-        )]);
-        let params = SimParams {
-            gravity: 0.0,
-            substeps,
-            floor: Some(-1e9),
-            ..SimParams::default()
-        };
-        let mut w = World::from_scene(&scene, &params).unwrap();
-        w.bodies_mut()[0].set_velocity(DVec3::ZERO, DVec3::new(0.3, 1.0, 0.2));
-        for _ in 0..12 {
-            w.step_frame();
-        }
-        w.bodies()[0].orientation()
+/// A torque-free symmetric top: a 0.4 × 0.4 × 0.1 m box (I₁ = I₂ about x and y, I₃ about z)
+/// loaded axis-aligned, so its loaded pose is a principal frame with the symmetry axis along z,
+/// spun at `omega` (world = body at the start) and flown for `seconds` with `substeps`. Returns
+/// its orientation and angular velocity against the closed form of `report::reference`.
+fn symmetric_top(substeps: u32, omega: DVec3, seconds: f64) -> (f64, f64) {
+    let scene = scene_of(vec![(
+        "top".into(),
+        box_mesh(DVec3::new(-0.2, -0.2, -0.05), DVec3::new(0.2, 0.2, 0.05)),
+        DMat4::from_translation(DVec3::new(0.0, 0.0, 50.0)),
+    )]);
+    let params = SimParams {
+        gravity: 0.0,
+        substeps,
+        floor: Some(-1e9),
+        ..SimParams::default()
     };
-    let angle = |a: DQuat, b: DQuat| a.angle_between(b);
-    let reference = run(640);
-    let (e1, e2) = (angle(run(10), reference), angle(run(20), reference));
-    let order = (e1 / e2).log2();
-    assert!((order - 2.0).abs() < 0.2, "order {order} ({e1}, {e2})");
+    let mut w = World::from_scene(&scene, &params).unwrap();
+    w.bodies_mut()[0].set_velocity(DVec3::ZERO, omega);
+    // The moments from the box's own formula, m(b² + c²)/12 (independent of the mass code).
+    let m = w.bodies()[0].mass;
+    let (i1, i3) = (m * (0.16 + 0.01) / 12.0, m * (0.16 + 0.16) / 12.0);
+    let steps = (seconds / w.dt()).round() as u64;
+    for _ in 0..steps {
+        w.step();
+    }
+    let t = w.time();
+    let b = &w.bodies()[0];
+    let angle = rotation_angle_between(
+        b.orientation(),
+        symmetric_top_orientation(DQuat::IDENTITY, i1, i3, omega, t),
+    );
+    let omega_error = (b.angular_velocity() - symmetric_top_omega(DQuat::IDENTITY, i1, i3, omega, t))
+        .length()
+        / omega.length();
+    (angle, omega_error)
+}
+
+#[test]
+fn a_symmetric_top_follows_the_closed_form() {
+    // ω tilted 0.6 rad off the symmetry axis: it precesses about L at |L|/I₁ ≈ 11 rad/s while
+    // spinning about its axis. After 2 s (about 3.5 turns of precession) at the default dt the
+    // orientation is within 1e-3 rad of the exact one (6.7e-4 measured), ω within 5e-4.
+    let omega = DVec3::new(3.0, 0.0, 5.0);
+    let (angle, omega_error) = symmetric_top(10, omega, 2.0);
+    eprintln!("orientation {angle} rad, ω {omega_error}");
+    assert!(angle < 1e-3, "orientation off by {angle} rad");
+    assert!(omega_error < 5e-4, "ω off by {omega_error} (relative)");
+}
+
+#[test]
+fn rotation_converges_at_second_order_to_the_exact_top() {
+    // The orientation error after 1 s against the closed form, at dt = 1/240, 1/480, 1/960 s:
+    // the implicit midpoint rule is second order, so each halving divides it by 4.
+    let omega = DVec3::new(3.0, 0.0, 5.0);
+    let errors: Vec<f64> = [10, 20, 40]
+        .iter()
+        .map(|&s| symmetric_top(s, omega, 1.0).0)
+        .collect();
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!((order - 2.0).abs() < 0.05, "order {order} ({errors:?})");
+        eprintln!("order {order} ({errors:?})");
+    }
 }

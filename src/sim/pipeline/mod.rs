@@ -195,7 +195,8 @@ impl Pipeline {
                     point.n,
                     point.gap,
                     restitution,
-                    threshold,
+                    // Gravity moves both pieces alike: it does not close their contact.
+                    (threshold, 0.0),
                     slop,
                     h,
                     (c.data.normal, DVec3::from_array(c.data.tangent)),
@@ -216,7 +217,7 @@ impl Pipeline {
                     DVec3::Z,
                     gap,
                     e,
-                    threshold,
+                    (threshold, gravity.length()),
                     slop,
                     h,
                     warm,

@@ -65,8 +65,11 @@ pub(crate) struct Row {
     /// Lowest normal speed after the solve, and the same without restitution.
     pub target: f64,
     plain_target: f64,
-    /// Separation speed of the position correction.
+    /// Separation speed of the position correction (negative for a bounce that began before
+    /// the contact was reached: see [`Row::new`]).
     pub push: f64,
+    /// Whether the position correction is an equality (a bounce's lag), not a push ≥ 0.
+    lag: bool,
     /// Accumulated impulses: normal, tangential, and the position correction's.
     pub jn: f64,
     pub jt: [f64; 2],
@@ -75,8 +78,10 @@ pub(crate) struct Row {
 
 impl Row {
     /// A contact at offsets `ra`, `rb` with normal `n` (from b to a), its gap `gap` (negative:
-    /// penetration), the restitution `e` if it bounces, `slop` the penetration left alone, and
-    /// the warm-start impulse (normal, tangential vector); `bouncy` when restitution applies.
+    /// penetration), the restitution `e` if it bounces (for approach speeds above
+    /// `bounce_threshold`; `fall` is the acceleration along −n that gravity gives the pair's
+    /// relative motion), `slop` the penetration left alone, and the warm-start impulse (normal,
+    /// tangential vector).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         bodies: &[SolverBody],
@@ -85,7 +90,7 @@ impl Row {
         n: DVec3,
         gap: f64,
         restitution: f64,
-        bounce_threshold: f64,
+        (bounce_threshold, fall): (f64, f64),
         slop: f64,
         h: f64,
         warm: (f64, DVec3),
@@ -103,6 +108,7 @@ impl Row {
             target: 0.0,
             plain_target: 0.0,
             push: 0.0,
+            lag: false,
             jn: warm.0.max(0.0),
             jt: [warm.1.dot(t1), warm.1.dot(t2)],
             jp: 0.0,
@@ -113,11 +119,34 @@ impl Row {
         // Speculative: close the gap within the step, no further.
         row.target = if gap > 0.0 { -gap / h } else { 0.0 };
         row.plain_target = row.target;
+        row.push = BAUMGARTE * (-gap - slop).max(0.0) / h;
         // A hit: the contact is reached within the step faster than gravity brings it.
         if approach > bounce_threshold && gap < approach * h {
-            row.target = row.target.max(restitution * approach);
+            // The step is solved at its end, but the points meet within it: at t_c, with the
+            // speed v_c, after which they part at e·v_c, slowed by `fall` (the acceleration
+            // that closes the contact, g for the floor, 0 between two falling pieces) for the
+            // rest τ = h − t_c. The bounce's velocity is that exact end speed; the position
+            // correction moves the point (pseudo-velocity, no energy) from where the bounce
+            // alone would leave it (gap + h·target) to where the exact motion ends
+            // (e·v_c·τ − ½·fall·τ²), so the rebound starts from the contact.
+            let start = approach - fall * h;
+            let (t_c, v_c) = if gap <= 0.0 {
+                (0.0, start.max(0.0))
+            } else {
+                let v_c = (start * start + 2.0 * fall * gap).sqrt();
+                (2.0 * gap / (start + v_c), v_c)
+            };
+            let tau = h - t_c;
+            let bounce = restitution * v_c - fall * tau;
+            if bounce > row.target {
+                row.target = bounce;
+                if gap > 0.0 {
+                    let end = restitution * v_c * tau - 0.5 * fall * tau * tau;
+                    row.push = (end - gap - h * bounce) / h;
+                    row.lag = true;
+                }
+            }
         }
-        row.push = BAUMGARTE * (-gap - slop).max(0.0) / h;
         row
     }
 
@@ -182,6 +211,9 @@ impl Row {
     /// The row made perfectly inelastic and not warm started, for a solve done again.
     pub(crate) fn without_restitution(&mut self) {
         self.target = self.plain_target;
+        if self.lag {
+            (self.push, self.lag) = (0.0, false);
+        }
         (self.jn, self.jt) = (0.0, [0.0; 2]);
     }
 
@@ -234,7 +266,15 @@ pub(crate) fn solve_positions(bodies: &mut [SolverBody], rows: &mut [Row]) {
     }
     for _ in 0..POSITION_ITERATIONS {
         for row in rows.iter_mut() {
-            row.jp = row.push_along_normal(bodies, row.jp, row.push, true);
+            row.jp = if row.lag {
+                // An equality: the point moves by exactly its lag (a pull is allowed).
+                let un = row.relative_velocity(bodies, true).dot(row.n);
+                let new = row.jp + row.mass_n * (row.push - un);
+                row.apply(bodies, row.n * (new - row.jp), true);
+                new
+            } else {
+                row.push_along_normal(bodies, row.jp, row.push, true)
+            };
         }
     }
 }
@@ -274,7 +314,7 @@ mod tests {
                 n,
                 0.0,
                 e,
-                0.01,
+                (0.01, 0.0),
                 1e-4,
                 1e-3,
                 (0.0, DVec3::ZERO),
