@@ -218,7 +218,13 @@ fn stability_rows_mark_the_known_unstable_combinations() {
 }
 
 #[test]
-fn every_issue_3_case_has_a_row_per_integrator() {
+fn every_issue_3_case_meets_the_bounds_the_readme_states() {
+    // The README: "The only breakdown of the default integrator is explicit Euler's energy gain
+    // at dt > 0.022 s, or at dt > 2e-3 s under 1000 m/s² gravity. Everything else stays bounded
+    // up to dt = 1/24 s". The quick report's runs are 0.6 s (the 0.022 s breakdown needs the full
+    // report's 2 s of flight to pass the 5 % bound), so here: under 1000 m/s² explicit Euler
+    // breaks down between 1.5e-3 and 2.5e-3 s, and every other row is bounded at its dt and
+    // stable through the whole searched range, up to 1/24 s.
     for case in [
         "dt_1e-5",
         "dt_1/24",
@@ -233,8 +239,42 @@ fn every_issue_3_case_has_a_row_per_integrator() {
     ] {
         for method in ["explicit-euler", "semi-implicit-euler", "rk4"] {
             let r = row(case, method);
-            assert!(r.drift.finite, "{case} {method}");
+            if (case, method) == ("gravity_1000", "explicit-euler") {
+                assert!(!r.drift.bounded(), "{:?}", r.drift);
+                match r.breakdown {
+                    Breakdown::Between { stable, .. } => {
+                        assert!((1.5e-3..2.5e-3).contains(&stable), "{stable}")
+                    }
+                    other => panic!("{case} {method}: {other:?}"),
+                }
+                continue;
+            }
+            assert!(r.drift.bounded(), "{case} {method}: {:?}", r.drift);
+            match r.breakdown {
+                Breakdown::StableThroughout { hi } => assert!(hi >= 1.0 / 24.0, "{case} {method}: {hi}"),
+                other => panic!("{case} {method}: {other:?}"),
+            }
         }
+    }
+}
+
+#[test]
+fn contact_cases_are_bounded_at_the_default_dt() {
+    // The stack, the pile, the fast collision and the slivers, with piece contacts: at
+    // dt = 1/240 s no energy gain beyond 5 %, nothing below the floor beyond 1e-3 of the smallest
+    // piece, and from 0.25 s after the impact no two pieces overlapping by more than 2 % of it.
+    // The stack and the pile do overlap a little (so the measure sees them).
+    for case in ["stack", "pile", "fast_collision", "slivers"] {
+        for method in ["explicit-euler", "semi-implicit-euler", "rk4"] {
+            let r = row(case, method);
+            assert!(r.drift.bounded(), "{case} {method}: {:?}", r.drift);
+        }
+    }
+    for case in ["stack", "pile"] {
+        assert!(
+            row(case, "rk4").drift.overlap > 0.0,
+            "{case}: no overlap measured at all"
+        );
     }
 }
 
@@ -254,7 +294,7 @@ fn files_are_written_with_the_documented_columns() {
     }
     let stability = std::fs::read_to_string(dir.join("stability.csv")).unwrap();
     assert!(stability.starts_with(
-        "case,parameters,method,dt,bounded,energy_gain,angular_momentum_drift,orthonormality_error,floor_penetration_m,largest_stable_dt\n"
+        "case,parameters,method,dt,bounded,energy_gain,angular_momentum_drift,orthonormality_error,floor_penetration_m,piece_overlap_m,largest_stable_dt\n"
     ));
     assert_eq!(stability.lines().count(), 1 + shared().report.stability.len());
     for name in ["error_vs_time.png", "error_vs_dt.png"] {

@@ -413,3 +413,42 @@ fn duplicate_node_names_are_made_unique() {
     let again = World::from_scene(&scene, &SimParams::default()).unwrap();
     assert!(again.bodies().iter().zip(&names).all(|(b, n)| b.name == *n));
 }
+
+#[test]
+fn the_trajectory_is_the_same_bytes_for_any_thread_count() {
+    // The shipped cube with piece contacts (the default), 2 s: 1, 2 and 3 threads, by the CLI's
+    // flag and by RAYON_NUM_THREADS, write the same trajectory.csv, byte for byte.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = std::fs::canonicalize("fractures/cube_cracked.dae").unwrap();
+    let scene = scene.to_str().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2", "3"] {
+        for by_flag in [true, false] {
+            let file = format!("t{threads}_{by_flag}.csv");
+            let mut args = vec![
+                "sim",
+                scene,
+                "--no-render",
+                "--frames",
+                "48",
+                "--trajectory",
+                &file,
+            ];
+            if by_flag {
+                args.extend(["--threads", threads]);
+            }
+            let out = Command::new(env!("CARGO_BIN_EXE_icefall"))
+                .args(&args)
+                .env("RAYON_NUM_THREADS", if by_flag { "2" } else { threads })
+                .current_dir(dir.path())
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            outputs.push(std::fs::read(dir.path().join(&file)).unwrap());
+        }
+    }
+    assert!(outputs[0].len() > 1000);
+    for (k, o) in outputs.iter().enumerate() {
+        assert!(o == &outputs[0], "run {k} differs from the first");
+    }
+}

@@ -8,7 +8,12 @@
 //! * the angular momentum of a piece in torque-free flight drifts by at most [`MAX_MOMENTUM_DRIFT`]
 //!   (relative, per run),
 //! * the rotation matrices stay orthonormal to [`MAX_ORTHONORMALITY`],
-//! * no vertex is found below the floor by more than [`MAX_PENETRATION`] of the piece's size.
+//! * no vertex is found below the floor by more than [`MAX_PENETRATION`] of the piece's size,
+//! * from 0.25 s after the impact on, no two pieces overlap by more than [`MAX_OVERLAP`] of the
+//!   smallest piece's size (the deepest point of the pairs' contact manifolds).
+//!
+//! The contact cases (a stack, a pile, a fast collision, slivers) run with piece contacts on;
+//! the others measure the pieces' own motion, without them.
 //!
 //! That is a practical criterion (a run that is "stable" but gains 50 % energy is useless), so the
 //! largest stable dt found by [`bisect`](super::bisect) is where a method stops being usable.
@@ -31,8 +36,12 @@ pub const MAX_ENERGY_GAIN: f64 = 0.05;
 pub const MAX_MOMENTUM_DRIFT: f64 = 1e-3;
 pub const MAX_ORTHONORMALITY: f64 = 1e-6;
 pub const MAX_PENETRATION: f64 = 1e-3;
+pub const MAX_OVERLAP: f64 = 0.02;
 /// The dt range searched for the breakdown.
 pub const DT_RANGE: (f64, f64) = (1e-5, 1.0 / 24.0);
+/// The range searched for the contact cases: their runs cost a solve per step, so the search
+/// stops at 1e-3 s.
+pub const CONTACT_DT_RANGE: (f64, f64) = (1e-3, 1.0 / 24.0);
 
 /// How a case is simulated.
 #[derive(Debug, Clone)]
@@ -59,6 +68,8 @@ pub struct Case {
     pub dt: f64,
     /// Simulated seconds.
     pub duration: f64,
+    /// The dt range searched for the breakdown.
+    pub dt_range: (f64, f64),
     pub setup: Setup,
 }
 
@@ -91,6 +102,8 @@ pub struct Drift {
     pub orthonormality: f64,
     /// Deepest vertex below the floor (m), as a fraction of the piece size in `bounded`.
     pub penetration: f64,
+    /// Deepest overlap of two pieces (m) from 0.25 s after the impact on.
+    pub overlap: f64,
     /// Size (radius) of the smallest piece, to judge the penetration.
     pub size: f64,
 }
@@ -102,6 +115,7 @@ impl Drift {
             && self.momentum_drift <= MAX_MOMENTUM_DRIFT
             && self.orthonormality <= MAX_ORTHONORMALITY
             && self.penetration <= MAX_PENETRATION * self.size
+            && self.overlap <= MAX_OVERLAP * self.size
     }
 }
 
@@ -144,7 +158,7 @@ pub fn table(cases: &[Case], rel_tol: f64) -> Result<Vec<Row>, SimError> {
         .map(|&(case, method)| {
             let drift = run(case, method, case.dt)?;
             let mut failure = None;
-            let breakdown = largest_stable_dt(DT_RANGE.0, DT_RANGE.1, rel_tol, |dt| {
+            let breakdown = largest_stable_dt(case.dt_range.0, case.dt_range.1, rel_tol, |dt| {
                 match run(case, method, dt) {
                     Ok(d) => d.bounded(),
                     Err(e) => {
@@ -301,6 +315,9 @@ fn run_world(
             track.phase_energy = world.energy();
         }
         track.energy(world.energy());
+        if world.impact().is_some_and(|i| world.time() >= i.time + 0.25) {
+            track.drift.overlap = track.drift.overlap.max(world.deepest_overlap());
+        }
         for (b, a) in before.iter().zip(world.bodies()) {
             track.body_step(b, a, world.floor_z(), dv);
         }
@@ -386,9 +403,20 @@ pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
             parameters,
             dt,
             duration,
+            dt_range: if params.piece_contacts {
+                CONTACT_DT_RANGE
+            } else {
+                DT_RANGE
+            },
             setup: Setup::World { scene, params },
         };
     let default_dt = base.dt();
+    // The contact cases: the pieces colliding with each other, through the landing and settling.
+    let contacts = SimParams {
+        piece_contacts: true,
+        ..base.clone()
+    };
+    let contact_time = if quick { 1.2 } else { 3.0 };
     // A sliver 1 m × 1 cm × 1 mm: principal moments in ratio ≈ 1 : 1e4 : 1e4, intermediate axis y.
     let sliver = synthetic::single_box(DVec3::new(0.0, 0.0, 100.0), DVec3::new(1.0, 0.01, 0.001));
     let brick = synthetic::single_box(DVec3::new(0.0, 0.0, 100.0), DVec3::new(0.3, 0.2, 0.1));
@@ -397,6 +425,7 @@ pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
         parameters: parameters.into(),
         dt: default_dt,
         duration: long,
+        dt_range: DT_RANGE,
         setup: Setup::Body {
             scene,
             velocity: DVec3::ZERO,
@@ -481,11 +510,71 @@ pub fn cases(scene: &Scene, quick: bool) -> Vec<Case> {
             synthetic::translated(scene, DVec3::new(1e5, 1e5, 0.0)),
             base.clone(),
         ),
+        world(
+            "stack",
+            "5 boxes 24 x 20 x 10 cm stacked on the floor, no burst, spin or restitution, piece contacts"
+                .into(),
+            default_dt,
+            contact_time,
+            synthetic::boxes(
+                "stack",
+                &(0..5)
+                    .map(|i| {
+                        let f = f64::from(i);
+                        let centre = DVec3::new(0.01 * (f % 2.0), -0.005 * f, 0.05 + 0.1 * f);
+                        (format!("box_{i}"), centre, DVec3::new(0.24 - 0.02 * f, 0.2, 0.1))
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            SimParams {
+                burst: 0.0,
+                spin: 0.0,
+                restitution: 0.0,
+                ..contacts.clone()
+            },
+        ),
+        world(
+            "pile",
+            "synthetic cracked cube of side 30 cm, 1.5 m up, piece contacts".into(),
+            default_dt,
+            contact_time,
+            synthetic::cracked_cube(0.3, DVec3::new(0.0, 0.0, 1.5)),
+            contacts.clone(),
+        ),
+        world(
+            "fast_collision",
+            "synthetic cracked cube of side 30 cm, 1.5 m up, gravity 1000 m/s^2 (lands at ~30 m/s), piece contacts".into(),
+            default_dt,
+            contact_time,
+            synthetic::cracked_cube(0.3, DVec3::new(0.0, 0.0, 1.5)),
+            SimParams {
+                gravity: 1000.0,
+                ..contacts.clone()
+            },
+        ),
+        world(
+            "slivers",
+            "5 slabs 30 x 20 x 1 cm stacked 1.3 m up, piece contacts".into(),
+            default_dt,
+            contact_time,
+            synthetic::boxes(
+                "slivers",
+                &(0..5)
+                    .map(|i| {
+                        let f = f64::from(i);
+                        let centre = DVec3::new(0.0, 0.0, 1.305 + 0.01 * f);
+                        (format!("slab_{i}"), centre, DVec3::new(0.3, 0.2, 0.01))
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            contacts.clone(),
+        ),
         Case {
             name: "tunnelling".into(),
             parameters: "10 cm cube 1 m above the floor at 1000 m/s down (crosses it in one step)".into(),
             dt: default_dt,
             duration: long,
+            dt_range: DT_RANGE,
             setup: Setup::Body {
                 scene: synthetic::single_box(DVec3::new(0.0, 0.0, 1.0), DVec3::splat(0.1)),
                 velocity: DVec3::new(0.0, 0.0, -1000.0),

@@ -228,6 +228,7 @@ pub fn stability_csv(rows: &[Row]) -> String {
         "angular_momentum_drift",
         "orthonormality_error",
         "floor_penetration_m",
+        "piece_overlap_m",
         "largest_stable_dt",
     ];
     csv::table(
@@ -243,6 +244,7 @@ pub fn stability_csv(rows: &[Row]) -> String {
                 csv::number(r.drift.momentum_drift),
                 csv::number(r.drift.orthonormality),
                 csv::number(r.drift.penetration),
+                csv::number(r.drift.overlap),
                 r.breakdown.describe(),
             ]
         }),
@@ -326,23 +328,34 @@ pub fn text(report: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\nstability (bounded = finite, energy gain <= {}, |L| drift in flight <= {}, orthonormality <= {}, penetration <= {} x size;\n\
-         largest stable dt by bisection in [{:e}, 1/24] s):",
+        "\nstability (bounded = finite, energy gain <= {}, |L| drift in flight <= {}, orthonormality <= {}, penetration <= {} x size, piece overlap <= {} x size;\n\
+         largest stable dt by bisection in [{:e}, 1/24] s, [{:e}, 1/24] s for the contact cases):",
         stability::MAX_ENERGY_GAIN,
         stability::MAX_MOMENTUM_DRIFT,
         stability::MAX_ORTHONORMALITY,
         stability::MAX_PENETRATION,
+        stability::MAX_OVERLAP,
         stability::DT_RANGE.0,
+        stability::CONTACT_DT_RANGE.0,
     );
     let _ = writeln!(
         s,
-        "  {:<25} {:<32} {:>9} {:>8} {:>10} {:>10} {:>10} {:>10} {:>11}",
-        "case", "method", "dt", "bounded", "energy+", "|dL|/|L|", "orthonorm", "penetr. m", "largest dt"
+        "  {:<25} {:<32} {:>9} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11}",
+        "case",
+        "method",
+        "dt",
+        "bounded",
+        "energy+",
+        "|dL|/|L|",
+        "orthonorm",
+        "penetr. m",
+        "overlap m",
+        "largest dt"
     );
     for r in &report.stability {
         let _ = writeln!(
             s,
-            "  {:<25} {:<32} {:>9.2e} {:>8} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>11}",
+            "  {:<25} {:<32} {:>9.2e} {:>8} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>11}",
             r.case,
             r.method,
             r.dt,
@@ -351,6 +364,7 @@ pub fn text(report: &Report) -> String {
             r.drift.momentum_drift,
             r.drift.orthonormality,
             r.drift.penetration,
+            r.drift.overlap,
             r.breakdown.describe()
         );
     }

@@ -201,6 +201,12 @@ impl World {
         self.pipeline.as_ref().map_or(&[], |p| p.impulses())
     }
 
+    /// The deepest overlap of two pieces (m) at the start of the last step, as its narrow phase
+    /// found it (the pairs' hulls' signed distance); 0 without piece contacts.
+    pub fn deepest_overlap(&self) -> f64 {
+        self.pipeline.as_ref().map_or(0.0, |p| p.deepest_overlap())
+    }
+
     /// Frames done so far.
     pub fn frame(&self) -> u64 {
         self.steps / u64::from(self.params.substeps)

@@ -237,11 +237,9 @@ pub fn pieces_scene(meshes: Vec<TriMesh>) -> Scene {
     )
 }
 
-/// The simulation benchmark's world: 1,000 Voronoi pieces of a 1 m ice cube whose bottom is
-/// 1.2 m above `floor`, with the default parameters and piece contacts on or off (shared by
-/// `benches/sim.rs` and `examples/sim_profile.rs`).
-pub fn thousand_pieces(floor: f64, piece_contacts: bool) -> World {
-    // Seeds on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
+/// The simulation benchmark's cells: 1,000 Voronoi pieces of a 1 m ice cube whose bottom is
+/// 1.2 m above z = 0, seeded on a jittered 10×10×10 grid, so every cell is a sizeable convex piece.
+pub fn thousand_cells() -> Vec<TriMesh> {
     let mut rng = Lcg(1);
     let lo = DVec3::new(-0.5, -0.5, 1.2);
     let seeds: Vec<DVec3> = (0..1000)
@@ -250,12 +248,17 @@ pub fn thousand_pieces(floor: f64, piece_contacts: bool) -> World {
             lo + (cell + 0.2 + 0.6 * DVec3::new(rng.next(), rng.next(), rng.next())) * 0.1
         })
         .collect();
-    let cells = voronoi_cells_near(lo, lo + 1.0, &seeds, 0.25);
+    voronoi_cells_near(lo, lo + 1.0, &seeds, 0.25)
+}
+
+/// The simulation benchmark's world: [`thousand_cells`] with the floor at `floor`, the default
+/// parameters and piece contacts on or off (shared by `benches/sim.rs` and the examples).
+pub fn thousand_pieces(floor: f64, piece_contacts: bool) -> World {
     // Impact 1 m above the floor; with the floor far below, the pieces only fall.
     let params = SimParams {
         floor: Some(floor),
         piece_contacts,
         ..SimParams::default()
     };
-    World::from_scene(&pieces_scene(cells), &params).unwrap()
+    World::from_scene(&pieces_scene(thousand_cells()), &params).unwrap()
 }

@@ -96,6 +96,11 @@ impl Pipeline {
         &self.impulses
     }
 
+    /// The deepest overlap of two pieces (m) found by the last narrow phase.
+    pub fn deepest_overlap(&self) -> f64 {
+        self.pairs.deepest()
+    }
+
     /// Stages 1 to 3: which bodies are in an island this step.
     pub(crate) fn detect(&mut self, bodies: &[Body], gravity: f64, h: f64) -> &[bool] {
         self.reach.clear();

@@ -103,6 +103,15 @@ impl Pairs {
             .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
     }
 
+    /// The deepest penetration (m) among the kept manifolds' points: the overlap of two pieces
+    /// as the last narrow phase found it (0 if none overlap).
+    pub(crate) fn deepest(&self) -> f64 {
+        self.map
+            .values()
+            .flat_map(|p| &p.manifold.points)
+            .fold(0.0, |d, c| d.max(-c.dist))
+    }
+
     pub(crate) fn get_mut(&mut self, pair: (u32, u32)) -> Option<&mut Pair> {
         self.map.get_mut(&pair)
     }
