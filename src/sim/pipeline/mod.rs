@@ -96,6 +96,11 @@ impl Pipeline {
         &self.impulses
     }
 
+    /// The deepest overlap of two pieces (m) found by the last narrow phase.
+    pub fn deepest_overlap(&self) -> f64 {
+        self.pairs.deepest()
+    }
+
     /// Stages 1 to 3: which bodies are in an island this step.
     pub(crate) fn detect(&mut self, bodies: &[Body], gravity: f64, h: f64) -> &[bool] {
         self.reach.clear();
@@ -195,7 +200,8 @@ impl Pipeline {
                     point.n,
                     point.gap,
                     restitution,
-                    threshold,
+                    // Gravity moves both pieces alike: it does not close their contact.
+                    (threshold, 0.0),
                     slop,
                     h,
                     (c.data.normal, DVec3::from_array(c.data.tangent)),
@@ -216,7 +222,7 @@ impl Pipeline {
                     DVec3::Z,
                     gap,
                     e,
-                    threshold,
+                    (threshold, gravity.length()),
                     slop,
                     h,
                     warm,
