@@ -240,3 +240,67 @@ def facts(pieces):
         "bbox_min": [round(c, 6) for c in lo],
         "bbox_max": [round(c, 6) for c in hi],
     }
+
+
+# The scene that Blender 4.5 (COLLADA) and Blender 5.2 (glTF) both write, so that icefall can be
+# checked to render the two files alike (tools/make_same_scene_dae.py, make_same_scene_gltf.py).
+SAME_AREA_POWER_W = 60.0
+SAME_AREA_SIZE = 0.5
+SAME_BOX = (1.0, 1.0, 2.0)  # half x, half y, height
+SAME_GLASS = {"name": "glass", "color": (1.0, 1.0, 1.0), "ior": 1.5, "roughness": 0.2}
+SAME_CLEAR = {"name": "clear", "color": (0.85, 0.95, 1.0), "ior": 1.45, "roughness": 0.0}
+
+
+def same_scene(area_light=True):
+    """A small Cornell box (1 m half-width, 2 m high) with a rough glass ball (IOR 1.5, roughness
+    0.2), a smooth tinted glass block (IOR 1.45) turned about Z, a coloured point light and a
+    camera, all placed off-centre so that a mirrored or Y-up-swapped reading shows. The box's
+    ceiling light is Blender's square area light (`area_light`), or, for Blender 5's glTF
+    exporter that drops area lights, an emissive panel of the same radiance in the same place:
+    Emission Strength L = P / (π A) (Cycles' area light of power P and area A)."""
+    reset()
+    hx, hy, h = SAME_BOX
+    cornell_box(hx, hy, h, light_power_w=SAME_AREA_POWER_W, light_size=SAME_AREA_SIZE)
+    if not area_light:
+        area = bpy.data.objects["Area"]
+        bpy.data.objects.remove(area, do_unlink=True)
+        strength = SAME_AREA_POWER_W / (math.pi * SAME_AREA_SIZE**2)
+        m = bpy.data.materials.new("panel")
+        m.use_nodes = True
+        bsdf = m.node_tree.nodes["Principled BSDF"]
+        bsdf.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        bsdf.inputs["Emission Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        bsdf.inputs["Emission Strength"].default_value = strength
+        s, z = SAME_AREA_SIZE / 2, h - 0.02
+        # Counter-clockwise seen from below: the panel faces down, as the area light does.
+        plane("panel", [(-s, -s, z), (-s, s, z), (s, s, z), (s, -s, z)], m)
+    g, c = SAME_GLASS, SAME_CLEAR
+    glass = material(g["name"], g["color"], transmission=1.0, ior=g["ior"], roughness=g["roughness"])
+    clear = material(c["name"], c["color"], transmission=1.0, ior=c["ior"], roughness=c["roughness"])
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=24, v_segments=12, radius=0.35)
+    me = bpy.data.meshes.new("ball")
+    bm.to_mesh(me)
+    bm.free()
+    me.materials.append(glass)
+    ball = bpy.data.objects.new("ball", me)
+    bpy.context.scene.collection.objects.link(ball)
+    ball.location = (0.35, 0.1, 0.35)
+    bm = _box((0.4, 0.3, 0.7))
+    me = bpy.data.meshes.new("block")
+    bm.to_mesh(me)
+    bm.free()
+    me.materials.append(clear)
+    block = bpy.data.objects.new("block", me)
+    bpy.context.scene.collection.objects.link(block)
+    block.location = (-0.45, 0.35, 0.35)
+    block.rotation_euler = (0.0, 0.0, 0.5)
+    data = bpy.data.lights.new("Point", "POINT")
+    data.energy = 25.0
+    data.color = (1.0, 0.7, 0.4)
+    data.shadow_soft_size = 0.0
+    point = bpy.data.objects.new("Point", data)
+    bpy.context.scene.collection.objects.link(point)
+    point.location = (0.6, -0.5, 1.4)
+    camera((0.1, -2.5, 0.8), (-0.05, 0.3, 0.4), xfov_deg=40.0, aspect=1.0)
+    bpy.context.view_layer.update()
