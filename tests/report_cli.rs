@@ -57,3 +57,20 @@ fn out_is_required() {
     let out = icefall().args(["report", "--quick"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn a_scene_without_a_camera_is_rendered_with_the_default_one() {
+    // The synthetic cube has no camera and no lights: the report renders it as `icefall render`
+    // does, with a default camera and studio light.
+    let dir = tempfile::tempdir().unwrap();
+    let out = icefall()
+        .args(["report", "--quick", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(!stdout.contains("left out"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.path().join("report.csv")).unwrap();
+    assert!(csv.lines().any(|l| l.starts_with("render,")), "{csv}");
+}

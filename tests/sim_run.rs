@@ -24,6 +24,7 @@ fn outputs(dir: &Path, dae: bool) -> Outputs {
         trajectory: Some(dir.join("t.csv")),
         summary: Some(dir.join("s.json")),
         export_dae: dae.then(|| dir.join("frames")),
+        export_gltf: None,
     }
 }
 

@@ -1,14 +1,16 @@
-//! The scenes of `fractures/`, embedded in the binary: `icefall sim cube_cracked.dae` works from
-//! any folder and after `cargo install`, because a scene file that does not exist is looked up
-//! here by name (and `icefall scenes` lists them).
+//! The scenes of `fractures/`, embedded in the binary: `icefall sim cube_cracked.dae` (or
+//! `cube_cracked.glb`, for a scene also shipped as glTF) works from any folder and after
+//! `cargo install`, because a scene file that does not exist is looked up here by name (and
+//! `icefall scenes` lists them).
 //!
 //! To ship a new scene, put `fractures/NAME.dae` (and `fractures/NAME.materials.toml` when COLLADA
-//! cannot say its materials) in the repository and add one `shipped!` line to [`SHIPPED`]; a
-//! test fails while a `.dae` in `fractures/` is not in the list.
+//! cannot say its materials, `fractures/NAME.glb` for the glTF of it) in the repository and add
+//! one `shipped!` line to [`SHIPPED`]; a test fails while a `.dae` or `.glb` in `fractures/` is
+//! not in the list.
 
 use std::path::{Path, PathBuf};
 
-use crate::scene::{self, Scene, SceneError, collada_read, overrides};
+use crate::scene::{self, Scene, SceneError, collada_read, gltf_read, overrides};
 
 /// A scene embedded in the binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,12 +21,33 @@ pub struct ShippedScene {
     pub about: &'static str,
     /// The COLLADA text.
     pub dae: &'static str,
-    /// The material overrides beside it (`NAME.materials.toml`), if it has them.
+    /// The material overrides beside it (`NAME.materials.toml`), if it has them. They apply to
+    /// the glTF of it too, as to any scene file with such a file beside it.
     pub materials: Option<&'static str>,
+    /// The same scene as binary glTF (`NAME.glb`), if it is shipped as one.
+    pub glb: Option<&'static [u8]>,
+}
+
+/// Which of a shipped scene's files is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShippedFormat {
+    Dae,
+    Glb,
+}
+
+impl ShippedScene {
+    /// The file name it is shipped as: `cube_cracked.dae` or `cube_cracked.glb`.
+    pub fn file_name(&self, format: ShippedFormat) -> String {
+        match format {
+            ShippedFormat::Dae => format!("{}.dae", self.name),
+            ShippedFormat::Glb => format!("{}.glb", self.name),
+        }
+    }
 }
 
 /// `shipped!("name", "about")` embeds `fractures/name.dae`; `shipped!("name", "about", materials)`
-/// also embeds `fractures/name.materials.toml`.
+/// also embeds `fractures/name.materials.toml`, and `shipped!("name", "about", materials, glb)`
+/// `fractures/name.glb` as well.
 macro_rules! shipped {
     ($name:literal, $about:literal) => {
         ShippedScene {
@@ -32,6 +55,7 @@ macro_rules! shipped {
             about: $about,
             dae: include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/fractures/", $name, ".dae")),
             materials: None,
+            glb: None,
         }
     };
     ($name:literal, $about:literal, materials) => {
@@ -45,6 +69,17 @@ macro_rules! shipped {
             ..shipped!($name, $about)
         }
     };
+    ($name:literal, $about:literal, materials, glb) => {
+        ShippedScene {
+            glb: Some(include_bytes!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/fractures/",
+                $name,
+                ".glb"
+            ))),
+            ..shipped!($name, $about, materials)
+        }
+    };
 }
 
 /// Every shipped scene, in the order `icefall scenes` lists them.
@@ -52,7 +87,8 @@ pub const SHIPPED: &[ShippedScene] = &[
     shipped!(
         "cube_cracked",
         "a 30-piece cracked ice cube above the floor of a Cornell box (made in Blender)",
-        materials
+        materials,
+        glb
     ),
     shipped!(
         "melting_cracked",
@@ -66,19 +102,28 @@ pub const SHIPPED: &[ShippedScene] = &[
     ),
 ];
 
-/// The shipped scene a command-line name refers to: `cube_cracked`, `cube_cracked.dae` or
-/// `fractures/cube_cracked.dae` all name `cube_cracked`.
-pub fn find(arg: &Path) -> Option<&'static ShippedScene> {
+/// The shipped scene a command-line name refers to, and which of its files: `cube_cracked`,
+/// `cube_cracked.dae` or `fractures/cube_cracked.dae` all name `cube_cracked`'s COLLADA,
+/// `cube_cracked.glb` its glTF.
+pub fn find(arg: &Path) -> Option<(&'static ShippedScene, ShippedFormat)> {
     let stem = arg.file_stem()?.to_str()?;
-    let is_dae_or_bare = arg.extension().is_none_or(|e| e.eq_ignore_ascii_case("dae"));
-    SHIPPED.iter().find(|s| is_dae_or_bare && s.name == stem)
+    let format = match arg.extension().map(|e| e.to_ascii_lowercase()) {
+        None => ShippedFormat::Dae,
+        Some(e) if e == "dae" => ShippedFormat::Dae,
+        Some(e) if e == "glb" => ShippedFormat::Glb,
+        Some(_) => return None,
+    };
+    SHIPPED
+        .iter()
+        .find(|s| s.name == stem && (format == ShippedFormat::Dae || s.glb.is_some()))
+        .map(|s| (s, format))
 }
 
 /// Where a scene comes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SceneSource {
     File(PathBuf),
-    Shipped(&'static ShippedScene),
+    Shipped(&'static ShippedScene, ShippedFormat),
 }
 
 impl SceneSource {
@@ -88,7 +133,7 @@ impl SceneSource {
             SceneSource::File(p) => p
                 .file_stem()
                 .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()),
-            SceneSource::Shipped(s) => s.name.to_string(),
+            SceneSource::Shipped(s, _) => s.name.to_string(),
         }
     }
 }
@@ -106,9 +151,12 @@ pub fn load_noting_overrides(
 ) -> Result<(Scene, Vec<usize>), SceneError> {
     match source {
         SceneSource::File(path) => scene::load_noting_overrides(path, materials),
-        SceneSource::Shipped(s) => {
-            let file = format!("{}.dae (shipped)", s.name);
-            let mut scene = collada_read::parse_str(s.dae, &file)?;
+        SceneSource::Shipped(s, format) => {
+            let file = format!("{} (shipped)", s.file_name(*format));
+            let mut scene = match (format, s.glb) {
+                (ShippedFormat::Glb, Some(glb)) => gltf_read::parse_bytes(glb, &file, None)?,
+                _ => collada_read::parse_str(s.dae, &file)?,
+            };
             let overridden = match (materials, s.materials) {
                 (Some(path), _) => overrides::apply_file(&mut scene, path)?,
                 (None, Some(text)) => {
@@ -128,7 +176,7 @@ pub fn resolve(arg: &Path) -> Result<SceneSource, String> {
         return Ok(SceneSource::File(arg.to_path_buf()));
     }
     match find(arg) {
-        Some(s) => Ok(SceneSource::Shipped(s)),
+        Some((s, format)) => Ok(SceneSource::Shipped(s, format)),
         None => {
             let names: Vec<_> = SHIPPED.iter().map(|s| s.name).collect();
             Err(format!(
@@ -152,20 +200,32 @@ mod tests {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("fractures")
     }
 
-    #[test]
-    fn every_scene_in_fractures_is_shipped_with_its_materials() {
-        let dir = fractures_dir();
-        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+    /// The stems of `fractures/*.EXT`, sorted.
+    fn stems(ext: &str) -> Vec<String> {
+        let mut stems: Vec<String> = std::fs::read_dir(fractures_dir())
             .map(|rd| {
                 rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                    .filter_map(|n| n.strip_suffix(".dae").map(str::to_string))
+                    .filter_map(|n| n.strip_suffix(ext).map(str::to_string))
                     .collect()
             })
             .unwrap_or_default();
-        on_disk.sort();
+        stems.sort();
+        stems
+    }
+
+    #[test]
+    fn every_scene_in_fractures_is_shipped_with_its_materials() {
+        let dir = fractures_dir();
         let mut shipped: Vec<String> = SHIPPED.iter().map(|s| s.name.to_string()).collect();
         shipped.sort();
-        assert_eq!(shipped, on_disk, "fractures/*.dae and SHIPPED differ");
+        assert_eq!(shipped, stems(".dae"), "fractures/*.dae and SHIPPED differ");
+        let mut glb: Vec<String> = SHIPPED
+            .iter()
+            .filter(|s| s.glb.is_some())
+            .map(|s| s.name.to_string())
+            .collect();
+        glb.sort();
+        assert_eq!(glb, stems(".glb"), "fractures/*.glb and SHIPPED differ");
         for s in SHIPPED {
             assert_eq!(
                 s.dae,
@@ -176,6 +236,35 @@ mod tests {
                 s.materials.map(str::to_string),
                 std::fs::read_to_string(toml).ok()
             );
+            if let Some(glb) = s.glb {
+                assert_eq!(glb, std::fs::read(dir.join(format!("{}.glb", s.name))).unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn a_shipped_scene_loads_as_its_file_in_fractures_does() {
+        for s in SHIPPED {
+            let formats: &[ShippedFormat] = if s.glb.is_some() {
+                &[ShippedFormat::Dae, ShippedFormat::Glb]
+            } else {
+                &[ShippedFormat::Dae]
+            };
+            for &format in formats {
+                let shipped = load(&SceneSource::Shipped(s, format), None).unwrap();
+                let file = fractures_dir().join(s.file_name(format));
+                let on_disk = scene::load(&file, None).unwrap();
+                assert_eq!(shipped.file, format!("{} (shipped)", s.file_name(format)));
+                assert_eq!(
+                    Scene {
+                        file: on_disk.file.clone(),
+                        ..shipped
+                    },
+                    on_disk,
+                    "{}",
+                    s.file_name(format)
+                );
+            }
         }
     }
 
@@ -194,8 +283,10 @@ mod tests {
                 format!("{}.dae", s.name),
                 format!("x/{}.dae", s.name),
             ] {
-                assert_eq!(find(Path::new(&arg)), Some(s), "{arg}");
+                assert_eq!(find(Path::new(&arg)), Some((s, ShippedFormat::Dae)), "{arg}");
             }
+            let glb = find(Path::new(&format!("x/{}.GLB", s.name)));
+            assert_eq!(glb, s.glb.map(|_| (s, ShippedFormat::Glb)));
             assert_eq!(find(Path::new(&format!("{}.png", s.name))), None);
         }
     }

@@ -15,11 +15,11 @@ pub fn scene(arg: &Path, materials: Option<&Path>) -> anyhow::Result<Scene> {
 /// [`scene`], also returning the indices of the materials the overrides replaced.
 pub fn scene_noting_overrides(arg: &Path, materials: Option<&Path>) -> anyhow::Result<(Scene, Vec<usize>)> {
     let source = shipped::resolve(arg).map_err(anyhow::Error::msg)?;
-    if let SceneSource::Shipped(s) = source {
+    if let SceneSource::Shipped(s, format) = source {
         eprintln!(
             "{}: no such file here; using the shipped scene {} (`icefall scenes` lists them)",
             arg.display(),
-            s.name
+            s.file_name(format)
         );
     }
     let (scene, overridden) = shipped::load_noting_overrides(&source, materials)?;

@@ -120,11 +120,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let frames = u64::try_from(args.frames)
         .map_err(|_| anyhow::anyhow!("--frames = {}: expected a whole number ≥ 0", args.frames))?;
     let source = shipped::resolve(&args.scene).map_err(anyhow::Error::msg)?;
-    if let SceneSource::Shipped(s) = source {
+    if let SceneSource::Shipped(s, format) = source {
         eprintln!(
-            "{}: no such file here; using the shipped scene {}.dae (`icefall scenes` lists them)",
+            "{}: no such file here; using the shipped scene {} (`icefall scenes` lists them)",
             args.scene.display(),
-            s.name
+            s.file_name(format)
         );
     }
     let (mut scene, overridden) = shipped::load_noting_overrides(&source, args.materials.as_deref())?;
@@ -143,6 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trajectory: Some(trajectory.clone()),
         summary: Some(summary_path.clone()),
         export_dae: args.export_dae,
+        export_gltf: args.export_gltf.clone(),
     };
     if let SceneSource::File(path) = &source {
         let materials = args.materials.clone().unwrap_or_else(|| overrides::beside(path));
@@ -152,7 +153,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     out_dir::prepare(&dir, default_out)?;
 
     if let Some(out) = &args.export_gltf {
-        export_gltf(&scene, &params, frames, out, &source)?;
+        spare_scene_from_gltf(out, &source)?;
     }
 
     let summary = if args.no_render {
@@ -167,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let file = match (&args.materials, &source) {
                 (Some(m), _) => m.display().to_string(),
                 (None, SceneSource::File(path)) => overrides::beside(path).display().to_string(),
-                (None, SceneSource::Shipped(_)) => "a file given with --materials".to_string(),
+                (None, SceneSource::Shipped(..)) => "a file given with --materials".to_string(),
             };
             eprintln!("{}", ice.line(&scene.file, &file));
         }
@@ -223,19 +224,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trajectory.display(),
         summary_path.display(),
     );
+    if let Some(out) = &args.export_gltf {
+        println!("wrote {} ({} frames)", out.display(), summary.frames + 1);
+    }
     Ok(())
 }
 
-/// Simulates the run once more on its own (the simulation is deterministic and cheap beside the
-/// rendering) and writes the scene with every frame's poses as a `.glb`.
-fn export_gltf(
-    scene: &crate::scene::Scene,
-    params: &crate::sim::SimParams,
-    frames: u64,
-    out: &Path,
-    source: &SceneSource,
-) -> anyhow::Result<()> {
-    use crate::scene::gltf_write::{self, Animation};
+/// Refuses an `--export-gltf` path that is the input scene.
+fn spare_scene_from_gltf(out: &Path, source: &SceneSource) -> anyhow::Result<()> {
     if let SceneSource::File(input) = source
         && std::fs::canonicalize(input).ok() == std::fs::canonicalize(out).ok()
     {
@@ -244,21 +240,6 @@ fn export_gltf(
             out.display()
         );
     }
-    let mut animation = Animation {
-        fps: params.fps,
-        frames: Vec::new(),
-    };
-    simulate(scene, params, frames, &Outputs::default(), |_, world| {
-        animation.frames.push(world.deltas());
-        Ok(())
-    })
-    .with_context(|| format!("simulating {}", scene.file))?;
-    let warnings = gltf_write::write_file(scene, &animation, out)
-        .with_context(|| format!("writing {}", out.display()))?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", out.display());
-    }
-    eprintln!("wrote {} ({} frames)", out.display(), animation.frames.len());
     Ok(())
 }
 

@@ -124,10 +124,18 @@ pub fn run(scene: &Scene, label: &str, options: &Options, out: &Path) -> Result<
     let render = render_sweep(options.quick);
     let render_skipped = if options.skip_render {
         Some("left out (--no-render)".to_string())
-    } else if scene.camera.is_none() {
-        Some(format!("left out: {label} has no camera"))
     } else {
-        match render_error::sweep(scene, &render) {
+        // A bare scene (no camera or no lights) gets what `icefall render` gives it.
+        let mut still = scene.clone();
+        let aspect = f64::from(render.width) / f64::from(render.height);
+        let completed = if still.camera.is_none() || still.lights.is_empty() {
+            crate::anim::defaults::complete_still(&mut still, aspect)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        } else {
+            Ok(())
+        };
+        match completed.and_then(|()| render_error::sweep(&still, &render).map_err(|e| e.to_string())) {
             Ok(r) => {
                 runs.extend(r);
                 None

@@ -30,7 +30,8 @@ use std::path::Path;
 
 use glam::DMat4;
 
-use super::{AreaShape, Camera, Light, LightKind, Scene};
+use super::collada_read::lights::blender_area_shape;
+use super::{Camera, Light, LightKind, Scene};
 use hosts::Hosts;
 use ids::SceneIds;
 use xml::{Xml, empty, leaf, nums, open};
@@ -213,13 +214,8 @@ fn write_light<W: Write>(w: &mut Xml<W>, light: &Light, id: &str, (sx, sy): (f64
                         size_x,
                         size_y,
                     } => {
-                        let code = match shape {
-                            AreaShape::Square => "0",
-                            AreaShape::Rectangle => "1",
-                            AreaShape::Disk => "2",
-                            AreaShape::Ellipse => "3",
-                        };
-                        leaf(w, "area_shape", &[("sid", "area_shape"), ("type", "int")], code)?;
+                        let code = blender_area_shape(shape).to_string();
+                        leaf(w, "area_shape", &[("sid", "area_shape"), ("type", "int")], &code)?;
                         leaf(
                             w,
                             "area_size",

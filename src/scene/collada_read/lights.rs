@@ -5,14 +5,15 @@
 //!
 //! - Blender (`<extra><technique profile="blender">`): `type` 0 point, 1 sun, 2 spot, 3 hemi
 //!   (read as a sun, as Blender 2.8+ does), 4 area; `energy` is the power in watts (a sun's
-//!   irradiance in W/m²), `red/green/blue` the colour; areas have `area_shape` (0 square,
-//!   1 rectangle, 2 disk, 3 ellipse), `area_size`, `area_sizey`; spots `spotsize` (full cone angle,
-//!   degrees) and `spotblend`.
+//!   irradiance in W/m²), `red/green/blue` the colour; areas have `area_shape`, Blender's own enum
+//!   (0 square, 1 rectangle, 4 disk, 5 ellipse; 2 and 3 are its unused cube and box),
+//!   `area_size`, `area_sizey`; spots `spotsize` (full cone angle, degrees) and `spotblend`.
 //! - CGL/CMU462 `<area><color>`: a rectangle centred on M·0 with edges M·X and M·Y whose emitted
 //!   radiance is `color`; so `color` = that radiance and power = π·A, as L = P/(π A)·color.
 //! - Plain `<point>`, `<directional>`, `<spot>`: COLLADA's colour is the light's colour times its
 //!   strength (Blender writes energy·rgb there), so the power is the largest component and the
-//!   colour is the given colour divided by it. `<ambient>` lights are not read.
+//!   colour is the given colour divided by it. An `<ambient>` light (the course renderer's
+//!   hemisphere light) has no counterpart in the renderer: it is returned for a warning.
 
 use std::f64::consts::PI;
 
@@ -23,16 +24,33 @@ use super::basis::rigid_frame;
 use super::xml::{Doc, Result, blender_technique, child, course_technique, first_element, quote};
 use crate::scene::{AreaShape, Light, LightKind};
 
-/// `None` for an ambient light (which has no place in a path tracer).
-pub(super) fn read_light(
-    doc: &Doc,
-    light: Node,
-    at: Node,
-    name: &str,
-    frame: DMat4,
-) -> Result<Option<Light>> {
-    let Some(l) = read_light_unchecked(doc, light, at, name, frame)? else {
-        return Ok(None);
+/// A `<light>` as read.
+pub(super) enum ReadLight {
+    Light(Light),
+    /// An ambient light of this colour (times strength), which is not rendered.
+    Ambient([f64; 3]),
+}
+
+/// Blender's `area_shape` values (its `LA_AREA_*` enum) and what they are.
+pub(crate) const BLENDER_AREA_SHAPES: [(i64, AreaShape); 4] = [
+    (0, AreaShape::Square),
+    (1, AreaShape::Rectangle),
+    (4, AreaShape::Disk),
+    (5, AreaShape::Ellipse),
+];
+
+/// Blender's `area_shape` code for a shape.
+pub(crate) fn blender_area_shape(shape: AreaShape) -> i64 {
+    BLENDER_AREA_SHAPES
+        .iter()
+        .find(|(_, s)| *s == shape)
+        .map_or(0, |(code, _)| *code)
+}
+
+pub(super) fn read_light(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<ReadLight> {
+    let l = match read_light_unchecked(doc, light, at, name, frame)? {
+        ReadLight::Light(l) => l,
+        ambient => return Ok(ambient),
     };
     let sizes_ok = match l.kind {
         LightKind::Area { size_x, size_y, .. } => {
@@ -54,10 +72,10 @@ pub(super) fn read_light(
     if !l.power_w.is_finite() {
         return Err(doc.error(at, format!("light {} has no finite power", quote(name))));
     }
-    Ok(Some(l))
+    Ok(ReadLight::Light(l))
 }
 
-fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<Option<Light>> {
+fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<ReadLight> {
     let world = rigid_frame(frame).ok_or_else(|| doc.error(at, "the light's node transform is singular"))?;
     let scale_x = frame.transform_vector3(DVec3::X).length();
     let scale_y = frame.transform_vector3(DVec3::Y).length();
@@ -79,7 +97,7 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
             size_x: scale_x,
             size_y: scale_y,
         };
-        return Ok(Some(make(kind, color, PI * scale_x * scale_y)));
+        return Ok(ReadLight::Light(make(kind, color, PI * scale_x * scale_y)));
     }
 
     if let Some(blender) = blender_technique(light) {
@@ -97,17 +115,22 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
             4 => {
                 let size = num("area_size", 1.0)?;
                 let shape_node = child(blender, "area_shape");
-                let (shape, size_y) = match shape_node.map(|n| doc.float(n)).transpose()?.map(|s| s as i64) {
-                    None | Some(0) => (AreaShape::Square, size),
-                    Some(1) => (AreaShape::Rectangle, num("area_sizey", 1.0)?),
-                    Some(2) => (AreaShape::Disk, size),
-                    Some(3) => (AreaShape::Ellipse, num("area_sizey", 1.0)?),
-                    Some(other) => {
-                        return Err(doc.error(
-                            shape_node.unwrap_or(blender),
-                            format!("unknown area_shape {other}"),
-                        ));
-                    }
+                let code = shape_node
+                    .map(|n| doc.float(n))
+                    .transpose()?
+                    .map_or(0, |s| s as i64);
+                let Some(&(_, shape)) = BLENDER_AREA_SHAPES.iter().find(|(c, _)| *c == code) else {
+                    return Err(doc.error(
+                        shape_node.unwrap_or(blender),
+                        format!(
+                            "area_shape {code} is not a shape Blender lights have (0 square, 1 \
+                             rectangle, 4 disk, 5 ellipse)"
+                        ),
+                    ));
+                };
+                let size_y = match shape {
+                    AreaShape::Square | AreaShape::Disk => size,
+                    AreaShape::Rectangle | AreaShape::Ellipse => num("area_sizey", 1.0)?,
                 };
                 LightKind::Area {
                     shape,
@@ -118,7 +141,7 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
             other => return Err(doc.error(ty, format!("unknown Blender light type {other}"))),
         };
         let color = [num("red", 1.0)?, num("green", 1.0)?, num("blue", 1.0)?];
-        return Ok(Some(make(kind, color, num("energy", 1.0)?)));
+        return Ok(ReadLight::Light(make(kind, color, num("energy", 1.0)?)));
     }
 
     let common = doc.require(light, "technique_common")?;
@@ -130,7 +153,10 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
             angle_deg: child(shape, "falloff_angle").map_or(Ok(180.0), |n| doc.float(n))?,
             blend: 0.0,
         },
-        "ambient" => return Ok(None),
+        "ambient" => {
+            let color = child(shape, "color").map_or(Ok([1.0; 3]), |c| doc.color(c))?;
+            return Ok(ReadLight::Ambient(color));
+        }
         other => return Err(doc.error(shape, format!("unknown light type <{other}>"))),
     };
     let given = doc.color(doc.require(shape, "color")?)?;
@@ -140,5 +166,5 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
     } else {
         [1.0; 3]
     };
-    Ok(Some(make(kind, color, power)))
+    Ok(ReadLight::Light(make(kind, color, power)))
 }

@@ -9,7 +9,7 @@
 pub(crate) mod basis;
 mod camera;
 mod geometry;
-mod lights;
+pub(crate) mod lights;
 mod materials;
 mod nodes;
 mod xml;
@@ -56,8 +56,10 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
 /// Parses COLLADA text; `file` names it in error messages.
 pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    refuse_entities(text, file)?;
+    // A DTD (`<!DOCTYPE COLLADA ...>`) is harmless once it declares no entities.
     let options = ParsingOptions {
-        allow_dtd: false,
+        allow_dtd: true,
         nodes_limit: MAX_XML_NODES,
         ..ParsingOptions::default()
     };
@@ -71,13 +73,22 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
         ));
     }
     let basis = read_asset(&doc)?;
+    let mut warnings = Vec::new();
     let visual_scene = match child(root, "scene").and_then(|s| child(s, "instance_visual_scene")) {
         Some(instance) => doc.resolve(instance, "url", "visual_scene")?,
-        None => child(root, "library_visual_scenes")
-            .and_then(|l| child(l, "visual_scene"))
-            .ok_or_else(|| doc.error(root, "has no <visual_scene>"))?,
+        None => {
+            let first = child(root, "library_visual_scenes")
+                .and_then(|l| child(l, "visual_scene"))
+                .ok_or_else(|| doc.error(root, "has no <visual_scene>"))?;
+            warnings.push(format!(
+                "no <scene> says which visual scene to show: read the first, {}",
+                quote(first.attribute("id").unwrap_or("(no id)"))
+            ));
+            first
+        }
     };
-    let parts = NodeWalk::new(&doc, &basis)?.walk(visual_scene)?;
+    let mut parts = NodeWalk::new(&doc, &basis)?.walk(visual_scene)?;
+    warnings.append(&mut parts.warnings);
     let instanced_something = parts.nodes.iter().filter_map(|n| n.instance.as_ref()).any(|i| {
         match &parts.geometries[i.geometry].shape {
             Shape::Mesh(mesh) => !mesh.triangles.is_empty(),
@@ -99,8 +110,22 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scene, SceneError> {
         materials: parts.materials,
         lights: parts.lights,
         camera: parts.camera,
-        warnings: Vec::new(),
+        warnings,
     })
+}
+
+/// Refuses entity declarations (`<!ENTITY`): expanding nested entities can turn a small file
+/// into gigabytes ("billion laughs"), and no exporter writes them.
+fn refuse_entities(text: &str, file: &str) -> Result<(), SceneError> {
+    match text.find("<!ENTITY") {
+        Some(at) => Err(SceneError {
+            file: file.to_string(),
+            pos: Some(line_col(text.as_bytes(), at)),
+            element: "XML".into(),
+            message: "the DTD declares entities (refused: their expansion can exhaust memory)".into(),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// `<asset>`'s `<up_axis>` (COLLADA's default is Y_UP) and `<unit meter>` (default 1).

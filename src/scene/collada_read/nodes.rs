@@ -10,7 +10,7 @@ use roxmltree::{Node as XmlNode, NodeId};
 use super::basis::Basis;
 use super::camera::read_camera;
 use super::geometry::read_geometry;
-use super::lights::read_light;
+use super::lights::{ReadLight, read_light};
 use super::materials::read_material;
 use super::xml::{Doc, Result, child, children, quote};
 use crate::scene::{Camera, Geometry, GeometryInstance, Light, Material, Node, Shape};
@@ -27,6 +27,8 @@ pub(super) struct SceneParts {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     pub camera: Option<Camera>,
+    /// What was read but is not used (an ambient light).
+    pub warnings: Vec<String>,
 }
 
 pub(super) struct NodeWalk<'d, 'a, 'input> {
@@ -50,6 +52,7 @@ impl<'d, 'a, 'input> NodeWalk<'d, 'a, 'input> {
                 materials: Vec::new(),
                 lights: Vec::new(),
                 camera: None,
+                warnings: Vec::new(),
             },
             geometry_index: HashMap::new(),
             material_index: HashMap::new(),
@@ -130,8 +133,14 @@ impl<'d, 'a, 'input> NodeWalk<'d, 'a, 'input> {
                 }
                 "instance_light" => {
                     let light = doc.resolve(element, "url", "light")?;
-                    if let Some(light) = read_light(doc, light, element, &name, self.basis.frame(world))? {
-                        self.parts.lights.push(light);
+                    match read_light(doc, light, element, &name, self.basis.frame(world))? {
+                        ReadLight::Light(light) => self.parts.lights.push(light),
+                        ReadLight::Ambient(color) => self.parts.warnings.push(format!(
+                            "light {}: an ambient light (colour {:?}) is not rendered: a path \
+                             tracer's light comes from the scene's lights and its bounces",
+                            quote(&name),
+                            color
+                        )),
                     }
                 }
                 "instance_node" => {
