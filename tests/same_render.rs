@@ -53,8 +53,7 @@ fn render(scene: &Scene, seed: u64) -> Film {
     Renderer::new(scene).expect("renderer").render(&settings, &|_| {})
 }
 
-/// Per block and channel: the mean, and the variance of one pixel estimated from two renders
-/// of the same scene with different seeds (E[(a − b)²] = 2 σ²).
+/// Per block and channel: the mean.
 struct Blocks {
     means: Vec<[f64; 3]>,
 }
@@ -66,15 +65,16 @@ fn blocks(film: &Film) -> Blocks {
         for x in 0..SIZE {
             let p = film.pixels[(y * SIZE + x) as usize];
             let b = ((y / BLOCK) * n + x / BLOCK) as usize;
-            for c in 0..3 {
-                means[b][c] += f64::from(p[c]) / f64::from(BLOCK * BLOCK);
+            for (m, v) in means[b].iter_mut().zip(p) {
+                *m += f64::from(v) / f64::from(BLOCK * BLOCK);
             }
         }
     }
     Blocks { means }
 }
 
-/// The variance of one block mean of one render, per block and channel, from two seeds.
+/// The variance of one block mean of one render, per block and channel, from two renders of the
+/// same scene with different seeds (E[(a − b)²] = 2 σ² per pixel).
 fn block_mean_variance(a: &Film, b: &Film) -> Vec<[f64; 3]> {
     let n = SIZE / BLOCK;
     let px = f64::from(BLOCK * BLOCK);
@@ -83,10 +83,10 @@ fn block_mean_variance(a: &Film, b: &Film) -> Vec<[f64; 3]> {
         for x in 0..SIZE {
             let i = (y * SIZE + x) as usize;
             let blk = ((y / BLOCK) * n + x / BLOCK) as usize;
-            for c in 0..3 {
-                let d = f64::from(a.pixels[i][c]) - f64::from(b.pixels[i][c]);
+            for ((v, pa), pb) in var[blk].iter_mut().zip(a.pixels[i]).zip(b.pixels[i]) {
+                let d = f64::from(pa) - f64::from(pb);
                 // σ²_pixel = E[d²]/2, and a block mean's variance is σ²_pixel / px.
-                var[blk][c] += d * d / 2.0 / px / px;
+                *v += d * d / 2.0 / px / px;
             }
         }
     }
@@ -98,10 +98,10 @@ fn block_mean_variance(a: &Film, b: &Film) -> Vec<[f64; 3]> {
 fn worst_z(a: &Blocks, b: &Blocks, var: &[[f64; 3]]) -> (f64, usize) {
     let mut worst = (0.0, 0);
     for (i, ((ma, mb), v)) in a.means.iter().zip(&b.means).zip(var).enumerate() {
-        for c in 0..3 {
-            let floor = 2e-3 * ma[c].max(mb[c]);
-            let sd = (1.5 * v[c]).sqrt().max(floor).max(1e-6);
-            let z = (ma[c] - mb[c]).abs() / sd;
+        for ((ma, mb), v) in ma.iter().zip(mb).zip(v) {
+            let floor = 2e-3 * ma.max(*mb);
+            let sd = (1.5 * v).sqrt().max(floor).max(1e-6);
+            let z = (ma - mb).abs() / sd;
             if z > worst.0 {
                 worst = (z, i);
             }
@@ -123,8 +123,8 @@ fn reference() -> Reference {
     let b = render(&dae, 2);
     let mut mean = a.clone();
     for (m, p) in mean.pixels.iter_mut().zip(&b.pixels) {
-        for c in 0..3 {
-            m[c] = (m[c] + p[c]) / 2.0;
+        for (m, p) in m.iter_mut().zip(p) {
+            *m = (*m + p) / 2.0;
         }
     }
     Reference {

@@ -179,3 +179,29 @@ fn a_doctype_without_entities_is_read_and_entities_are_refused() {
     let line = laughs[..laughs.find("<!ENTITY").unwrap()].matches('\n').count() as u32 + 1;
     assert_eq!(err.pos.unwrap().0, line);
 }
+
+#[test]
+fn a_hemisphere_lamp_is_read_as_a_sun_with_a_warning() {
+    // Blender 2.7x's hemi lamp (`type` 3): Blender 2.8+ reads it as a sun.
+    let text = std::fs::read_to_string(fixture("blender4_lights/area_shapes.dae")).unwrap();
+    let hemi = text.replacen(
+        r#"<type sid="type" type="int">4</type>"#,
+        r#"<type sid="type" type="int">3</type>"#,
+        1,
+    );
+    assert_ne!(hemi, text);
+    let scene = collada_read::parse_str(&hemi, "hemi.dae").unwrap();
+    let suns: Vec<_> = scene.lights.iter().filter(|l| l.kind == LightKind::Sun).collect();
+    assert_eq!(suns.len(), 1);
+    let warning: Vec<&String> = scene
+        .warnings
+        .iter()
+        .filter(|w| w.contains("hemisphere"))
+        .collect();
+    assert_eq!(warning.len(), 1, "{:?}", scene.warnings);
+    assert!(
+        warning[0].contains(&format!("\"{}\"", suns[0].name)),
+        "{}",
+        warning[0]
+    );
+}

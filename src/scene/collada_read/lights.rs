@@ -27,6 +27,8 @@ use crate::scene::{AreaShape, Light, LightKind};
 /// A `<light>` as read.
 pub(super) enum ReadLight {
     Light(Light),
+    /// Blender's old hemisphere lamp (`type` 3), read as a sun as Blender 2.8+ reads it.
+    Hemi(Light),
     /// An ambient light of this colour (times strength), which is not rendered.
     Ambient([f64; 3]),
 }
@@ -48,9 +50,10 @@ pub(crate) fn blender_area_shape(shape: AreaShape) -> i64 {
 }
 
 pub(super) fn read_light(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<ReadLight> {
-    let l = match read_light_unchecked(doc, light, at, name, frame)? {
-        ReadLight::Light(l) => l,
-        ambient => return Ok(ambient),
+    let read = read_light_unchecked(doc, light, at, name, frame)?;
+    let l = match &read {
+        ReadLight::Light(l) | ReadLight::Hemi(l) => l,
+        ReadLight::Ambient(_) => return Ok(read),
     };
     let sizes_ok = match l.kind {
         LightKind::Area { size_x, size_y, .. } => {
@@ -72,7 +75,7 @@ pub(super) fn read_light(doc: &Doc, light: Node, at: Node, name: &str, frame: DM
     if !l.power_w.is_finite() {
         return Err(doc.error(at, format!("light {} has no finite power", quote(name))));
     }
-    Ok(ReadLight::Light(l))
+    Ok(read)
 }
 
 fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMat4) -> Result<ReadLight> {
@@ -141,7 +144,13 @@ fn read_light_unchecked(doc: &Doc, light: Node, at: Node, name: &str, frame: DMa
             other => return Err(doc.error(ty, format!("unknown Blender light type {other}"))),
         };
         let color = [num("red", 1.0)?, num("green", 1.0)?, num("blue", 1.0)?];
-        return Ok(ReadLight::Light(make(kind, color, num("energy", 1.0)?)));
+        let light = make(kind, color, num("energy", 1.0)?);
+        let hemi = doc.float(ty)? as i64 == 3;
+        return Ok(if hemi {
+            ReadLight::Hemi(light)
+        } else {
+            ReadLight::Light(light)
+        });
     }
 
     let common = doc.require(light, "technique_common")?;

@@ -135,6 +135,14 @@ impl<'d, 'a, 'input> NodeWalk<'d, 'a, 'input> {
                     let light = doc.resolve(element, "url", "light")?;
                     match read_light(doc, light, element, &name, self.basis.frame(world))? {
                         ReadLight::Light(light) => self.parts.lights.push(light),
+                        ReadLight::Hemi(light) => {
+                            self.parts.warnings.push(format!(
+                                "light {}: a hemisphere lamp (Blender 2.7x) is read as a sun, as \
+                                 Blender 2.8+ reads it",
+                                quote(&name)
+                            ));
+                            self.parts.lights.push(light);
+                        }
                         ReadLight::Ambient(color) => self.parts.warnings.push(format!(
                             "light {}: an ambient light (colour {:?}) is not rendered: a path \
                              tracer's light comes from the scene's lights and its bounces",
