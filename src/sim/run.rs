@@ -1,6 +1,6 @@
 //! A whole run: build the world, step it frame by frame, stream the trajectory, write the
-//! per-frame scenes, the animated glTF and the summary. The animation calls [`simulate`] with a frame callback that
-//! renders.
+//! per-frame scenes, the animated glTF and the summary. The animation calls [`simulate`] with a
+//! frame callback that renders.
 
 use std::io::{self, Write};
 use std::path::PathBuf;
