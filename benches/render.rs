@@ -31,6 +31,7 @@ fn settings(spp: u32) -> RenderSettings {
         seed: 0,
         threads: None,
         show_lamps: true,
+        caustic_paths: 0.0,
     }
 }
 

@@ -36,6 +36,7 @@ fn main() -> anyhow::Result<()> {
         clamp_indirect: None,
         threads: None,
         show_lamps: true,
+        caustic_paths: 0.0,
     };
     let reference = if Path::new(ref_path).exists() {
         let img = image::open(ref_path)?.into_rgb32f();

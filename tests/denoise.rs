@@ -44,6 +44,7 @@ fn study(name: &str, scene: &str, materials: &str) -> (f64, f64, f64, f64, f64, 
         threads: None,
         // The references show the lamps, as Mitsuba does.
         show_lamps: true,
+        caustic_paths: 0.0,
     };
     let (film, features) = renderer.render_with_features(&settings, &|_| {});
     assert_eq!(film.pixels.len(), reference.len(), "{name}: size");

@@ -22,6 +22,7 @@ fn settings(size: u32, spp: u32, max_depth: u32) -> RenderSettings {
         seed: 7,
         threads: None,
         show_lamps: true,
+        caustic_paths: 0.0,
     }
 }
 
@@ -223,8 +224,8 @@ fn cornell_ice(rough: bool) -> Scene {
     scene
 }
 
-/// The film depends on the seed only, not on the thread count (1, 2, 3, and 7 for 6 tiles); it
-/// has no NaN or negative pixel;
+/// The film depends on the seed only, not on the thread count (1, 2, 3, and 7 for 6 tiles, with
+/// the light tracer's caustics); it has no NaN or negative pixel;
 /// a different seed gives a different (noisy) film.
 #[test]
 fn cornell_ice_is_deterministic_across_threads_and_finite() {
@@ -239,6 +240,8 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             seed: 3,
             threads: Some(1),
             show_lamps: true,
+            // 16 light paths per pixel: 20,736, two of the light tracer's chunks.
+            caustic_paths: 16.0,
         };
         let one = renderer.render(&s, &|_| {});
         // 48×27 is 3×2 tiles of 16 pixels (the last row and column partial): 2 and an odd 3
@@ -261,6 +264,84 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
     }
 }
 
+/// Caustics by light tracing (`render::caustics`) take over the paths E D … D G⁺ L from the path
+/// tracer: the image converges to the same values (16×16 block means, channels summed, within 5
+/// standard errors measured over seeds plus 1 %), with less noise on the surfaces lit through
+/// the ice (the floor under the cube and the walls around it), smooth and rough.
+#[test]
+fn light_traced_caustics_keep_the_image_and_lower_its_noise() {
+    const SEEDS: u64 = 4;
+    const BLOCK: usize = 16;
+    for rough in [false, true] {
+        let renderer = Renderer::new(&cornell_ice(rough)).unwrap();
+        let (w, h) = (64usize, 48usize);
+        // Per technique: per pixel the mean over the seeds and the variance of one render.
+        let stats = |caustic_paths: f32| {
+            let films: Vec<Film> = (0..SEEDS)
+                .map(|seed| {
+                    let s = RenderSettings {
+                        width: w as u32,
+                        height: h as u32,
+                        spp: 64,
+                        max_depth: 16,
+                        clamp_indirect: None,
+                        seed: seed + 11,
+                        threads: None,
+                        show_lamps: true,
+                        caustic_paths,
+                    };
+                    renderer.render(&s, &|_| {})
+                })
+                .collect();
+            let n = SEEDS as f64;
+            (0..w * h)
+                .map(|i| {
+                    let v: Vec<f64> = films
+                        .iter()
+                        .map(|f| f.pixels[i].iter().map(|&c| f64::from(c)).sum())
+                        .collect();
+                    let mean = v.iter().sum::<f64>() / n;
+                    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                    (mean, var)
+                })
+                .collect::<Vec<_>>()
+        };
+        let (pt, lt) = (stats(0.0), stats(4.0));
+        for by in 0..h / BLOCK {
+            for bx in 0..w / BLOCK {
+                let block = |s: &[(f64, f64)]| {
+                    let (mut m, mut var) = (0.0, 0.0);
+                    for y in by * BLOCK..(by + 1) * BLOCK {
+                        for x in bx * BLOCK..(bx + 1) * BLOCK {
+                            m += s[y * w + x].0;
+                            var += s[y * w + x].1;
+                        }
+                    }
+                    let px = (BLOCK * BLOCK) as f64;
+                    // The block mean, and its standard error over the seeds' mean.
+                    (m / px, (var / (px * px * SEEDS as f64)).sqrt())
+                };
+                let ((a, ea), (b, eb)) = (block(&pt), block(&lt));
+                let tol = 5.0 * (ea * ea + eb * eb).sqrt() + 0.01 * a;
+                assert!(
+                    (a - b).abs() <= tol,
+                    "rough {rough}: block ({bx}, {by}) path traced {a:.4} ± {ea:.4}, with light tracing {b:.4} ± {eb:.4}"
+                );
+            }
+        }
+        let noise =
+            |s: &[(f64, f64)]| s.iter().map(|p| p.1 / (p.0 * p.0 + 0.01)).sum::<f64>() / s.len() as f64;
+        let (noise_pt, noise_lt) = (noise(&pt), noise(&lt));
+        eprintln!(
+            "rough {rough}: relative variance per render: path traced {noise_pt:.4}, with light tracing {noise_lt:.4}"
+        );
+        assert!(
+            noise_lt < 0.35 * noise_pt,
+            "rough {rough}: light tracing did not lower the noise ({noise_lt} against {noise_pt})"
+        );
+    }
+}
+
 /// Progress reports reach the total number of samples.
 #[test]
 fn progress_counts_every_sample() {
@@ -274,6 +355,7 @@ fn progress_counts_every_sample() {
         seed: 0,
         threads: Some(2),
         show_lamps: true,
+        caustic_paths: 0.0,
     };
     let last = std::sync::atomic::AtomicU64::new(0);
     renderer.render(&s, &|n| {
@@ -356,6 +438,7 @@ fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
         seed: 5,
         threads: None,
         show_lamps: true,
+        caustic_paths: 0.0,
     };
     let run = |s: RenderSettings| renderer.render(&s, &|_| {});
     let mean =

@@ -107,7 +107,7 @@ fn block_means(image: &Image) -> Vec<[f64; 3]> {
 /// icefall's film of a scene (the mean of `BATCHES` renders) and the standard error of each
 /// block mean: the per-pixel sample variances over the batches, divided by the batch count,
 /// summed over the block's pixels and divided by the pixel count squared.
-fn render_icefall(entry: &Entry, spp: u32) -> (Image, Vec<[f64; 3]>) {
+fn render_icefall(entry: &Entry, spp: u32, caustic_paths: f32) -> (Image, Vec<[f64; 3]>) {
     let dir = folder();
     let scene = icefall::scene::load(&dir.join(&entry.scene), Some(&dir.join(&entry.materials)))
         .unwrap_or_else(|e| panic!("{}: {e}", entry.scene));
@@ -123,6 +123,7 @@ fn render_icefall(entry: &Entry, spp: u32) -> (Image, Vec<[f64; 3]>) {
                 seed: u64::from(seed) + 1,
                 threads: None,
                 show_lamps: true,
+                caustic_paths,
             };
             renderer.render(&s, &|_| {})
         })
@@ -161,7 +162,7 @@ fn render_icefall(entry: &Entry, spp: u32) -> (Image, Vec<[f64; 3]>) {
 
 /// Compares one scene; returns its table row (median and max relative block difference, the
 /// fraction of blocks within 3 %, the largest difference in standard errors).
-fn compare(entry: &Entry, spp: u32) -> String {
+fn compare(entry: &Entry, spp: u32, caustic_paths: f32) -> String {
     let dir = folder();
     let reference = read_exr(&dir.join(format!("{}.exr", entry.name)));
     let ref_err = read_exr(&dir.join(format!("{}.stderr.exr", entry.name)));
@@ -171,7 +172,7 @@ fn compare(entry: &Entry, spp: u32) -> String {
         "{}: the reference has another size than scenes.toml says",
         entry.name
     );
-    let (ours, our_err) = render_icefall(entry, spp);
+    let (ours, our_err) = render_icefall(entry, spp, caustic_paths);
     assert!(
         ours.pixels.iter().flatten().all(|v| v.is_finite() && *v >= 0.0),
         "{}: NaN or negative pixel",
@@ -263,9 +264,16 @@ fn compare(entry: &Entry, spp: u32) -> String {
     )
 }
 
+/// Both ways of rendering caustics: the path tracer alone, and with light tracing (the default
+/// of the command line, one light path per pixel).
 fn compare_all(spp: u32) {
     for entry in manifest().scene {
-        println!("{}", compare(&entry, spp));
+        for caustic_paths in [0.0, 1.0] {
+            println!(
+                "{} (caustic paths {caustic_paths})",
+                compare(&entry, spp, caustic_paths)
+            );
+        }
     }
 }
 

@@ -40,6 +40,10 @@ pub struct Args {
     /// after its first bounce. Biased: the energy above it is lost (default: no clamp, unbiased)
     #[arg(long, value_name = "X", value_parser = parse_clamp)]
     pub clamp_indirect: Option<f32>,
+    /// Light paths per pixel that trace caustics from the area lights through the glass onto
+    /// the surfaces the camera sees (light tracing; unbiased); 0 leaves them to the path tracer
+    #[arg(long, value_name = "N", default_value_t = 1.0, value_parser = parse_caustic_paths)]
+    pub caustic_paths: f32,
     /// Denoise the image (guided by the albedo, normals and depth the path tracer writes beside
     /// it); an EXR then holds the denoised linear image. Default: the unbiased path-traced image
     #[arg(long)]
@@ -52,6 +56,16 @@ pub struct Args {
 }
 
 /// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
+/// A light-path count per pixel: finite, at least 0.
+pub fn parse_caustic_paths(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a number of light paths per pixel (0 or more)"
+        )),
+    }
+}
+
 pub fn parse_clamp(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
         Ok(v) if v > 0.0 => Ok(v),
@@ -141,6 +155,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         clamp_indirect: args.clamp_indirect.filter(|c| c.is_finite()),
         threads: args.threads.map(|t| t as usize),
         show_lamps: args.look.show_lamps,
+        caustic_paths: args.caustic_paths,
     };
     let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;
     let bar = ProgressBar::new(total).with_style(

@@ -75,6 +75,10 @@ pub struct Args {
     /// cube_cracked.dae, 16 spp: mean −3.6 %, 99.9th percentile pixel 8.0 → 1.5)
     #[arg(long, value_name = "X", default_value = "7", value_parser = crate::cli::render::parse_clamp)]
     pub clamp_indirect: f32,
+    /// Light paths per pixel that trace caustics from the area lights through the glass onto
+    /// the surfaces the camera sees (light tracing; unbiased); 0 leaves them to the path tracer
+    #[arg(long, value_name = "N", default_value_t = 1.0, value_parser = crate::cli::render::parse_caustic_paths)]
+    pub caustic_paths: f32,
     /// Worker threads (default: all cores); the frames do not depend on it
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
@@ -189,6 +193,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 clamp_indirect: Some(args.clamp_indirect).filter(|c| c.is_finite()),
                 threads: args.threads.map(|t| t as usize),
                 show_lamps: args.look.show_lamps,
+                caustic_paths: args.caustic_paths,
             },
             view: args.look.view_transform(),
             denoise: !args.no_denoise,

@@ -40,6 +40,28 @@ impl PinholeCamera {
         self.origin
     }
 
+    /// The area of the film on the image plane at distance 1.
+    pub fn image_plane_area(&self) -> f32 {
+        4.0 * self.half_width * self.half_height
+    }
+
+    /// The pixel that sees world point `p`, and the cosine between the ray to it and the axis;
+    /// `None` behind the camera or outside the film.
+    pub fn raster(&self, p: Vec3A) -> Option<(u32, u32, f32)> {
+        let v = p - self.origin;
+        let z = v.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let (sx, sy) = (v.dot(self.right) / z, v.dot(self.up) / z);
+        let fx = (sx / self.half_width + 1.0) * 0.5 * self.width as f32;
+        let fy = (1.0 - sy / self.half_height) * 0.5 * self.height as f32;
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f32 && fy < self.height as f32) {
+            return None;
+        }
+        Some((fx as u32, fy as u32, z / v.length()))
+    }
+
     /// The unit direction through film position `(px + u.x, py + u.y)` (pixels, top row first).
     pub fn direction(&self, px: u32, py: u32, u: Vec2) -> Vec3A {
         let sx = (2.0 * (px as f32 + u.x) / self.width as f32 - 1.0) * self.half_width;
@@ -71,5 +93,18 @@ mod tests {
         // The top edge: tan = 0.5, towards +Y (the camera's up).
         let top = pc.direction(100, 0, Vec2::ZERO);
         assert!((top - Vec3A::new(0.0, 0.5, -1.0).normalize()).length() < 1e-6);
+        // `raster` inverts `direction`.
+        for (px, py, u) in [
+            (0, 0, Vec2::new(0.3, 0.7)),
+            (137, 42, Vec2::new(0.5, 0.5)),
+            (199, 99, Vec2::new(0.9, 0.1)),
+        ] {
+            let d = pc.direction(px, py, u);
+            let (rx, ry, cos) = pc.raster(pc.origin() + 3.0 * d).expect("in view");
+            assert_eq!((rx, ry), (px, py));
+            assert!((cos - d.dot(Vec3A::new(0.0, 0.0, -1.0))).abs() < 1e-6);
+        }
+        assert!(pc.raster(Vec3A::new(0.0, 0.0, 6.0)).is_none());
+        assert_eq!(pc.image_plane_area(), 2.0 * 1.0);
     }
 }

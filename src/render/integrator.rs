@@ -47,6 +47,24 @@ pub struct PathTracer<'a> {
     /// Instances from this index on (the area lights) are not seen by camera rays; `u32::MAX`:
     /// every instance is.
     pub hidden_from_camera: u32,
+    /// Paths E D G⁺ L (a non-specular first surface, then glass only, then an area emitter) are
+    /// left to the light tracer (`caustics`): this tracer adds nothing for them.
+    pub caustics_by_light_tracing: bool,
+}
+
+/// Where a camera path stands with respect to the light tracer's paths (`caustics`): from the
+/// camera, a non-specular opaque first surface, any vertices, then a non-specular opaque vertex D,
+/// one or more dielectric vertices and an area emitter (E … D G⁺ L).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Caustic {
+    /// Not such a path (the first surface is glass or specular, or the light tracer is off), or
+    /// the last opaque vertex was specular.
+    No,
+    /// The last vertex was a non-specular opaque one.
+    Diffuse,
+    /// A non-specular opaque vertex, then only dielectric ones: light reaching an area emitter
+    /// from here, by a BSDF sample or by next-event estimation, is the light tracer's.
+    Glass,
 }
 
 /// A sample's radiance, its indirect part kept apart when it is to be clamped.
@@ -105,7 +123,7 @@ fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
 /// `cos_w` and `cos_wo` are `w·hit.n` and `wo·hit.n`: the caller has them already (a local
 /// frame's z is that very dot product, up to an exact change of sign).
 #[inline(always)]
-fn spawn(hit: &Hit, cos_w: f32, cos_wo: f32, prev: &Skip, dielectric: bool) -> (Vec3A, Skip) {
+pub(super) fn spawn(hit: &Hit, cos_w: f32, cos_wo: f32, prev: &Skip, dielectric: bool) -> (Vec3A, Skip) {
     let reflected = cos_w * cos_wo > 0.0;
     // For a dielectric, hit.n points out of the piece: wo on its side means the ray is outside.
     if reflected && !(dielectric && cos_wo > 0.0) {
@@ -140,7 +158,7 @@ impl PathTracer<'_> {
     /// At a crack two dielectric faces coincide, and the closest-hit query may return either. The
     /// ray must leave the piece it is in before it enters the next (total internal reflection
     /// happens on the way out), so an entering hit is replaced by a coincident leaving one.
-    fn leave_before_enter(&self, origin: Vec3A, dir: Vec3A, hit: Hit, skip: &Skip) -> Hit {
+    pub(super) fn leave_before_enter(&self, origin: Vec3A, dir: Vec3A, hit: Hit, skip: &Skip) -> Hit {
         if dir.dot(hit.n) >= 0.0 || !self.is_dielectric(&hit) {
             return hit;
         }
@@ -223,6 +241,8 @@ impl PathTracer<'_> {
         // finds, so each is hashed while the work before its use runs (a ray's traversal, or a
         // vertex's light sampling), not in front of its use. The order of the sets is unchanged.
         let mut ahead = sampler.next_4d();
+        let mut caustic = Caustic::No;
+        let mut first_diffuse = false;
         loop {
             // Four dimensions for the BSDF sample and roulette at the vertex the ray is about to
             // find; four more for light sampling only where it happens (the count still depends
@@ -253,7 +273,7 @@ impl PathTracer<'_> {
                     continue;
                 }
                 Surface::Emitter(le) => {
-                    if cos_wo > 0.0 {
+                    if cos_wo > 0.0 && caustic != Caustic::Glass {
                         let weight = match instance.light(hit.triangle) {
                             Some(light) if !prev_specular => {
                                 power_heuristic(prev_pdf, self.lights.pdf(light, prev_p, hit.p, hit.n))
@@ -271,6 +291,15 @@ impl PathTracer<'_> {
             // The shading normal: an opaque surface's turned towards the viewer.
             let (bsdf, turned, opaque) = bsdf;
             let n = if turned { -hit.n } else { hit.n };
+            if depth == 0 {
+                first_diffuse = self.caustics_by_light_tracing && opaque && !bsdf.is_specular();
+            }
+            caustic = match (caustic, opaque) {
+                _ if !first_diffuse => Caustic::No,
+                (_, true) if !bsdf.is_specular() => Caustic::Diffuse,
+                (Caustic::Diffuse | Caustic::Glass, false) => Caustic::Glass,
+                _ => Caustic::No,
+            };
             if depth + 1 >= self.max_depth {
                 break;
             }
@@ -307,9 +336,12 @@ impl PathTracer<'_> {
                             for e in &mut shadow_skip.entries {
                                 e.1 *= scale;
                             }
-                            if !self
-                                .accel
-                                .occluded(o, to_light, 1.0 - SHADOW_EPSILON, &shadow_skip)
+                            // An area light reached through glass from D: the light tracer's.
+                            let owned = caustic == Caustic::Glass && !delta;
+                            if !owned
+                                && !self
+                                    .accel
+                                    .occluded(o, to_light, 1.0 - SHADOW_EPSILON, &shadow_skip)
                             {
                                 let w = if delta {
                                     1.0
@@ -408,6 +440,7 @@ mod tests {
             max_depth: 1000,
             clamp_indirect: None,
             hidden_from_camera: u32::MAX,
+            caustics_by_light_tracing: false,
         };
         let origin = Vec3A::new(-2.5, 0.0, 0.0);
         let (mut sum, mut sum2) = (0.0f64, 0.0f64);

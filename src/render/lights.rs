@@ -67,7 +67,7 @@ impl AreaEmitter {
     }
 
     /// A point uniformly distributed over the shape.
-    fn sample_point(&self, u: Vec2) -> Vec3A {
+    pub(crate) fn sample_point(&self, u: Vec2) -> Vec3A {
         let (a, b) = if self.ellipse {
             concentric_disk(u)
         } else {
@@ -134,7 +134,7 @@ pub struct LightSample {
     pub pdf: f32,
 }
 
-fn luminance(c: Vec3A) -> f32 {
+pub(crate) fn luminance(c: Vec3A) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
@@ -163,7 +163,7 @@ impl Light {
     }
 
     /// The emitting area of an area light or emissive triangle (0 for the others).
-    fn area(&self) -> f32 {
+    pub(crate) fn area(&self) -> f32 {
         match *self {
             Light::Area(a) => a.area(),
             Light::Triangle { p, .. } => 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length(),
@@ -315,6 +315,11 @@ impl Lights {
 
     pub fn is_empty(&self) -> bool {
         !self.any
+    }
+
+    /// Every light, in index order.
+    pub fn all(&self) -> &[Light] {
+        &self.lights
     }
 
     /// Probability that `sample` picks light `index`.

@@ -25,6 +25,7 @@
 pub mod accel;
 pub mod bsdf;
 pub mod camera;
+pub mod caustics;
 pub mod denoise;
 pub mod features;
 pub mod film;
@@ -63,6 +64,10 @@ pub struct RenderSettings {
     /// `visible_camera` is off): only their light and their images in mirrors and through glass
     /// show. Mitsuba shows them, so comparisons with it set this.
     pub show_lamps: bool,
+    /// Light paths per pixel that trace caustics from the area lights through the glass
+    /// (`caustics`); 0 leaves those paths to the path tracer alone. Either way the image is
+    /// unbiased; light tracing renders the caustics on diffuse surfaces with far less noise.
+    pub caustic_paths: f32,
 }
 
 #[derive(Debug, thiserror::Error)]

@@ -14,6 +14,7 @@ use super::{
     RenderError, RenderSettings,
     accel::{Accel, Shape, blas::Blas},
     camera::PinholeCamera,
+    caustics::{CausticTracer, GlassBounds},
     features::{Features, PathFeatures, PixelSums},
     film::Film,
     integrator::PathTracer,
@@ -46,6 +47,21 @@ pub struct Renderer {
     instances: Vec<InstanceSurfaces>,
     accel: Accel,
     lights: Lights,
+    /// Each BLAS's bounding sphere in mesh coordinates (centre, radius).
+    blas_spheres: Vec<(Vec3A, f32)>,
+    /// A sphere around every dielectric instance of the current frame.
+    glass: Option<GlassBounds>,
+}
+
+/// A sphere around `points` (the centre of their bounds, the farthest point's distance).
+fn bounding_sphere(points: &[glam::DVec3]) -> (Vec3A, f32) {
+    let (lo, hi) = points.iter().fold(
+        (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let c = 0.5 * (lo + hi);
+    let r = points.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
+    (c.as_vec3a(), r as f32)
 }
 
 fn to_affine(m: &DMat4) -> Affine3A {
@@ -134,11 +150,13 @@ impl Renderer {
     pub fn new(scene: &Scene) -> Result<Renderer, RenderError> {
         let camera = scene.camera.clone().ok_or(RenderError::NoCamera)?;
         let mut blases = Vec::new();
+        let mut blas_spheres = Vec::new();
         let mut blas_of_geometry = Vec::new();
         for g in &scene.geometries {
             blas_of_geometry.push(match &g.shape {
                 scene::Shape::Mesh(mesh) => Blas::new(mesh).map(|b| {
                     blases.push(b);
+                    blas_spheres.push(bounding_sphere(&mesh.positions));
                     blases.len() as u32 - 1
                 }),
                 scene::Shape::Sphere { .. } => None,
@@ -238,6 +256,8 @@ impl Renderer {
         debug_assert_eq!(area_index, area_shapes.len());
 
         let mut renderer = Renderer {
+            blas_spheres,
+            glass: None,
             camera,
             node_shapes,
             fixed_lights,
@@ -272,6 +292,21 @@ impl Renderer {
                 }
             })
             .collect();
+        self.glass = GlassBounds::around(shapes.iter().zip(&self.instances).filter_map(|(shape, inst)| {
+            if !inst.groups.iter().any(|s| matches!(s, Surface::Dielectric(_))) {
+                return None;
+            }
+            match *shape {
+                Shape::Mesh { blas, to_world } => {
+                    let (c, r) = self.blas_spheres[blas as usize];
+                    let m = to_world.matrix3;
+                    let scale = m.x_axis.length().max(m.y_axis.length()).max(m.z_axis.length());
+                    Some((to_world.transform_point3a(c), r * scale))
+                }
+                Shape::Sphere(s) => Some((s.center, s.radius)),
+                Shape::Area(_) => None,
+            }
+        }));
         shapes.extend(self.area_shapes.iter().map(|&a| Shape::Area(a)));
         self.accel.set_shapes(shapes);
 
@@ -326,6 +361,12 @@ impl Renderer {
             } else {
                 (self.instances.len() - self.area_shapes.len()) as u32
             },
+            caustics_by_light_tracing: false,
+        };
+        let caustic_paths = (settings.caustic_paths.max(0.0) * (w * h) as f32).round() as u32;
+        let tracer = PathTracer {
+            caustics_by_light_tracing: caustic_paths > 0 && self.glass.is_some(),
+            ..tracer
         };
         let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
             .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
@@ -381,10 +422,10 @@ impl Renderer {
             out
         };
         let run = || tiles.par_iter().map(render_tile).collect::<Vec<_>>();
-        let tile_pixels = match settings
+        let pool = settings
             .threads
-            .and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok())
-        {
+            .and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok());
+        let tile_pixels = match &pool {
             Some(pool) => pool.install(run),
             None => run(),
         };
@@ -398,6 +439,21 @@ impl Renderer {
                 pixels[i] = p;
                 if let (Some(features), Some(f)) = (&mut features, f) {
                     features.set(i, &f);
+                }
+            }
+        }
+        if let (true, Some(glass)) = (tracer.caustics_by_light_tracing, self.glass) {
+            let caustics = CausticTracer {
+                tracer: &tracer,
+                camera: &camera,
+                glass,
+                width: w,
+                height: h,
+            };
+            let light = caustics.render(self.lights.all(), caustic_paths, settings.seed, pool.as_ref());
+            for (p, l) in pixels.iter_mut().zip(light) {
+                for c in 0..3 {
+                    p[c] += l[c];
                 }
             }
         }
