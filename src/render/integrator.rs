@@ -14,6 +14,8 @@
 //!   1/1.31² each time a camera path enters a piece, and rises again when it leaves: a roulette on
 //!   β alone kills paths for the medium they are in, not for what they still carry. With the
 //!   factor undone, a path inside the ice survives as it would outside it.
+//! - With `caustics_by_light_tracing`, the paths E D … D G⁺ L (see `caustics`) are the light
+//!   tracer's: this tracer adds nothing for them (`Caustic` follows where a path stands).
 //! - Optionally (`clamp_indirect`, as Cycles' "clamp indirect"), the light a sample gathers after
 //!   its first bounce is scaled down so that no channel exceeds the clamp. That removes fireflies
 //!   (rare caustic paths through rough ice onto diffuse walls) at the price of bias: the energy

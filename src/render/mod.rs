@@ -19,7 +19,8 @@
 //! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
 //! (robust offsets), `accel` (an 8-wide BVH per mesh built with obvhs, our TLAS over instances,
 //! watertight triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
-//! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `view` (linear film to display
+//! `bsdf`, `integrator` (path tracing with NEE and MIS), `caustics` (light tracing of the caustics
+//! through glass), `film`, `view` (linear film to display
 //! colours: exposure and view transform), `renderer` (tiles on rayon).
 
 pub mod accel;
