@@ -19,12 +19,14 @@
 //! One concept per file: `camera` (Blender pinhole), `sampler` (Owen-scrambled Sobol), `ray`
 //! (robust offsets), `accel` (an 8-wide BVH per mesh built with obvhs, our TLAS over instances,
 //! watertight triangles), `sphere`, `lights`, `materials` (scene materials to BSDFs, inside/outside IOR),
-//! `bsdf`, `integrator` (path tracing with NEE and MIS), `film`, `view` (linear film to display
+//! `bsdf`, `integrator` (path tracing with NEE and MIS), `caustics` (light tracing of the caustics
+//! through glass), `film`, `view` (linear film to display
 //! colours: exposure and view transform), `renderer` (tiles on rayon).
 
 pub mod accel;
 pub mod bsdf;
 pub mod camera;
+pub mod caustics;
 pub mod denoise;
 pub mod features;
 pub mod film;
@@ -63,6 +65,10 @@ pub struct RenderSettings {
     /// `visible_camera` is off): only their light and their images in mirrors and through glass
     /// show. Mitsuba shows them, so comparisons with it set this.
     pub show_lamps: bool,
+    /// Light paths per pixel that trace caustics from the area lights through the glass
+    /// (`caustics`); 0 leaves those paths to the path tracer alone. Either way the image is
+    /// unbiased; light tracing renders the caustics on diffuse surfaces with far less noise.
+    pub caustic_paths: f32,
 }
 
 #[derive(Debug, thiserror::Error)]
