@@ -49,6 +49,7 @@ fn render(scene: &Scene, seed: u64) -> Film {
         threads: None,
         // The area light and the panel are both seen by camera rays (the panel is a mesh).
         show_lamps: true,
+        caustic_paths: 0.0,
     };
     Renderer::new(scene).expect("renderer").render(&settings, &|_| {})
 }
