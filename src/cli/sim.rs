@@ -63,7 +63,7 @@ pub struct Args {
     #[arg(long, default_value = "400", value_parser = parse_size)]
     pub size: Size,
     /// Samples per pixel
-    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
     /// Longest path in vertices (1 = emitters only, 2 = direct light); ice needs a few bounces
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..))]

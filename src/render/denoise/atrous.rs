@@ -17,6 +17,8 @@
 
 use rayon::prelude::*;
 
+use super::fast_exp::exp_neg;
+
 use crate::render::features::Features;
 use crate::render::film::Film;
 
@@ -28,6 +30,9 @@ pub struct Params {
     pub sigma_normal: f32,
     pub sigma_distance: f32,
     pub sigma_colour: f32,
+    /// A pixel brighter than this many times its brightest neighbour is a firefly and is
+    /// scaled down to that bound before filtering (`firefly.rs`); infinity: off.
+    pub firefly_factor: f32,
 }
 
 impl Default for Params {
@@ -37,6 +42,7 @@ impl Default for Params {
             sigma_normal: 128.0,
             sigma_distance: 1.0,
             sigma_colour: 4.0,
+            firefly_factor: 4.0,
         }
     }
 }
@@ -48,7 +54,7 @@ const KERNEL: [f32; 5] = [1.0 / 16.0, 1.0 / 4.0, 3.0 / 8.0, 1.0 / 4.0, 1.0 / 16.
 /// filter; its colour is kept as it is, up to this scale).
 const MIN_ALBEDO: f32 = 0.01;
 
-fn luminance(c: [f32; 3]) -> f32 {
+pub(super) fn luminance(c: [f32; 3]) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }
 
@@ -99,8 +105,10 @@ impl Guides {
         }
     }
 
-    /// The normal and distance weights of q seen from p, q at pixel offset (dx, dy).
-    #[inline]
+    /// The normal and distance weights of q seen from p, q at pixel offset (dx, dy), as written
+    /// in the module's comment: the plain version the fast one ([`Guides::edge_weight`]) is
+    /// tested against.
+    #[cfg(test)]
     fn geometry_weight(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
         let (np, nq) = (self.normal[p], self.normal[q]);
         let p_none = np == [0.0; 3];
@@ -111,20 +119,69 @@ impl Guides {
         }
         let cos = (np[0] * nq[0] + np[1] * nq[1] + np[2] * nq[2]).max(0.0);
         let w_normal = cos.powf(params.sigma_normal);
+        w_normal * (-self.distance_term(p, q, dx, dy, params)).exp()
+    }
+
+    /// |z_p − z_q| / (σz |∇z·(p − q)| + ε): the exponent of the distance weight.
+    #[inline(always)]
+    fn distance_term(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
         let (gp, gq) = (self.gradient[p], self.gradient[q]);
         let expected = (gp[0].max(gq[0]) * dx).abs() + (gp[1].max(gq[1]) * dy).abs();
         let dz = (self.distance[p] - self.distance[q]).abs();
         // ε relative to the distance: a flat surface facing the camera has zero gradient.
         let eps = 1e-3 * self.distance[p].abs().max(self.distance[q].abs()) + 1e-6;
-        w_normal * (-dz / (params.sigma_distance * expected + eps)).exp()
+        dz / (params.sigma_distance * expected + eps)
+    }
+
+    /// The product of the normal, distance and colour weights, `colour_term` being the colour
+    /// weight's exponent |l_p − l_q| / σ_l. The same value as the plain product (to rounding),
+    /// computed with one exponential instead of two (e^−a·e^−b = e^−(a+b), by `fast_exp`), the cosine raised to
+    /// an integer σn by repeated squaring instead of `powf`, and no exponential at all where the
+    /// normal weight is zero.
+    #[inline(always)]
+    fn edge_weight(&self, p: usize, q: usize, dx: f32, dy: f32, colour_term: f32, params: &Params) -> f32 {
+        let (np, nq) = (self.normal[p], self.normal[q]);
+        let p_none = np == [0.0; 3];
+        let q_none = nq == [0.0; 3];
+        if p_none || q_none {
+            return if p_none && q_none { exp_neg(colour_term) } else { 0.0 };
+        }
+        let cos = (np[0] * nq[0] + np[1] * nq[1] + np[2] * nq[2]).max(0.0);
+        let w_normal = params.normal_power(cos);
+        if w_normal == 0.0 {
+            return 0.0;
+        }
+        w_normal * exp_neg(self.distance_term(p, q, dx, dy, params) + colour_term)
+    }
+}
+
+impl Params {
+    /// cos^σn: by repeated squaring when σn is a whole number (the default, 128 = 2^7, is seven
+    /// multiplications), by `powf` otherwise.
+    #[inline(always)]
+    fn normal_power(&self, cos: f32) -> f32 {
+        let s = self.sigma_normal;
+        if s.fract() == 0.0 && (0.0..=65536.0).contains(&s) {
+            let (mut base, mut e, mut out) = (cos, s as u32, 1.0f32);
+            while e > 0 {
+                if e & 1 == 1 {
+                    out *= base;
+                }
+                base *= base;
+                e >>= 1;
+            }
+            out
+        } else {
+            cos.powf(s)
+        }
     }
 }
 
 /// One pixel's colour (albedo divided out) and the variance of its luminance.
 #[derive(Debug, Clone, Copy)]
-struct Sample {
-    light: [f32; 3],
-    variance: f32,
+pub(super) struct Sample {
+    pub light: [f32; 3],
+    pub variance: f32,
 }
 
 /// The 3×3 Gaussian (1 2 1)/4 in each axis of the variance image, clipped at the borders: a
@@ -150,8 +207,12 @@ fn prefiltered_variance(s: &[Sample], w: usize, h: usize) -> Vec<f32> {
         .collect()
 }
 
+/// The edge-stopping weight of a tap: (guides, p, q, dx, dy, colour exponent, params) -> weight.
+trait TapWeight: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy {}
+impl<F: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy> TapWeight for F {}
+
 /// One à-trous pass with hole spacing `step`.
-fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params) -> Vec<Sample> {
+fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params, weight: impl TapWeight) -> Vec<Sample> {
     let (w, h) = (guides.w, guides.h);
     let mut out = vec![
         Sample {
@@ -160,12 +221,14 @@ fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params) -> Vec<
         };
         w * h
     ];
-    let var = prefiltered_variance(input, w, h);
+    // Per pixel once, not per tap: the luminance and the prefiltered standard deviation
+    // (√ is monotonic, so √min(a, b) = min(√a, √b)).
+    let sd: Vec<f32> = prefiltered_variance(input, w, h).iter().map(|v| v.sqrt()).collect();
+    let lum: Vec<f32> = input.iter().map(|s| luminance(s.light)).collect();
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
             let p = y * w + x;
-            let sp = input[p];
-            let lp = luminance(sp.light);
+            let lp = lum[p];
             let (mut sum, mut wsum, mut var_sum) = ([0.0f32; 3], 0.0f32, 0.0f32);
             for (j, ky) in KERNEL.iter().enumerate() {
                 let qy = y as i64 + (j as i64 - 2) * step as i64;
@@ -188,10 +251,13 @@ fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params) -> Vec<
                         // a firefly (a pixel far noisier than its neighbours) is neither spread
                         // over them (which raises the error of the dark pixels around it) nor
                         // averaged away alone (which loses its energy).
-                        let dl = (lp - luminance(sq.light)).abs();
-                        let sigma_l = params.sigma_colour * var[p].min(var[q]).sqrt() + 1e-6;
-                        kx * ky * guides.geometry_weight(p, q, dx, dy, params) * (-dl / sigma_l).exp()
+                        let dl = (lp - lum[q]).abs();
+                        let sigma_l = params.sigma_colour * sd[p].min(sd[q]) + 1e-6;
+                        kx * ky * weight(guides, p, q, dx, dy, dl / sigma_l, params)
                     };
+                    if weight == 0.0 {
+                        continue;
+                    }
                     for (s, l) in sum.iter_mut().zip(sq.light) {
                         *s += weight * l;
                     }
@@ -211,6 +277,20 @@ fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params) -> Vec<
 
 /// Denoises `film` guided by `features` (the same size).
 pub fn filter(film: &Film, features: &Features, params: &Params) -> Film {
+    filter_with(film, features, params, |g, p, q, dx, dy, c, params| {
+        g.edge_weight(p, q, dx, dy, c, params)
+    })
+}
+
+/// [`filter`] with each weight the plain product of the three weights of the module's comment.
+#[cfg(test)]
+fn filter_reference(film: &Film, features: &Features, params: &Params) -> Film {
+    filter_with(film, features, params, |g, p, q, dx, dy, c, params| {
+        g.geometry_weight(p, q, dx, dy, params) * (-c).exp()
+    })
+}
+
+fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl TapWeight) -> Film {
     assert_eq!(
         (film.width, film.height),
         (features.width, features.height),
@@ -222,7 +302,7 @@ pub fn filter(film: &Film, features: &Features, params: &Params) -> Film {
         .iter()
         .map(|a| a.map(|c| c.max(MIN_ALBEDO)))
         .collect();
-    let mut samples: Vec<Sample> = film
+    let samples: Vec<Sample> = film
         .pixels
         .iter()
         .zip(&albedo)
@@ -238,8 +318,9 @@ pub fn filter(film: &Film, features: &Features, params: &Params) -> Film {
             }
         })
         .collect();
+    let mut samples = super::firefly::suppress(&samples, film.width as usize, film.height as usize, params.firefly_factor);
     for i in 0..params.passes {
-        samples = pass(&samples, &guides, 1 << i, params);
+        samples = pass(&samples, &guides, 1 << i, params, weight);
     }
     Film {
         width: film.width,
@@ -391,6 +472,50 @@ mod tests {
         // dark column up by a large part of the 0.9 step).
         assert!((mean(22, 24) - 0.1).abs() < 0.03, "dark side {}", mean(22, 24));
         assert!((mean(24, 26) - 1.0).abs() < 0.1, "bright side {}", mean(24, 26));
+    }
+
+    #[test]
+    fn the_fast_weights_agree_with_the_plain_ones() {
+        // Noisy light over a scene with edges in all three guides: normals turning along x,
+        // distances stepping along y, pixels that met no surface in one corner; σn whole (the
+        // default, by squaring) and not (by powf).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (w, h) = (48u32, 40u32);
+        let noise: Vec<f32> = (0..w * h).map(|_| rng.random_range(0.0..3.0f32)).collect();
+        let (film, mut features) = scene(
+            w,
+            h,
+            |x, y| [noise[(y * w + x) as usize], 0.5, 0.2 * noise[(y * w + x) as usize]],
+            |x, _| [0.2 + 0.01 * x as f32; 3],
+            0.3,
+        );
+        for y in 0..h as usize {
+            for x in 0..w as usize {
+                let i = y * w as usize + x;
+                let a = x as f32 * 0.05;
+                features.normal[i] = if x < 6 && y < 6 { [0.0; 3] } else { [a.sin(), 0.0, a.cos()] };
+                features.distance[i] = if y < 20 { 2.0 + 0.01 * x as f32 } else { 3.0 };
+            }
+        }
+        for params in [
+            Params::default(),
+            Params {
+                sigma_normal: 37.5,
+                ..Params::default()
+            },
+        ] {
+            let fast = filter(&film, &features, &params);
+            let plain = filter_reference(&film, &features, &params);
+            let mut worst = 0.0f32;
+            for (a, b) in fast.pixels.iter().zip(&plain.pixels) {
+                for c in 0..3 {
+                    worst = worst.max((a[c] - b[c]).abs() / (b[c].abs() + 1e-3));
+                }
+            }
+            // The two differ by rounding only: a weight wrong by a factor (e.g. e^−a instead of
+            // e^−a·e^−b) moves pixels by far more than this.
+            assert!(worst < 1e-4, "σn {}: worst relative difference {worst}", params.sigma_normal);
+        }
     }
 
     #[test]

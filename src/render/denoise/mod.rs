@@ -16,6 +16,8 @@
 //! thread count, and for two frames with the same input.
 
 mod atrous;
+mod fast_exp;
+mod firefly;
 pub mod quality;
 
 pub use atrous::{Params, filter};
