@@ -2,9 +2,9 @@
 //! of smooth glass 1.31, glass/mirror/rough spheres, a cracked slab; none was used to tune the
 //! filter), 96×64 pixels at 16 spp, against Mitsuba's 16384-spp images (tests/fixtures/reference).
 //!
-//! The tests that run check what the filter achieves now (measured: relMSE ratios 0.30-0.53,
-//! 90th-percentile 16×16 block error 3.4-5.4 %, whole-image mean within 2.0 %; the noisy 16-spp
-//! images themselves are 4.3-6.4 % and 0.1-1.8 % off, from their fireflies): it must at least
+//! The tests that run check what the filter achieves now (measured: relMSE ratios 0.36-0.58,
+//! 90th-percentile 16×16 block error 2.3-4.3 %, whole-image mean within 1.6 %; the noisy 16-spp
+//! images themselves are 2.7-4.7 % and 0.2-1.1 % off, from their fireflies): it must at least
 //! remove 40 % of the error and move no light beyond a few percent. A no-op filter fails the
 //! first, one that blurs across edges the others.
 //!

@@ -23,8 +23,8 @@ use crate::sim::run::{Outputs, simulate};
 Frame k (OUT/frames/frame_000k.png) shows the scene after k frames of simulation. Rerunning the \
 same command keeps every frame already rendered with the same settings and renders the rest.
 
-The defaults (400 pixels wide, 8 spp, denoised) take about 3 minutes for 60 frames of fractures/cube_cracked.dae \
-on 2 cores. Higher quality costs time in proportion to pixels x samples: --size 640 --spp 64 \
+The defaults (400 pixels wide, 4 spp, denoised) take about 170 s of CPU time for 60 frames of \
+fractures/cube_cracked.dae, about a minute and a half on 2 idle cores. Higher quality costs time in proportion to pixels x samples: --size 640 --spp 64 \
 --max-depth 16 takes about 16 times as long. Split a long render across machines into one shared \
 OUT with --shard (or --frame-range A..B), then `icefall gif OUT/frames`; tools/slurm/ has a Slurm \
 array job that does both.")]

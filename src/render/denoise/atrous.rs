@@ -144,7 +144,11 @@ impl Guides {
         let p_none = np == [0.0; 3];
         let q_none = nq == [0.0; 3];
         if p_none || q_none {
-            return if p_none && q_none { exp_neg(colour_term) } else { 0.0 };
+            return if p_none && q_none {
+                exp_neg(colour_term)
+            } else {
+                0.0
+            };
         }
         let cos = (np[0] * nq[0] + np[1] * nq[1] + np[2] * nq[2]).max(0.0);
         let w_normal = params.normal_power(cos);
@@ -212,7 +216,13 @@ trait TapWeight: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync
 impl<F: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy> TapWeight for F {}
 
 /// One à-trous pass with hole spacing `step`.
-fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params, weight: impl TapWeight) -> Vec<Sample> {
+fn pass(
+    input: &[Sample],
+    guides: &Guides,
+    step: usize,
+    params: &Params,
+    weight: impl TapWeight,
+) -> Vec<Sample> {
     let (w, h) = (guides.w, guides.h);
     let mut out = vec![
         Sample {
@@ -223,7 +233,10 @@ fn pass(input: &[Sample], guides: &Guides, step: usize, params: &Params, weight:
     ];
     // Per pixel once, not per tap: the luminance and the prefiltered standard deviation
     // (√ is monotonic, so √min(a, b) = min(√a, √b)).
-    let sd: Vec<f32> = prefiltered_variance(input, w, h).iter().map(|v| v.sqrt()).collect();
+    let sd: Vec<f32> = prefiltered_variance(input, w, h)
+        .iter()
+        .map(|v| v.sqrt())
+        .collect();
     let lum: Vec<f32> = input.iter().map(|s| luminance(s.light)).collect();
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
@@ -318,7 +331,12 @@ fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl T
             }
         })
         .collect();
-    let mut samples = super::firefly::suppress(&samples, film.width as usize, film.height as usize, params.firefly_factor);
+    let mut samples = super::firefly::suppress(
+        &samples,
+        film.width as usize,
+        film.height as usize,
+        params.firefly_factor,
+    );
     for i in 0..params.passes {
         samples = pass(&samples, &guides, 1 << i, params, weight);
     }
@@ -485,7 +503,13 @@ mod tests {
         let (film, mut features) = scene(
             w,
             h,
-            |x, y| [noise[(y * w + x) as usize], 0.5, 0.2 * noise[(y * w + x) as usize]],
+            |x, y| {
+                [
+                    noise[(y * w + x) as usize],
+                    0.5,
+                    0.2 * noise[(y * w + x) as usize],
+                ]
+            },
             |x, _| [0.2 + 0.01 * x as f32; 3],
             0.3,
         );
@@ -493,7 +517,11 @@ mod tests {
             for x in 0..w as usize {
                 let i = y * w as usize + x;
                 let a = x as f32 * 0.05;
-                features.normal[i] = if x < 6 && y < 6 { [0.0; 3] } else { [a.sin(), 0.0, a.cos()] };
+                features.normal[i] = if x < 6 && y < 6 {
+                    [0.0; 3]
+                } else {
+                    [a.sin(), 0.0, a.cos()]
+                };
                 features.distance[i] = if y < 20 { 2.0 + 0.01 * x as f32 } else { 3.0 };
             }
         }
@@ -514,7 +542,11 @@ mod tests {
             }
             // The two differ by rounding only: a weight wrong by a factor (e.g. e^−a instead of
             // e^−a·e^−b) moves pixels by far more than this.
-            assert!(worst < 1e-4, "σn {}: worst relative difference {worst}", params.sigma_normal);
+            assert!(
+                worst < 1e-4,
+                "σn {}: worst relative difference {worst}",
+                params.sigma_normal
+            );
         }
     }
 

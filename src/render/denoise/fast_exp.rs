@@ -19,7 +19,8 @@ pub fn exp_neg(x: f32) -> f32 {
     let f = (y - n) * std::f32::consts::LN_2;
     // e^f, Horner form of 1 + f + f²/2 + … + f⁶/720.
     let p = 1.0
-        + f * (1.0 + f * (1.0 / 2.0 + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0))))));
+        + f * (1.0
+            + f * (1.0 / 2.0 + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0))))));
     // 2^n for n in −126..=0: the biased exponent n + 127 in bits 23..31.
     p * f32::from_bits(((n as i32 + 127) as u32) << 23)
 }
