@@ -10,8 +10,8 @@
 #[inline(always)]
 pub fn exp_neg(x: f32) -> f32 {
     // Below 2^−126 the result would be a subnormal number; the filter's weights lose nothing
-    // by its being 0. `!(x < 87.0)` is also true for NaN.
-    if !(x < 87.0) {
+    // by its being 0.
+    if x.is_nan() || x >= 87.0 {
         return 0.0;
     }
     let y = -x * std::f32::consts::LOG2_E;
