@@ -108,19 +108,7 @@ impl Emitters {
             .zip(&area)
             .map(|(l, a)| a * super::lights::luminance(radiance(l)).max(0.0))
             .collect();
-        let total: f32 = power.iter().sum();
-        let pmf: Vec<f32> = power
-            .iter()
-            .map(|p| if total > 0.0 { p / total } else { 0.0 })
-            .collect();
-        let mut acc = 0.0;
-        let cdf = pmf
-            .iter()
-            .map(|p| {
-                acc += p;
-                acc
-            })
-            .collect();
+        let (pmf, cdf) = super::lights::distribution(&power);
         Emitters {
             lights,
             cdf,
@@ -142,12 +130,7 @@ fn radiance(l: &Light) -> Vec3A {
 fn emitter_point(l: &Light, u: Vec2) -> (Vec3A, Vec3A) {
     match *l {
         Light::Area(a) => (a.sample_point(u), a.normal),
-        Light::Triangle { p: v, .. } => {
-            let su = u.x.sqrt();
-            let (b0, b1) = (1.0 - su, u.y * su);
-            let q = b0 * v[0] + b1 * v[1] + (1.0 - b0 - b1) * v[2];
-            (q, (v[1] - v[0]).cross(v[2] - v[0]).normalize())
-        }
+        Light::Triangle { p: v, .. } => super::lights::triangle_point(v, u),
         _ => unreachable!("only area emitters are kept"),
     }
 }

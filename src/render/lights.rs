@@ -188,10 +188,7 @@ impl Light {
         match *self {
             Light::Area(a) => area_sample(p, a.sample_point(u), a.normal, area, a.radiance),
             Light::Triangle { p: v, radiance } => {
-                let su = u.x.sqrt();
-                let (b0, b1) = (1.0 - su, u.y * su);
-                let q = b0 * v[0] + b1 * v[1] + (1.0 - b0 - b1) * v[2];
-                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                let (q, n) = triangle_point(v, u);
                 area_sample(p, q, n, area, radiance)
             }
             Light::Point { position, intensity } => {
@@ -268,6 +265,33 @@ fn area_sample(p: Vec3A, q: Vec3A, n: Vec3A, area: f32, radiance: Vec3A) -> Opti
     ))
 }
 
+/// The discrete distribution proportional to `weights` (all zero if they sum to zero): its
+/// probabilities and their running sums.
+pub(crate) fn distribution(weights: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    let total: f32 = weights.iter().sum();
+    let pmf: Vec<f32> = weights
+        .iter()
+        .map(|w| if total > 0.0 { w / total } else { 0.0 })
+        .collect();
+    let mut acc = 0.0;
+    let cdf = pmf
+        .iter()
+        .map(|p| {
+            acc += p;
+            acc
+        })
+        .collect();
+    (pmf, cdf)
+}
+
+/// A point uniformly distributed over triangle `v`, and the triangle's front normal.
+pub(crate) fn triangle_point(v: [Vec3A; 3], u: Vec2) -> (Vec3A, Vec3A) {
+    let su = u.x.sqrt();
+    let (b0, b1) = (1.0 - su, u.y * su);
+    let q = b0 * v[0] + b1 * v[1] + (1.0 - b0 - b1) * v[2];
+    (q, (v[1] - v[0]).cross(v[2] - v[0]).normalize())
+}
+
 /// All lights and the discrete distribution that chooses among them.
 #[derive(Debug, Clone, Default)]
 pub struct Lights {
@@ -288,20 +312,7 @@ impl Lights {
     /// `scene_radius` bounds the scene (the sun's shadow rays and power need it).
     pub fn new(lights: Vec<Light>, scene_radius: f32) -> Lights {
         let power: Vec<f32> = lights.iter().map(|l| l.power(scene_radius).max(0.0)).collect();
-        let total: f32 = power.iter().sum();
-        let pmf: Vec<f32> = if total > 0.0 {
-            power.iter().map(|p| p / total).collect()
-        } else {
-            vec![0.0; lights.len()]
-        };
-        let mut acc = 0.0;
-        let cdf = pmf
-            .iter()
-            .map(|p| {
-                acc += p;
-                acc
-            })
-            .collect();
+        let (pmf, cdf) = distribution(&power);
         Lights {
             area: lights.iter().map(Light::area).collect(),
             any: pmf.iter().any(|&p| p != 0.0),
