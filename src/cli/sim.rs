@@ -23,8 +23,8 @@ use crate::sim::run::{Outputs, simulate};
 Frame k (OUT/frames/frame_000k.png) shows the scene after k frames of simulation. Rerunning the \
 same command keeps every frame already rendered with the same settings and renders the rest.
 
-The defaults (400 pixels wide, 4 spp, denoised) take about 170 s of CPU time for 60 frames of \
-fractures/cube_cracked.dae, about a minute and a half on 2 idle cores. Higher quality costs time in proportion to pixels x samples: --size 640 --spp 64 \
+The defaults (400 pixels wide, 4 spp, denoised) take about 85 s of CPU time for 60 frames of \
+fractures/cube_cracked.dae, about 45 s on 2 idle cores. Higher quality costs time in proportion to pixels x samples: --size 640 --spp 64 \
 --max-depth 16 takes about 16 times as long. Split a long render across machines into one shared \
 OUT with --shard (or --frame-range A..B), then `icefall gif OUT/frames`; tools/slurm/ has a Slurm \
 array job that does both.")]
@@ -76,8 +76,11 @@ pub struct Args {
     #[arg(long, value_name = "X", default_value = "7", value_parser = crate::cli::render::parse_clamp)]
     pub clamp_indirect: f32,
     /// Light paths per pixel that trace caustics from the area lights through the glass onto
-    /// the surfaces the camera sees (light tracing; unbiased); 0 leaves them to the path tracer
-    #[arg(long, value_name = "N", default_value_t = 1.0, value_parser = crate::cli::render::parse_caustic_paths)]
+    /// the surfaces the camera sees (light tracing; unbiased), as `icefall render` does by
+    /// default. Off here: the light paths aim at the moving ice, so their noise changes
+    /// everywhere from frame to frame and the still background crawls; the path tracer and
+    /// the denoiser carry the caustics instead
+    #[arg(long, value_name = "N", default_value_t = 0.0, value_parser = crate::cli::render::parse_caustic_paths)]
     pub caustic_paths: f32,
     /// Worker threads (default: all cores); the frames do not depend on it
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
