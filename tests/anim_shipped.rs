@@ -1,20 +1,9 @@
 //! The scenes shipped in the binary: usable by name from a folder that has no such file, and
 //! listed by `icefall scenes`.
 
-use std::process::Command;
+mod cli_support;
 
-fn icefall(cwd: &std::path::Path, args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_icefall"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use cli_support::icefall;
 
 #[test]
 fn a_shipped_scene_is_used_by_name_from_any_folder() {

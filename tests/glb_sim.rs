@@ -3,24 +3,13 @@
 //! so the two differ only by glTF's 32-bit floats). Also the shipped `.glb` by name, and
 //! `--export-gltf` keying the run it belongs to (the simulation runs once).
 
-use std::path::Path;
-use std::process::Command;
+mod cli_support;
 
+use std::path::Path;
+
+use cli_support::icefall;
 use glam::DVec3;
 use icefall::scene::{Scene, collada_write};
-
-fn icefall(cwd: &Path, args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_icefall"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
 
 /// (frame, piece) → position, from a trajectory.csv.
 fn positions(path: &Path) -> Vec<(u64, String, DVec3)> {

@@ -7,14 +7,6 @@ use glam::{DMat4, DQuat, DVec3};
 use icefall::sim::{Integrator, SimParams, World};
 use sim_support::*;
 
-fn lowest(world: &World) -> f64 {
-    world
-        .bodies()
-        .iter()
-        .map(|b| b.lowest_z())
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// A tilted box of half-size `half` whose centre is `height` above the floor at `floor`,
 /// horizontally at `xy`.
 fn dropped_box(half: DVec3, height: f64, floor: f64, xy: DVec3, params: SimParams) -> World {

@@ -35,14 +35,6 @@ fn boxes_side_by_side(n: usize, half: DVec3, bottom: f64, params: SimParams) -> 
     .unwrap()
 }
 
-fn lowest(world: &World) -> f64 {
-    world
-        .bodies()
-        .iter()
-        .map(|b| b.lowest_z())
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Drops the boxes flat from `drop` (bottom above the floor), with restitution `e`. Returns the
 /// speed at which the bottom meets the floor, the speed at which it leaves it, and the apex of the
 /// first rebound (bottom above the floor).

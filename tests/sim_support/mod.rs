@@ -262,3 +262,12 @@ pub fn thousand_pieces(floor: f64, piece_contacts: bool) -> World {
     };
     World::from_scene(&pieces_scene(thousand_cells()), &params).unwrap()
 }
+
+/// The height of the lowest vertex of any piece.
+pub fn lowest(world: &World) -> f64 {
+    world
+        .bodies()
+        .iter()
+        .map(|b| b.lowest_z())
+        .fold(f64::INFINITY, f64::min)
+}
