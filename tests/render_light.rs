@@ -240,8 +240,8 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             seed: 3,
             threads: Some(1),
             show_lamps: true,
-            // 16 light paths per pixel: 20,736, two of the light tracer's chunks.
-            caustic_paths: 16.0,
+            // 2 light paths per sample, 16 per pixel: 20,736, two of the light tracer's chunks.
+            caustic_paths: 2.0,
         };
         let one = renderer.render(&s, &|_| {});
         // 48×27 is 3×2 tiles of 16 pixels (the last row and column partial): 2 and an odd 3
@@ -306,7 +306,7 @@ fn light_traced_caustics_keep_the_image_and_lower_its_noise() {
                 })
                 .collect::<Vec<_>>()
         };
-        let (pt, lt) = (stats(0.0), stats(4.0));
+        let (pt, lt) = (stats(0.0), stats(4.0 / 64.0));
         for by in 0..h / BLOCK {
             for bx in 0..w / BLOCK {
                 let block = |s: &[(f64, f64)]| {

@@ -265,10 +265,10 @@ fn compare(entry: &Entry, spp: u32, caustic_paths: f32) -> String {
 }
 
 /// Both ways of rendering caustics: the path tracer alone, and with light tracing (the default
-/// of the command line, one light path per pixel).
+/// of the command line, one light path per 64 camera samples).
 fn compare_all(spp: u32) {
     for entry in manifest().scene {
-        for caustic_paths in [0.0, 1.0] {
+        for caustic_paths in [0.0, 1.0 / 64.0] {
             println!(
                 "{} (caustic paths {caustic_paths})",
                 compare(&entry, spp, caustic_paths)

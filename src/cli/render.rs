@@ -40,9 +40,10 @@ pub struct Args {
     /// after its first bounce. Biased: the energy above it is lost (default: no clamp, unbiased)
     #[arg(long, value_name = "X", value_parser = parse_clamp)]
     pub clamp_indirect: Option<f32>,
-    /// Light paths per pixel that trace caustics from the area lights through the glass onto
-    /// the surfaces the camera sees (light tracing; unbiased); 0 leaves them to the path tracer
-    #[arg(long, value_name = "N", default_value_t = 1.0, value_parser = parse_caustic_paths)]
+    /// Light paths that trace caustics from the area lights through the glass onto the
+    /// surfaces the camera sees (light tracing; unbiased), per camera sample: a number or a
+    /// fraction, e.g. 1/64 (one light path per pixel at 64 spp); 0 leaves them to the path tracer
+    #[arg(long, value_name = "R", default_value = "1/64", value_parser = parse_caustic_paths)]
     pub caustic_paths: f32,
     /// Denoise the image (guided by the albedo, normals and depth the path tracer writes beside
     /// it); an EXR then holds the denoised linear image. Default: the unbiased path-traced image
@@ -55,17 +56,25 @@ pub struct Args {
     pub look: LookArgs,
 }
 
-/// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
-/// A light-path count per pixel: finite, at least 0.
+/// `--caustic-paths`: light paths per camera sample, a number or a fraction `A/B`, finite and at
+/// least 0.
 pub fn parse_caustic_paths(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+    let value = match s.split_once('/') {
+        Some((a, b)) => match (a.trim().parse::<f32>(), b.trim().parse::<f32>()) {
+            (Ok(a), Ok(b)) if b > 0.0 => Some(a / b),
+            _ => None,
+        },
+        None => s.trim().parse::<f32>().ok(),
+    };
+    match value {
+        Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
         _ => Err(format!(
-            "'{s}' is not a number of light paths per pixel (0 or more)"
+            "'{s}' is not a number of light paths per camera sample (0 or more, e.g. 1/64)"
         )),
     }
 }
 
+/// `--clamp-indirect`: a positive radiance, or `inf` for no clamp.
 pub fn parse_clamp(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
         Ok(v) if v > 0.0 => Ok(v),
@@ -205,5 +214,15 @@ mod tests {
         );
         assert!(parse_size("0x10").unwrap_err().contains("'0'"));
         assert!(parse_size("axb").is_err());
+    }
+
+    #[test]
+    fn caustic_paths_take_numbers_and_fractions() {
+        assert_eq!(parse_caustic_paths("1/64"), Ok(1.0 / 64.0));
+        assert_eq!(parse_caustic_paths("0.5"), Ok(0.5));
+        assert_eq!(parse_caustic_paths("0"), Ok(0.0));
+        for bad in ["-1", "1/0", "inf", "nan", "a/4", "1/-2", ""] {
+            assert!(parse_caustic_paths(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -75,12 +75,12 @@ pub struct Args {
     /// cube_cracked.dae, 16 spp: mean −3.6 %, 99.9th percentile pixel 8.0 → 1.5)
     #[arg(long, value_name = "X", default_value = "7", value_parser = crate::cli::render::parse_clamp)]
     pub clamp_indirect: f32,
-    /// Light paths per pixel that trace caustics from the area lights through the glass onto
-    /// the surfaces the camera sees (light tracing; unbiased), as `icefall render` does by
-    /// default. Off here: the light paths aim at the moving ice, so their noise changes
+    /// Light paths that trace caustics from the area lights through the glass onto the
+    /// surfaces the camera sees (light tracing; unbiased), per camera sample (e.g. 1/64, as
+    /// `icefall render` does by default). Off here: the light paths aim at the moving ice, so their noise changes
     /// everywhere from frame to frame and the still background crawls; the path tracer and
     /// the denoiser carry the caustics instead
-    #[arg(long, value_name = "N", default_value_t = 0.0, value_parser = crate::cli::render::parse_caustic_paths)]
+    #[arg(long, value_name = "R", default_value = "0", value_parser = crate::cli::render::parse_caustic_paths)]
     pub caustic_paths: f32,
     /// Worker threads (default: all cores); the frames do not depend on it
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]

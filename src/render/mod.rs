@@ -65,8 +65,9 @@ pub struct RenderSettings {
     /// `visible_camera` is off): only their light and their images in mirrors and through glass
     /// show. Mitsuba shows them, so comparisons with it set this.
     pub show_lamps: bool,
-    /// Light paths per pixel that trace caustics from the area lights through the glass
-    /// (`caustics`); 0 leaves those paths to the path tracer alone. Either way the image is
+    /// Light paths that trace caustics from the area lights through the glass (`caustics`), per
+    /// camera sample: `spp` × this many per pixel, so both estimators' noise falls as 1/spp
+    /// together. 0 leaves those paths to the path tracer alone. Either way the image is
     /// unbiased; light tracing renders the caustics on diffuse surfaces with far less noise.
     pub caustic_paths: f32,
 }

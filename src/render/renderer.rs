@@ -363,7 +363,7 @@ impl Renderer {
             },
             caustics_by_light_tracing: false,
         };
-        let caustic_paths = (settings.caustic_paths.max(0.0) * (w * h) as f32).round() as u32;
+        let caustic_paths = light_path_count(settings.caustic_paths, w, h, settings.spp);
         let tracer = PathTracer {
             caustics_by_light_tracing: caustic_paths > 0 && self.glass.is_some(),
             ..tracer
@@ -465,5 +465,28 @@ impl Renderer {
             },
             features,
         )
+    }
+}
+
+/// The number of light paths for the caustics of a `width` × `height` film at `spp`:
+/// `per_sample` for every camera sample, so the light tracer's share of the noise falls as
+/// 1/spp with the path tracer's (a fixed number per pixel would leave a floor of caustic noise
+/// under any spp). Saturates rather than overflows.
+pub fn light_path_count(per_sample: f32, width: u32, height: u32, spp: u32) -> u32 {
+    let n = f64::from(per_sample.max(0.0)) * f64::from(width) * f64::from(height) * f64::from(spp);
+    n.round().min(f64::from(u32::MAX)) as u32
+}
+
+#[cfg(test)]
+mod light_path_tests {
+    use super::light_path_count;
+
+    #[test]
+    fn light_paths_are_counted_per_camera_sample() {
+        // One per pixel at 64 spp, four at 256: the count follows the samples.
+        assert_eq!(light_path_count(1.0 / 64.0, 320, 180, 64), 320 * 180);
+        assert_eq!(light_path_count(1.0 / 64.0, 320, 180, 256), 4 * 320 * 180);
+        assert_eq!(light_path_count(0.0, 320, 180, 64), 0);
+        assert_eq!(light_path_count(1e9, 8192, 8192, 4096), u32::MAX);
     }
 }

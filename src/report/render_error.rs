@@ -73,7 +73,8 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         seed,
         threads: None,
         show_lamps: true,
-        caustic_paths: 1.0,
+        // As `icefall render` does.
+        caustic_paths: 1.0 / 64.0,
     };
     // A different seed makes the reference independent of the renders it judges.
     let reference = renderer.render(
