@@ -63,13 +63,18 @@ def _box(size):
     return bm
 
 
+def voronoi_points(size, count, seed):
+    """The seeded points whose Voronoi cells `voronoi_cells` returns, in the same order."""
+    rng = random.Random(seed)
+    h = size / 2
+    return [Vector((rng.uniform(-h, h), rng.uniform(-h, h), rng.uniform(-h, h))) for _ in range(count)]
+
+
 def voronoi_cells(size, count, seed):
     """The Voronoi cells of `count` seeded random points inside a cube of edge `size` centred on
     the origin, each cut from the cube by repeated bisection with the planes half-way between its
     point and every other point. Returns closed bmeshes (convex polyhedra) that tile the cube."""
-    rng = random.Random(seed)
-    h = size / 2
-    points = [Vector((rng.uniform(-h, h), rng.uniform(-h, h), rng.uniform(-h, h))) for _ in range(count)]
+    points = voronoi_points(size, count, seed)
     cells = []
     for i, p in enumerate(points):
         bm = _box((size, size, size))
