@@ -1,16 +1,17 @@
 //! The denoiser against Mitsuba 3 on the reference scenes (a Cornell box with a cracked ice cube
 //! of smooth glass 1.31, glass/mirror/rough spheres, a cracked slab; none was used to tune the
-//! filter), 96×64 pixels at 16 spp, against Mitsuba's 16384-spp images (tests/fixtures/reference).
+//! filter: its parameters were chosen on icefall's own 2048-spp renders of
+//! benches/scenes/bench_cornell_ice.dae and fractures/cube_cracked.dae), 96×64 pixels at
+//! 16 spp, against Mitsuba's 16384-spp images (tests/fixtures/reference).
 //!
-//! The tests that run check what the filter achieves now (measured: relMSE ratios 0.36-0.58,
-//! 90th-percentile 16×16 block error 2.3-4.3 %, whole-image mean within 1.6 %; the noisy 16-spp
-//! images themselves are 2.7-4.7 % and 0.2-1.1 % off, from their fireflies): it must at least
-//! remove 40 % of the error and move no light beyond a few percent. A no-op filter fails the
-//! first, one that blurs across edges the others.
+//! `issue_target` is issue 22's target: relMSE at most a fifth of the noisy image's, 16×16
+//! blocks within 5 % at the 90th percentile and 2 % over the whole image. Measured: relMSE
+//! ratios 0.181, 0.143, 0.131; blocks p90 2.7 %, 2.4 %, 3.8 % (the noisy images 2.7 %, 3.2 %,
+//! 4.7 %); whole image 1.0 %, 0.14 %, 1.0 % (noisy 1.0 %, 0.24 %, 1.1 %). The per-scene tests
+//! hold each scene to what it achieves, with a margin. A no-op filter fails the relMSE bounds,
+//! one that blurs light across edges or loses the fireflies' energy the block bounds.
 //!
-//! The issue's target (relMSE at most a fifth of the noisy image's, blocks within 5 % at the
-//! 90th percentile and 2 % overall) is `issue_target` below, not met yet:
-//! `cargo test --release --test denoise -- --ignored --nocapture`.
+//! `cargo test --release --test denoise -- --nocapture` prints the figures.
 
 use std::path::{Path, PathBuf};
 
@@ -96,12 +97,7 @@ fn check_with(name: &str, scene: &str, materials: &str, bounds: (f64, f64, f64))
     );
 }
 
-fn check(name: &str, scene: &str, materials: &str) {
-    check_with(name, scene, materials, (0.6, 0.06, 0.025));
-}
-
 #[test]
-#[ignore = "the issue's target, not met yet"]
 fn issue_target() {
     for (name, scene, materials) in [
         (
@@ -122,23 +118,30 @@ fn issue_target() {
 
 #[test]
 fn cornell_box_with_cracked_ice() {
-    check(
+    check_with(
         "cornell_cracked",
         "cornell_cracked.dae",
         "cornell_cracked.materials.toml",
+        (0.2, 0.035, 0.013),
     );
 }
 
 #[test]
 fn glass_mirror_and_rough_spheres() {
-    check(
+    check_with(
         "course_spheres",
         "course_spheres.dae",
         "course_spheres.materials.toml",
+        (0.17, 0.03, 0.005),
     );
 }
 
 #[test]
 fn cracked_slab() {
-    check("slab_crack", "slab_coincident.dae", "slab.materials.toml");
+    check_with(
+        "slab_crack",
+        "slab_coincident.dae",
+        "slab.materials.toml",
+        (0.16, 0.045, 0.013),
+    );
 }

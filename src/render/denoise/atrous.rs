@@ -2,7 +2,12 @@
 //! weighted by the B3-spline kernel (1, 4, 6, 4, 1)/16 in each axis times three edge-stopping
 //! weights (SVGF, Schied et al. 2017, section 4.3):
 //!
-//! - normal: max(0, n_p·n_q)^σn, so surfaces facing other ways are not mixed;
+//! - normal: max(0, n_p·n_q)^σn, so surfaces facing other ways are not mixed, times
+//!   exp(−| |N_p| − |N_q| | / σc), N being the pixel's mean normal before it is made unit: its
+//!   length is the share of the pixel's paths that met a non-specular surface and how alike
+//!   their normals were (1 inside a surface, less at a silhouette, at a lamp's edge or through
+//!   cracked ice), so a pixel half on a lamp is not mixed with a dark one beside it whose mean
+//!   normal points the same way;
 //! - distance: exp(−|z_p − z_q| / (σz |∇z_p·(p − q)| + ε)), so a surface is not mixed with one
 //!   behind it (the expected change of z along the surface, from its gradient, is allowed);
 //! - colour: exp(−|l_p − l_q| / (σl √min(Var(l_p), Var(l_q)) + ε)), where l is luminance and Var
@@ -14,6 +19,12 @@
 //! than the colour) and multiplied back after the passes. After each pass the variance image is
 //! filtered with the squared weights, as the variance of a weighted mean is, so the colour weight
 //! tightens as the noise goes away.
+//!
+//! Before the passes, fireflies are split into a base and an excess (`firefly.rs`). The base is
+//! what the passes above filter; the excess is spread by `spread_passes` passes of the same
+//! kernel weighted by the distance and coverage weights alone (no colour weight: the excess is
+//! exactly the light the colour weight would refuse to move; no normal weight: a firefly seen
+//! through the ice has a mean normal that matches none of its neighbours'), and added back.
 
 use rayon::prelude::*;
 
@@ -30,9 +41,15 @@ pub struct Params {
     pub sigma_normal: f32,
     pub sigma_distance: f32,
     pub sigma_colour: f32,
-    /// A pixel brighter than this many times its brightest neighbour is a firefly and is
-    /// scaled down to that bound before filtering (`firefly.rs`); infinity: off.
+    /// σc of the coverage weight (the lengths of two pixels' mean normals).
+    pub sigma_coverage: f32,
+    /// A channel above this many times its neighbours' median, whose noise says it may be,
+    /// is split into a base and an excess that is spread around (`firefly.rs`); infinity: off.
     pub firefly_factor: f32,
+    /// Only a channel whose standard deviation is at least this share of its value is split.
+    pub firefly_min_noise: f32,
+    /// Passes that spread the fireflies' excess (footprint 4·(2^passes − 1) + 1 pixels).
+    pub spread_passes: u32,
 }
 
 impl Default for Params {
@@ -42,7 +59,10 @@ impl Default for Params {
             sigma_normal: 128.0,
             sigma_distance: 1.0,
             sigma_colour: 4.0,
-            firefly_factor: 4.0,
+            sigma_coverage: 0.2,
+            firefly_factor: 1.5,
+            firefly_min_noise: 0.6,
+            spread_passes: 3,
         }
     }
 }
@@ -54,8 +74,11 @@ const KERNEL: [f32; 5] = [1.0 / 16.0, 1.0 / 4.0, 3.0 / 8.0, 1.0 / 4.0, 1.0 / 16.
 /// filter; its colour is kept as it is, up to this scale).
 const MIN_ALBEDO: f32 = 0.01;
 
+/// Rec. 709 luminance weights.
+pub(super) const LUMINANCE: [f32; 3] = [0.2126, 0.7152, 0.0722];
+
 pub(super) fn luminance(c: [f32; 3]) -> f32 {
-    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+    LUMINANCE[0] * c[0] + LUMINANCE[1] * c[1] + LUMINANCE[2] * c[2]
 }
 
 /// Per-pixel guides that do not change between passes.
@@ -64,6 +87,8 @@ struct Guides {
     h: usize,
     /// Unit normal, or zero where the pixel's paths met no non-specular surface.
     normal: Vec<[f32; 3]>,
+    /// The length of the mean normal before it was made unit.
+    coverage: Vec<f32>,
     distance: Vec<f32>,
     /// |∂z/∂x|, |∂z/∂y|: the smaller of the one-sided differences, so that a silhouette beside
     /// the pixel does not count as the surface's slope.
@@ -73,13 +98,16 @@ struct Guides {
 impl Guides {
     fn new(features: &Features) -> Guides {
         let (w, h) = (features.width as usize, features.height as usize);
+        let coverage: Vec<f32> = features
+            .normal
+            .iter()
+            .map(|n| (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt())
+            .collect();
         let normal = features
             .normal
             .iter()
-            .map(|n| {
-                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                if len < 0.1 { [0.0; 3] } else { n.map(|c| c / len) }
-            })
+            .zip(&coverage)
+            .map(|(n, &len)| if len < 0.1 { [0.0; 3] } else { n.map(|c| c / len) })
             .collect();
         let z = &features.distance;
         let one_sided = |a: Option<f32>, m: f32, b: Option<f32>| match (a, b) {
@@ -100,6 +128,7 @@ impl Guides {
             w,
             h,
             normal,
+            coverage,
             distance: z.clone(),
             gradient,
         }
@@ -119,7 +148,38 @@ impl Guides {
         }
         let cos = (np[0] * nq[0] + np[1] * nq[1] + np[2] * nq[2]).max(0.0);
         let w_normal = cos.powf(params.sigma_normal);
-        w_normal * (-self.distance_term(p, q, dx, dy, params)).exp()
+        w_normal
+            * (-self.coverage_term(p, q, params)).exp()
+            * (-self.distance_term(p, q, dx, dy, params)).exp()
+    }
+
+    /// The weight of q seen from p in the passes that spread the fireflies' excess, as written
+    /// in the module's comment: the plain version of [`Guides::spread_weight`].
+    #[cfg(test)]
+    fn spread_weight_plain(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
+        let p_none = self.normal[p] == [0.0; 3];
+        let q_none = self.normal[q] == [0.0; 3];
+        if p_none || q_none {
+            return if p_none && q_none { 1.0 } else { 0.0 };
+        }
+        (-self.coverage_term(p, q, params)).exp() * (-self.distance_term(p, q, dx, dy, params)).exp()
+    }
+
+    /// [`Guides::spread_weight_plain`] with one exponential.
+    #[inline(always)]
+    fn spread_weight(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
+        let p_none = self.normal[p] == [0.0; 3];
+        let q_none = self.normal[q] == [0.0; 3];
+        if p_none || q_none {
+            return if p_none && q_none { 1.0 } else { 0.0 };
+        }
+        exp_neg(self.coverage_term(p, q, params) + self.distance_term(p, q, dx, dy, params))
+    }
+
+    /// | |N_p| − |N_q| | / σc: the exponent of the coverage weight.
+    #[inline(always)]
+    fn coverage_term(&self, p: usize, q: usize, params: &Params) -> f32 {
+        (self.coverage[p] - self.coverage[q]).abs() / params.sigma_coverage
     }
 
     /// |z_p − z_q| / (σz |∇z·(p − q)| + ε): the exponent of the distance weight.
@@ -133,9 +193,10 @@ impl Guides {
         dz / (params.sigma_distance * expected + eps)
     }
 
-    /// The product of the normal, distance and colour weights, `colour_term` being the colour
-    /// weight's exponent |l_p − l_q| / σ_l. The same value as the plain product (to rounding),
-    /// computed with one exponential instead of two (e^−a·e^−b = e^−(a+b), by `fast_exp`), the cosine raised to
+    /// The product of the normal, coverage, distance and colour weights, `colour_term` being the
+    /// colour weight's exponent |l_p − l_q| / σ_l. The same value as the plain product (to
+    /// rounding), computed with one exponential instead of three (e^−a·e^−b = e^−(a+b), by
+    /// `fast_exp`), the cosine raised to
     /// an integer σn by repeated squaring instead of `powf`, and no exponential at all where the
     /// normal weight is zero.
     #[inline(always)]
@@ -155,7 +216,10 @@ impl Guides {
         if w_normal == 0.0 {
             return 0.0;
         }
-        w_normal * exp_neg(self.distance_term(p, q, dx, dy, params) + colour_term)
+        w_normal
+            * exp_neg(
+                self.coverage_term(p, q, params) + self.distance_term(p, q, dx, dy, params) + colour_term,
+            )
     }
 }
 
@@ -214,6 +278,69 @@ fn prefiltered_variance(s: &[Sample], w: usize, h: usize) -> Vec<f32> {
 /// The edge-stopping weight of a tap: (guides, p, q, dx, dy, colour exponent, params) -> weight.
 trait TapWeight: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy {}
 impl<F: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy> TapWeight for F {}
+
+/// The weight of a tap that spreads the excess: (guides, p, q, dx, dy, params) -> weight.
+trait SpreadWeight: Fn(&Guides, usize, usize, f32, f32, &Params) -> f32 + Sync + Copy {}
+impl<F: Fn(&Guides, usize, usize, f32, f32, &Params) -> f32 + Sync + Copy> SpreadWeight for F {}
+
+/// One pass spreading the fireflies' excess with hole spacing `step`: the à-trous kernel times
+/// the spread weight, normalised. The excess is sparse (zero but around fireflies): a pixel none
+/// of whose taps holds any is left zero, as the sum would make it, without computing weights.
+fn spread(
+    input: &[[f32; 3]],
+    guides: &Guides,
+    step: usize,
+    params: &Params,
+    weight: impl SpreadWeight,
+) -> Vec<[f32; 3]> {
+    let (w, h) = (guides.w, guides.h);
+    let offsets = |i: usize, n: usize| {
+        (0..5i64)
+            .map(move |k| i as i64 + (k - 2) * step as i64)
+            .filter(move |&j| j >= 0 && j < n as i64)
+            .map(|j| j as usize)
+    };
+    // Whether any tap of the row's 5 in x holds excess, then any of the 5 rows in y.
+    let nonzero: Vec<bool> = input.iter().map(|e| *e != [0.0; 3]).collect();
+    let row_any: Vec<bool> = (0..w * h)
+        .map(|i| offsets(i % w, w).any(|qx| nonzero[(i / w) * w + qx]))
+        .collect();
+    let mut out = vec![[0.0f32; 3]; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            if !offsets(y, h).any(|qy| row_any[qy * w + x]) {
+                continue;
+            }
+            let p = y * w + x;
+            let (mut sum, mut wsum) = ([0.0f32; 3], 0.0f32);
+            for (j, ky) in KERNEL.iter().enumerate() {
+                let qy = y as i64 + (j as i64 - 2) * step as i64;
+                if qy < 0 || qy >= h as i64 {
+                    continue;
+                }
+                for (m, kx) in KERNEL.iter().enumerate() {
+                    let qx = x as i64 + (m as i64 - 2) * step as i64;
+                    if qx < 0 || qx >= w as i64 {
+                        continue;
+                    }
+                    let q = qy as usize * w + qx as usize;
+                    let weight = if q == p {
+                        kx * ky
+                    } else {
+                        let (dx, dy) = ((qx - x as i64) as f32, (qy - y as i64) as f32);
+                        kx * ky * weight(guides, p, q, dx, dy, params)
+                    };
+                    for (s, e) in sum.iter_mut().zip(input[q]) {
+                        *s += weight * e;
+                    }
+                    wsum += weight;
+                }
+            }
+            *o = sum.map(|s| s / wsum);
+        }
+    });
+    out
+}
 
 /// One à-trous pass with hole spacing `step`.
 fn pass(
@@ -290,20 +417,34 @@ fn pass(
 
 /// Denoises `film` guided by `features` (the same size).
 pub fn filter(film: &Film, features: &Features, params: &Params) -> Film {
-    filter_with(film, features, params, |g, p, q, dx, dy, c, params| {
-        g.edge_weight(p, q, dx, dy, c, params)
-    })
+    filter_with(
+        film,
+        features,
+        params,
+        |g, p, q, dx, dy, c, params| g.edge_weight(p, q, dx, dy, c, params),
+        |g, p, q, dx, dy, params| g.spread_weight(p, q, dx, dy, params),
+    )
 }
 
 /// [`filter`] with each weight the plain product of the three weights of the module's comment.
 #[cfg(test)]
 fn filter_reference(film: &Film, features: &Features, params: &Params) -> Film {
-    filter_with(film, features, params, |g, p, q, dx, dy, c, params| {
-        g.geometry_weight(p, q, dx, dy, params) * (-c).exp()
-    })
+    filter_with(
+        film,
+        features,
+        params,
+        |g, p, q, dx, dy, c, params| g.geometry_weight(p, q, dx, dy, params) * (-c).exp(),
+        |g, p, q, dx, dy, params| g.spread_weight_plain(p, q, dx, dy, params),
+    )
 }
 
-fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl TapWeight) -> Film {
+fn filter_with(
+    film: &Film,
+    features: &Features,
+    params: &Params,
+    weight: impl TapWeight,
+    spread_weight: impl SpreadWeight,
+) -> Film {
     assert_eq!(
         (film.width, film.height),
         (features.width, features.height),
@@ -315,38 +456,48 @@ fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl T
         .iter()
         .map(|a| a.map(|c| c.max(MIN_ALBEDO)))
         .collect();
-    let samples: Vec<Sample> = film
+    let light: Vec<[f32; 3]> = film
         .pixels
         .iter()
         .zip(&albedo)
-        .zip(&features.variance)
-        .map(|((c, a), v)| {
-            let light = [c[0] / a[0], c[1] / a[1], c[2] / a[2]];
-            // The channels' noise is strongly correlated (one path carries all three): the
-            // luminance's standard deviation is the weighted sum of theirs.
-            let sd = 0.2126 * v[0].sqrt() / a[0] + 0.7152 * v[1].sqrt() / a[1] + 0.0722 * v[2].sqrt() / a[2];
-            Sample {
-                light,
-                variance: sd * sd,
-            }
-        })
+        .map(|(c, a)| [c[0] / a[0], c[1] / a[1], c[2] / a[2]])
         .collect();
-    let mut samples = super::firefly::suppress(
-        &samples,
+    let sd: Vec<[f32; 3]> = features
+        .variance
+        .iter()
+        .zip(&albedo)
+        .map(|(v, a)| [v[0].sqrt() / a[0], v[1].sqrt() / a[1], v[2].sqrt() / a[2]])
+        .collect();
+    let (mut samples, mut excess) = super::firefly::split(
+        &light,
+        &sd,
         film.width as usize,
         film.height as usize,
         params.firefly_factor,
+        params.firefly_min_noise,
     );
     for i in 0..params.passes {
         samples = pass(&samples, &guides, 1 << i, params, weight);
+    }
+    if excess.iter().any(|e| *e != [0.0; 3]) {
+        for i in 0..params.spread_passes {
+            excess = spread(&excess, &guides, 1 << i, params, spread_weight);
+        }
     }
     Film {
         width: film.width,
         height: film.height,
         pixels: samples
             .iter()
+            .zip(&excess)
             .zip(&albedo)
-            .map(|(s, a)| [s.light[0] * a[0], s.light[1] * a[1], s.light[2] * a[2]])
+            .map(|((s, e), a)| {
+                [
+                    (s.light[0] + e[0]) * a[0],
+                    (s.light[1] + e[1]) * a[1],
+                    (s.light[2] + e[2]) * a[2],
+                ]
+            })
             .collect(),
     }
 }
@@ -438,6 +589,38 @@ mod tests {
     }
 
     #[test]
+    fn a_firefly_is_spread_and_its_energy_kept() {
+        // A wall of 0.5 (little noise) with one firefly of 60 (one sample of 16 carrying it: a
+        // standard deviation about its value): after the filter its light is spread over the
+        // 29 pixels of three passes, whose kernel peaks at about 5 % (3 here, from 60), and it
+        // is still in the image (clamping it would lose 60 / 3072 of the total, 3.7 %).
+        let (w, h) = (64u32, 48u32);
+        let (mut film, mut features) = scene(w, h, |_, _| [0.5; 3], |_, _| [1.0; 3], 1e-4);
+        let f = (20 * w + 30) as usize;
+        film.pixels[f] = [60.0; 3];
+        features.variance[f] = [60.0f32 * 60.0 * 0.9; 3];
+        let out = denoise(&film, &features);
+        let total = |px: &[[f32; 3]]| px.iter().map(|p| f64::from(p[0])).sum::<f64>();
+        let (before, after) = (total(&film.pixels), total(&out.pixels));
+        assert!(
+            (after - before).abs() < 2e-3 * before,
+            "total {after} from {before}"
+        );
+        let brightest = out.pixels.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+        assert!(brightest < 4.5, "brightest pixel {brightest}");
+        // Without the split (factor infinite) the firefly stays a speck (a third of it).
+        let kept = filter(
+            &film,
+            &features,
+            &Params {
+                firefly_factor: f32::INFINITY,
+                ..Params::default()
+            },
+        );
+        assert!(kept.pixels[f][0] > 15.0, "{:?}", kept.pixels[f]);
+    }
+
+    #[test]
     fn an_edge_in_the_light_and_one_in_the_geometry_are_kept() {
         // Left half dark (0.1), right half bright (1.0), noise 100 times smaller than the step;
         // then the same with the two halves facing different ways and the colour equal.
@@ -517,13 +700,27 @@ mod tests {
             for x in 0..w as usize {
                 let i = y * w as usize + x;
                 let a = x as f32 * 0.05;
+                // Mean normals shorter in a band of rows (the coverage weight).
+                let len = if (10..14).contains(&y) { 0.6 } else { 1.0 };
                 features.normal[i] = if x < 6 && y < 6 {
                     [0.0; 3]
                 } else {
-                    [a.sin(), 0.0, a.cos()]
+                    [len * a.sin(), 0.0, len * a.cos()]
                 };
                 features.distance[i] = if y < 20 { 2.0 + 0.01 * x as f32 } else { 3.0 };
             }
+        }
+        // Fireflies (one sample far above the rest: standard deviation about the value), one of
+        // them red only, so that the excess is split and spread.
+        let mut film = film;
+        for (x, y, c) in [
+            (20usize, 8usize, [30.0f32, 20.0, 25.0]),
+            (30, 30, [40.0, 0.5, 0.5]),
+            (3, 3, [9.0; 3]),
+        ] {
+            let i = y * w as usize + x;
+            film.pixels[i] = c;
+            features.variance[i] = c.map(|v| v * v * 0.9);
         }
         for params in [
             Params::default(),

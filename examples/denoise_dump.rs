@@ -1,0 +1,79 @@
+//! Dumps noisy films, their features and the denoiser's output (raw little-endian f32) for study
+//! outside Rust:
+//!
+//! `cargo run --release --example denoise_dump -- SCENE MATERIALS|- WxH SPP SEEDS HI_SPP OUT [REF.exr]`
+//!
+//! writes OUT_SPP.bin (per seed 1..=SEEDS: film, albedo, normal (3 each), distance (1),
+//! variance (3), denoised (3) floats per pixel, each image whole in turn), OUT_hi.bin (a HI_SPP
+//! render with another seed, if HI_SPP > 0) and OUT_ref.bin (REF.exr's pixels, if given).
+use std::io::Write;
+use std::path::Path;
+
+use icefall::render::denoise::denoise;
+use icefall::render::{RenderSettings, Renderer};
+
+fn put(out: &mut Vec<u8>, v: impl IntoIterator<Item = f32>) {
+    for x in v {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [scene, materials, size, spp, seeds, hi_spp, out, rest @ ..] = args.as_slice() else {
+        anyhow::bail!("usage: denoise_dump SCENE MATERIALS|- WxH SPP SEEDS HI_SPP OUT [REF.exr]");
+    };
+    let materials = (materials != "-").then(|| Path::new(materials));
+    let (w, h) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("size WxH"))?;
+    let (width, height): (u32, u32) = (w.parse()?, h.parse()?);
+    let (spp, seeds, hi_spp): (u32, u64, u32) = (spp.parse()?, seeds.parse()?, hi_spp.parse()?);
+    let mut scene = icefall::scene::load(Path::new(scene), materials)?;
+    if scene.camera.is_none() || scene.lights.is_empty() {
+        icefall::anim::defaults::complete_still(&mut scene, f64::from(width) / f64::from(height))?;
+    }
+    let renderer = Renderer::new(&scene)?;
+    let settings = |spp, seed| RenderSettings {
+        width,
+        height,
+        spp,
+        max_depth: 16,
+        seed,
+        clamp_indirect: None,
+        threads: None,
+        show_lamps: true,
+        caustic_paths: 0.0,
+    };
+    let write = |suffix: &str, bytes: &[u8]| -> anyhow::Result<()> {
+        std::fs::File::create(format!("{out}_{suffix}.bin"))?.write_all(bytes)?;
+        Ok(())
+    };
+    if let Some(reference) = rest.first() {
+        let mut r = Vec::new();
+        put(
+            &mut r,
+            image::open(reference)?.into_rgb32f().pixels().flat_map(|p| p.0),
+        );
+        write("ref", &r)?;
+    }
+    if seeds > 0 {
+        let mut bytes = Vec::new();
+        for seed in 1..=seeds {
+            let (film, f) = renderer.render_with_features(&settings(spp, seed), &|_| {});
+            let d = denoise(&film, &f);
+            put(&mut bytes, film.pixels.iter().flatten().copied());
+            put(&mut bytes, f.albedo.iter().flatten().copied());
+            put(&mut bytes, f.normal.iter().flatten().copied());
+            put(&mut bytes, f.distance.iter().copied());
+            put(&mut bytes, f.variance.iter().flatten().copied());
+            put(&mut bytes, d.pixels.iter().flatten().copied());
+        }
+        write(&spp.to_string(), &bytes)?;
+    }
+    if hi_spp > 0 {
+        let film = renderer.render(&settings(hi_spp, 0xabc), &|_| {});
+        let mut bytes = Vec::new();
+        put(&mut bytes, film.pixels.iter().flatten().copied());
+        write("hi", &bytes)?;
+    }
+    Ok(())
+}
