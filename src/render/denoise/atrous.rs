@@ -48,7 +48,8 @@ pub struct Params {
     pub firefly_factor: f32,
     /// Only a channel whose standard deviation is at least this share of its value is split.
     pub firefly_min_noise: f32,
-    /// Passes that spread the fireflies' excess (footprint 4·(2^passes − 1) + 1 pixels).
+    /// Passes that spread the fireflies' excess, the first ones of the `passes` (footprint
+    /// 4·(2^spread_passes − 1) + 1 pixels).
     pub spread_passes: u32,
 }
 
@@ -135,7 +136,7 @@ impl Guides {
     }
 
     /// The normal and distance weights of q seen from p, q at pixel offset (dx, dy), as written
-    /// in the module's comment: the plain version the fast one ([`Guides::edge_weight`]) is
+    /// in the module's comment: the plain version the fast one ([`Guides::tap_weights`]) is
     /// tested against.
     #[cfg(test)]
     fn geometry_weight(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
@@ -154,7 +155,7 @@ impl Guides {
     }
 
     /// The weight of q seen from p in the passes that spread the fireflies' excess, as written
-    /// in the module's comment: the plain version of [`Guides::spread_weight`].
+    /// in the module's comment: the plain version of the second weight of [`Guides::tap_weights`].
     #[cfg(test)]
     fn spread_weight_plain(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
         let p_none = self.normal[p] == [0.0; 3];
@@ -163,17 +164,6 @@ impl Guides {
             return if p_none && q_none { 1.0 } else { 0.0 };
         }
         (-self.coverage_term(p, q, params)).exp() * (-self.distance_term(p, q, dx, dy, params)).exp()
-    }
-
-    /// [`Guides::spread_weight_plain`] with one exponential.
-    #[inline(always)]
-    fn spread_weight(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
-        let p_none = self.normal[p] == [0.0; 3];
-        let q_none = self.normal[q] == [0.0; 3];
-        if p_none || q_none {
-            return if p_none && q_none { 1.0 } else { 0.0 };
-        }
-        exp_neg(self.coverage_term(p, q, params) + self.distance_term(p, q, dx, dy, params))
     }
 
     /// | |N_p| − |N_q| | / σc: the exponent of the coverage weight.
@@ -194,32 +184,41 @@ impl Guides {
     }
 
     /// The product of the normal, coverage, distance and colour weights, `colour_term` being the
-    /// colour weight's exponent |l_p − l_q| / σ_l. The same value as the plain product (to
-    /// rounding), computed with one exponential instead of three (e^−a·e^−b = e^−(a+b), by
-    /// `fast_exp`), the cosine raised to
-    /// an integer σn by repeated squaring instead of `powf`, and no exponential at all where the
-    /// normal weight is zero.
+    /// colour weight's exponent |l_p − l_q| / σ_l, and (if `spread`) the spread weight. The same
+    /// values as the plain products (to rounding), computed with one exponential each instead
+    /// of three and two (e^−a·e^−b = e^−(a+b), by `fast_exp`), the cosine raised to an integer
+    /// σn by repeated squaring instead of `powf`, and no exponential at all where the normal
+    /// weight is zero.
     #[inline(always)]
-    fn edge_weight(&self, p: usize, q: usize, dx: f32, dy: f32, colour_term: f32, params: &Params) -> f32 {
+    #[allow(clippy::too_many_arguments)]
+    fn tap_weights(
+        &self,
+        p: usize,
+        q: usize,
+        dx: f32,
+        dy: f32,
+        colour_term: f32,
+        spread: bool,
+        params: &Params,
+    ) -> (f32, f32) {
         let (np, nq) = (self.normal[p], self.normal[q]);
         let p_none = np == [0.0; 3];
         let q_none = nq == [0.0; 3];
         if p_none || q_none {
             return if p_none && q_none {
-                exp_neg(colour_term)
+                (exp_neg(colour_term), 1.0)
             } else {
-                0.0
+                (0.0, 0.0)
             };
         }
+        let geometry = self.coverage_term(p, q, params) + self.distance_term(p, q, dx, dy, params);
+        let w_spread = if spread { exp_neg(geometry) } else { 0.0 };
         let cos = (np[0] * nq[0] + np[1] * nq[1] + np[2] * nq[2]).max(0.0);
         let w_normal = params.normal_power(cos);
         if w_normal == 0.0 {
-            return 0.0;
+            return (0.0, w_spread);
         }
-        w_normal
-            * exp_neg(
-                self.coverage_term(p, q, params) + self.distance_term(p, q, dx, dy, params) + colour_term,
-            )
+        (w_normal * exp_neg(geometry + colour_term), w_spread)
     }
 }
 
@@ -275,87 +274,48 @@ fn prefiltered_variance(s: &[Sample], w: usize, h: usize) -> Vec<f32> {
         .collect()
 }
 
-/// The edge-stopping weight of a tap: (guides, p, q, dx, dy, colour exponent, params) -> weight.
-trait TapWeight: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy {}
-impl<F: Fn(&Guides, usize, usize, f32, f32, f32, &Params) -> f32 + Sync + Copy> TapWeight for F {}
+/// The weights of a tap: (guides, p, q, dx, dy, colour exponent, whether the spread weight is
+/// wanted, params) -> (edge-stopping weight, spread weight or 0).
+trait TapWeight: Fn(&Guides, usize, usize, f32, f32, f32, bool, &Params) -> (f32, f32) + Sync + Copy {}
+impl<F: Fn(&Guides, usize, usize, f32, f32, f32, bool, &Params) -> (f32, f32) + Sync + Copy> TapWeight for F {}
 
-/// The weight of a tap that spreads the excess: (guides, p, q, dx, dy, params) -> weight.
-trait SpreadWeight: Fn(&Guides, usize, usize, f32, f32, &Params) -> f32 + Sync + Copy {}
-impl<F: Fn(&Guides, usize, usize, f32, f32, &Params) -> f32 + Sync + Copy> SpreadWeight for F {}
-
-/// One pass spreading the fireflies' excess with hole spacing `step`: the à-trous kernel times
-/// the spread weight, normalised. The excess is sparse (zero but around fireflies): a pixel none
-/// of whose taps holds any is left zero, as the sum would make it, without computing weights.
-fn spread(
-    input: &[[f32; 3]],
-    guides: &Guides,
-    step: usize,
-    params: &Params,
-    weight: impl SpreadWeight,
-) -> Vec<[f32; 3]> {
-    let (w, h) = (guides.w, guides.h);
+/// Where a pass spreading `excess` with hole spacing `step` has work: the pixels some tap of
+/// which holds excess (it is zero but around fireflies; elsewhere the spread sum is zero).
+fn spread_active(excess: &[[f32; 3]], w: usize, h: usize, step: usize) -> Vec<bool> {
     let offsets = |i: usize, n: usize| {
         (0..5i64)
             .map(move |k| i as i64 + (k - 2) * step as i64)
             .filter(move |&j| j >= 0 && j < n as i64)
             .map(|j| j as usize)
     };
-    // Whether any tap of the row's 5 in x holds excess, then any of the 5 rows in y.
-    let nonzero: Vec<bool> = input.iter().map(|e| *e != [0.0; 3]).collect();
+    // Whether any of the 5 taps in x holds excess, then any of the 5 rows in y.
     let row_any: Vec<bool> = (0..w * h)
-        .map(|i| offsets(i % w, w).any(|qx| nonzero[(i / w) * w + qx]))
+        .map(|i| offsets(i % w, w).any(|qx| excess[(i / w) * w + qx] != [0.0; 3]))
         .collect();
-    let mut out = vec![[0.0f32; 3]; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            if !offsets(y, h).any(|qy| row_any[qy * w + x]) {
-                continue;
-            }
-            let p = y * w + x;
-            let (mut sum, mut wsum) = ([0.0f32; 3], 0.0f32);
-            for (j, ky) in KERNEL.iter().enumerate() {
-                let qy = y as i64 + (j as i64 - 2) * step as i64;
-                if qy < 0 || qy >= h as i64 {
-                    continue;
-                }
-                for (m, kx) in KERNEL.iter().enumerate() {
-                    let qx = x as i64 + (m as i64 - 2) * step as i64;
-                    if qx < 0 || qx >= w as i64 {
-                        continue;
-                    }
-                    let q = qy as usize * w + qx as usize;
-                    let weight = if q == p {
-                        kx * ky
-                    } else {
-                        let (dx, dy) = ((qx - x as i64) as f32, (qy - y as i64) as f32);
-                        kx * ky * weight(guides, p, q, dx, dy, params)
-                    };
-                    for (s, e) in sum.iter_mut().zip(input[q]) {
-                        *s += weight * e;
-                    }
-                    wsum += weight;
-                }
-            }
-            *o = sum.map(|s| s / wsum);
-        }
-    });
-    out
+    (0..w * h)
+        .map(|i| offsets(i / w, h).any(|qy| row_any[qy * w + i % w]))
+        .collect()
 }
 
-/// One à-trous pass with hole spacing `step`.
+/// One à-trous pass with hole spacing `step`; with `excess`, also one pass spreading it (the
+/// same kernel times the spread weight, normalised).
 fn pass(
     input: &[Sample],
+    excess: Option<&[[f32; 3]]>,
     guides: &Guides,
     step: usize,
     params: &Params,
     weight: impl TapWeight,
-) -> Vec<Sample> {
+) -> (Vec<Sample>, Option<Vec<[f32; 3]>>) {
     let (w, h) = (guides.w, guides.h);
     let mut out = vec![
-        Sample {
-            light: [0.0; 3],
-            variance: 0.0
-        };
+        (
+            Sample {
+                light: [0.0; 3],
+                variance: 0.0
+            },
+            [0.0f32; 3]
+        );
         w * h
     ];
     // Per pixel once, not per tap: the luminance and the prefiltered standard deviation
@@ -365,11 +325,14 @@ fn pass(
         .map(|v| v.sqrt())
         .collect();
     let lum: Vec<f32> = input.iter().map(|s| luminance(s.light)).collect();
+    let active = excess.map(|e| spread_active(e, w, h, step));
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
             let p = y * w + x;
             let lp = lum[p];
+            let spread = active.as_ref().is_some_and(|a| a[p]);
             let (mut sum, mut wsum, mut var_sum) = ([0.0f32; 3], 0.0f32, 0.0f32);
+            let (mut excess_sum, mut excess_wsum) = ([0.0f32; 3], 0.0f32);
             for (j, ky) in KERNEL.iter().enumerate() {
                 let qy = y as i64 + (j as i64 - 2) * step as i64;
                 if qy < 0 || qy >= h as i64 {
@@ -382,19 +345,26 @@ fn pass(
                     }
                     let q = qy as usize * w + qx as usize;
                     let sq = input[q];
-                    let weight = if q == p {
-                        kx * ky
+                    let (weight, spread_weight) = if q == p {
+                        (kx * ky, kx * ky)
                     } else {
                         let (dx, dy) = ((qx - x as i64) as f32, (qy - y as i64) as f32);
                         // The smaller of the two pixels' noise: the weight is the same seen from p
                         // or from q, so light taken from one pixel is given back by the other, and
-                        // a firefly (a pixel far noisier than its neighbours) is neither spread
-                        // over them (which raises the error of the dark pixels around it) nor
-                        // averaged away alone (which loses its energy).
+                        // a pixel far noisier than its neighbours is neither spread over them
+                        // (which raises the error of the dark pixels around it) nor averaged away
+                        // alone (which loses its energy).
                         let dl = (lp - lum[q]).abs();
                         let sigma_l = params.sigma_colour * sd[p].min(sd[q]) + 1e-6;
-                        kx * ky * weight(guides, p, q, dx, dy, dl / sigma_l, params)
+                        let (e, s) = weight(guides, p, q, dx, dy, dl / sigma_l, spread, params);
+                        (kx * ky * e, kx * ky * s)
                     };
+                    if let (true, Some(excess)) = (spread, excess) {
+                        for (s, e) in excess_sum.iter_mut().zip(excess[q]) {
+                            *s += spread_weight * e;
+                        }
+                        excess_wsum += spread_weight;
+                    }
                     if weight == 0.0 {
                         continue;
                     }
@@ -405,46 +375,43 @@ fn pass(
                     var_sum += weight * weight * sq.variance;
                 }
             }
-            // wsum ≥ the centre's kernel weight > 0.
-            *o = Sample {
+            // wsum ≥ the centre's kernel weight > 0, and so is excess_wsum.
+            o.0 = Sample {
                 light: sum.map(|s| s / wsum),
                 variance: var_sum / (wsum * wsum),
             };
+            if spread {
+                o.1 = excess_sum.map(|s| s / excess_wsum);
+            }
         }
     });
-    out
+    let excess_out = excess.map(|_| out.iter().map(|o| o.1).collect());
+    (out.into_iter().map(|o| o.0).collect(), excess_out)
 }
 
 /// Denoises `film` guided by `features` (the same size).
 pub fn filter(film: &Film, features: &Features, params: &Params) -> Film {
-    filter_with(
-        film,
-        features,
-        params,
-        |g, p, q, dx, dy, c, params| g.edge_weight(p, q, dx, dy, c, params),
-        |g, p, q, dx, dy, params| g.spread_weight(p, q, dx, dy, params),
-    )
+    filter_with(film, features, params, |g, p, q, dx, dy, c, spread, params| {
+        g.tap_weights(p, q, dx, dy, c, spread, params)
+    })
 }
 
 /// [`filter`] with each weight the plain product of the three weights of the module's comment.
 #[cfg(test)]
 fn filter_reference(film: &Film, features: &Features, params: &Params) -> Film {
-    filter_with(
-        film,
-        features,
-        params,
-        |g, p, q, dx, dy, c, params| g.geometry_weight(p, q, dx, dy, params) * (-c).exp(),
-        |g, p, q, dx, dy, params| g.spread_weight_plain(p, q, dx, dy, params),
-    )
+    filter_with(film, features, params, |g, p, q, dx, dy, c, spread, params| {
+        (
+            g.geometry_weight(p, q, dx, dy, params) * (-c).exp(),
+            if spread {
+                g.spread_weight_plain(p, q, dx, dy, params)
+            } else {
+                0.0
+            },
+        )
+    })
 }
 
-fn filter_with(
-    film: &Film,
-    features: &Features,
-    params: &Params,
-    weight: impl TapWeight,
-    spread_weight: impl SpreadWeight,
-) -> Film {
+fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl TapWeight) -> Film {
     assert_eq!(
         (film.width, film.height),
         (features.width, features.height),
@@ -476,12 +443,21 @@ fn filter_with(
         params.firefly_factor,
         params.firefly_min_noise,
     );
+    // The excess is spread in the first `spread_passes` passes, beside the base.
+    let any_excess = excess.iter().any(|e| *e != [0.0; 3]);
     for i in 0..params.passes {
-        samples = pass(&samples, &guides, 1 << i, params, weight);
-    }
-    if excess.iter().any(|e| *e != [0.0; 3]) {
-        for i in 0..params.spread_passes {
-            excess = spread(&excess, &guides, 1 << i, params, spread_weight);
+        let spread = any_excess && i < params.spread_passes;
+        let (s, e) = pass(
+            &samples,
+            spread.then_some(&excess[..]),
+            &guides,
+            1 << i,
+            params,
+            weight,
+        );
+        samples = s;
+        if let Some(e) = e {
+            excess = e;
         }
     }
     Film {

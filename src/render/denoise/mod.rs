@@ -2,6 +2,10 @@
 //! path tracer's feature images and per-pixel variance, as the spatial filter of SVGF (Schied et
 //! al. 2017, "Spatiotemporal Variance-Guided Filtering"), run on the linear film.
 //!
+//! Fireflies, which no edge-stopping weight can tell from real edges in the light, are split off
+//! first and their light spread over their neighbourhood (`firefly.rs`), so that it is neither
+//! left as a speck nor lost.
+//!
 //! Why this one: it needs nothing but the film and the features the path tracer already writes,
 //! costs a fixed 25 taps per pixel per pass (five passes reach 61 pixels across, enough for the
 //! noise of a 16-spp frame), and every weight has a meaning one can check: the normal and
