@@ -1,13 +1,16 @@
 //! The denoiser against Mitsuba 3 on the reference scenes (a Cornell box with a cracked ice cube
-//! of smooth glass 1.31, glass/mirror/rough spheres, a cracked slab; none was used to tune the
-//! filter: its parameters were chosen on icefall's own 2048-spp renders of
-//! benches/scenes/bench_cornell_ice.dae and fractures/cube_cracked.dae), 96×64 pixels at
-//! 16 spp, against Mitsuba's 16384-spp images (tests/fixtures/reference).
+//! of smooth glass 1.31, glass/mirror/rough spheres, a cracked slab), 96×64 pixels at 16 spp,
+//! against Mitsuba's 16384-spp images (tests/fixtures/reference). The filter's parameters were
+//! chosen on icefall's own 2048-spp renders of benches/scenes/bench_cornell_ice.dae and
+//! fractures/cube_cracked.dae, not on these (docs/performance.md says what was decided looking
+//! at them).
 //!
 //! `issue_target` is issue 22's target: relMSE at most a fifth of the noisy image's, 16×16
 //! blocks within 5 % at the 90th percentile and 2 % over the whole image. Measured: relMSE
 //! ratios 0.181, 0.143, 0.131; blocks p90 2.7 %, 2.4 %, 3.8 % (the noisy images 2.7 %, 3.2 %,
-//! 4.7 %); whole image 1.0 %, 0.14 %, 1.0 % (noisy 1.0 %, 0.24 %, 1.1 %). The per-scene tests
+//! 4.7 %); whole image 1.0 %, 0.14 %, 1.0 % (noisy 1.0 %, 0.24 %, 1.1 %). These are seed 1's:
+//! over 16 seeds the ratios' medians are 0.09, 0.17, 0.16 and the worst 0.18, 0.24, 0.25, so
+//! the target holds for most seeds, not all (tools/denoise_seeds.py). The per-scene tests
 //! hold each scene to what it achieves, with a margin. A no-op filter fails the relMSE bounds,
 //! one that blurs light across edges or loses the fireflies' energy the block bounds.
 //!
