@@ -10,7 +10,9 @@
 //!    and with the floor (a half-space, every hull vertex within reach) solved together by
 //!    sequential impulses ([`solver`]), then the integration (the centre moves with the new
 //!    velocity, the piece turns torque-free about its centre, as in flight) and
-//!    [`sleep`] and waking.
+//!    [`sleep`] and waking. An island in which a piece would travel more than a tenth of its
+//!    radius in the step (see [`substeps`]) takes it in substeps, its pairs' manifolds found
+//!    again before each.
 //!
 //! A piece in no island is near no other within the step: it takes the floor-only step of
 //! [`crate::sim::contact`] (free flight by the chosen integrator, the floor's impact events,
@@ -44,6 +46,26 @@ use solver::{Row, SolverBody};
 
 /// Penetration left alone, relative to the smaller piece's radius.
 const SLOP: f64 = 1e-3;
+
+/// Most travel of a piece in one (sub)step, relative to its radius: an island in which a piece
+/// would move farther (its centre plus its farthest vertex turning) is stepped in substeps.
+const SUBSTEP_TRAVEL: f64 = 0.1;
+/// Most substeps of an island's step.
+const MAX_SUBSTEPS: usize = 8;
+
+/// How many substeps `island` takes in a step of `h`: enough that no piece travels more than
+/// [`SUBSTEP_TRAVEL`] of its radius in one, at most [`MAX_SUBSTEPS`].
+fn substeps(bodies: &[Body], island: &[usize], h: f64) -> usize {
+    let most = island
+        .iter()
+        .map(|&i| {
+            let b = &bodies[i];
+            let travel = (b.velocity().length() + b.angular_velocity().length() * b.radius()) * h;
+            travel / (SUBSTEP_TRAVEL * b.radius())
+        })
+        .fold(0.0, f64::max);
+    (most.ceil() as usize).clamp(1, MAX_SUBSTEPS)
+}
 
 /// The state the pipeline keeps from step to step.
 #[derive(Debug, Clone)]
@@ -143,10 +165,49 @@ impl Pipeline {
             pairs_of[island_of[i as usize] as usize].push((i, j));
         }
         let islands = std::mem::take(&mut self.islands);
-        for (island, pairs) in islands.iter().zip(&pairs_of) {
-            if sleep::wake(bodies, &mut self.calm, island) {
+        let mut candidates = Vec::new();
+        let mut touching = Vec::new();
+        for (k, (island, pairs)) in islands.iter().zip(&pairs_of).enumerate() {
+            if !sleep::wake(bodies, &mut self.calm, island) {
+                continue;
+            }
+            let n = substeps(bodies, island, h);
+            if n == 1 {
                 self.solve_island(bodies, island, pairs, floor, gravity, h);
                 sleep::update(bodies, &mut self.calm, island, h);
+                continue;
+            }
+            // A fast island takes its step in n substeps, its contacts found again before each:
+            // a piece turning at tens of rad/s turns by several degrees in a step, and features
+            // that were not the closest at its start would meet within it, beside the points of
+            // its manifold. The pieces that could meet the island within the whole step are
+            // among the broad phase's candidates; those not in the island stay out of reach.
+            let hs = h / n as f64;
+            let k = k as u32;
+            candidates.clear();
+            candidates.extend(
+                self.candidates
+                    .iter()
+                    .filter(|&&(i, j)| island_of[i as usize] == k && island_of[j as usize] == k),
+            );
+            touching.clear();
+            touching.extend_from_slice(pairs);
+            for s in 0..n {
+                if s > 0 {
+                    for &i in island {
+                        self.reach[i] = broad_phase::reach(&bodies[i], gravity.length(), hs);
+                    }
+                    self.pairs.refresh(
+                        bodies,
+                        &self.hulls,
+                        &self.reach,
+                        &candidates,
+                        false,
+                        &mut touching,
+                    );
+                }
+                self.solve_island(bodies, island, &touching, floor, gravity, hs);
+                sleep::update(bodies, &mut self.calm, island, hs);
             }
         }
         self.islands = islands;

@@ -67,6 +67,24 @@ impl Pairs {
         touching: &mut Vec<(u32, u32)>,
     ) {
         self.stamp += 1;
+        self.refresh(bodies, hulls, reach, pairs, crack, touching);
+        // A pair no longer near, or near without a point, starts afresh (and is no crack).
+        let stamp = self.stamp;
+        self.map
+            .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
+    }
+
+    /// Updates the manifolds of `pairs` as [`Pairs::update`] does, but forgets no other pair
+    /// (for the substeps of one island); returns the pairs with a contact point, into `touching`.
+    pub(crate) fn refresh(
+        &mut self,
+        bodies: &[Body],
+        hulls: &[Option<ConvexPolyhedron>],
+        reach: &[f64],
+        pairs: &[(u32, u32)],
+        crack: bool,
+        touching: &mut Vec<(u32, u32)>,
+    ) {
         touching.clear();
         for &(i, j) in pairs {
             let (Some(h1), Some(h2)) = (&hulls[i as usize], &hulls[j as usize]) else {
@@ -97,10 +115,6 @@ impl Pairs {
                 touching.push((i, j));
             }
         }
-        // A pair no longer near, or near without a point, starts afresh (and is no crack).
-        let stamp = self.stamp;
-        self.map
-            .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
     }
 
     /// The deepest penetration (m) among the kept manifolds' points: the overlap of two pieces
