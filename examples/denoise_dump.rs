@@ -6,11 +6,12 @@
 //! writes OUT_SPP.bin (per seed 1..=SEEDS: film, albedo, normal (3 each), distance (1),
 //! variance (3), denoised (3) floats per pixel, each image whole in turn), OUT_hi.bin (a HI_SPP
 //! render with another seed, if HI_SPP > 0) and OUT_ref.bin (REF.exr's pixels, if given).
-use std::io::Write;
-use std::path::Path;
 
+mod common;
+use std::io::Write;
+
+use icefall::render::Renderer;
 use icefall::render::denoise::denoise;
-use icefall::render::{RenderSettings, Renderer};
 
 fn put(out: &mut Vec<u8>, v: impl IntoIterator<Item = f32>) {
     for x in v {
@@ -23,26 +24,10 @@ fn main() -> anyhow::Result<()> {
     let [scene, materials, size, spp, seeds, hi_spp, out, rest @ ..] = args.as_slice() else {
         anyhow::bail!("usage: denoise_dump SCENE MATERIALS|- WxH SPP SEEDS HI_SPP OUT [REF.exr]");
     };
-    let materials = (materials != "-").then(|| Path::new(materials));
-    let (w, h) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("size WxH"))?;
-    let (width, height): (u32, u32) = (w.parse()?, h.parse()?);
+    let (scene, width, height) = common::load(scene, materials, size)?;
     let (spp, seeds, hi_spp): (u32, u64, u32) = (spp.parse()?, seeds.parse()?, hi_spp.parse()?);
-    let mut scene = icefall::scene::load(Path::new(scene), materials)?;
-    if scene.camera.is_none() || scene.lights.is_empty() {
-        icefall::anim::defaults::complete_still(&mut scene, f64::from(width) / f64::from(height))?;
-    }
     let renderer = Renderer::new(&scene)?;
-    let settings = |spp, seed| RenderSettings {
-        width,
-        height,
-        spp,
-        max_depth: 16,
-        seed,
-        clamp_indirect: None,
-        threads: None,
-        show_lamps: true,
-        caustic_paths: 0.0,
-    };
+    let settings = |spp, seed| common::settings(width, height, spp, seed, true);
     let write = |suffix: &str, bytes: &[u8]| -> anyhow::Result<()> {
         std::fs::File::create(format!("{out}_{suffix}.bin"))?.write_all(bytes)?;
         Ok(())

@@ -8,36 +8,22 @@
 //! noisy and the denoised image, and the 16×16 block-mean errors (90th percentile and overall).
 //! MATERIALS may be `-` (none). A scene without camera or lights gets `icefall render`'s defaults.
 
+mod common;
+
 use std::path::Path;
 use std::time::Instant;
 
 use icefall::render::denoise::{denoise, quality};
-use icefall::render::{Film, RenderSettings, Renderer};
+use icefall::render::{Film, Renderer};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [scene, materials, size, spp, ref_spp, ref_path] = args.as_slice() else {
         anyhow::bail!("usage: denoise_study SCENE.dae MATERIALS.toml|- WxH SPP REF_SPP REF.exr");
     };
-    let materials = (materials != "-").then(|| Path::new(materials));
-    let (w, h) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("size WxH"))?;
-    let (width, height): (u32, u32) = (w.parse()?, h.parse()?);
-    let mut scene = icefall::scene::load(Path::new(scene), materials)?;
-    if scene.camera.is_none() || scene.lights.is_empty() {
-        icefall::anim::defaults::complete_still(&mut scene, f64::from(width) / f64::from(height))?;
-    }
+    let (scene, width, height) = common::load(scene, materials, size)?;
     let renderer = Renderer::new(&scene)?;
-    let settings = |spp, seed| RenderSettings {
-        width,
-        height,
-        spp,
-        max_depth: 16,
-        seed,
-        clamp_indirect: None,
-        threads: None,
-        show_lamps: true,
-        caustic_paths: 0.0,
-    };
+    let settings = |spp, seed| common::settings(width, height, spp, seed, true);
     let reference = if Path::new(ref_path).exists() {
         let img = image::open(ref_path)?.into_rgb32f();
         img.pixels().map(|p| p.0).collect::<Vec<_>>()

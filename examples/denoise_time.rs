@@ -6,11 +6,12 @@
 //! lights gets `icefall render`'s defaults), then denoises that frame RUNS times and prints
 //! each run's wall time and CPU time (all the process's threads, from Linux's
 //! /proc/self/task/*/schedstat) and the medians. Run it with `RAYON_NUM_THREADS=1` for one core.
-use std::path::Path;
+
+mod common;
 use std::time::Instant;
 
+use icefall::render::Renderer;
 use icefall::render::denoise::denoise;
-use icefall::render::{RenderSettings, Renderer};
 
 /// CPU time of all the process's threads so far, in seconds (0 where /proc is missing).
 fn cpu_seconds() -> f64 {
@@ -29,25 +30,9 @@ fn main() -> anyhow::Result<()> {
     let [scene, materials, size, spp, runs] = args.as_slice() else {
         anyhow::bail!("usage: denoise_time SCENE MATERIALS|- WxH SPP RUNS");
     };
-    let materials = (materials != "-").then(|| Path::new(materials));
-    let (w, h) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("size WxH"))?;
-    let (width, height): (u32, u32) = (w.parse()?, h.parse()?);
-    let mut scene = icefall::scene::load(Path::new(scene), materials)?;
-    if scene.camera.is_none() || scene.lights.is_empty() {
-        icefall::anim::defaults::complete_still(&mut scene, f64::from(width) / f64::from(height))?;
-    }
+    let (scene, width, height) = common::load(scene, materials, size)?;
     let renderer = Renderer::new(&scene)?;
-    let settings = RenderSettings {
-        width,
-        height,
-        spp: spp.parse()?,
-        max_depth: 16,
-        seed: 1,
-        clamp_indirect: None,
-        threads: None,
-        show_lamps: false,
-        caustic_paths: 0.0,
-    };
+    let settings = common::settings(width, height, spp.parse()?, 1, false);
     let (film, features) = renderer.render_with_features(&settings, &|_| {});
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..runs.parse::<usize>()? {
