@@ -14,6 +14,9 @@
 //! hold each scene to what it achieves, with a margin. A no-op filter fails the relMSE bounds,
 //! one that blurs light across edges or loses the fireflies' energy the block bounds.
 //!
+//! At one sample per pixel the film has no variance of its own; the filter estimates it from
+//! the neighbours (`one_sample_per_pixel`).
+//!
 //! `cargo test --release --test denoise -- --nocapture` prints the figures.
 
 use std::path::{Path, PathBuf};
@@ -29,6 +32,11 @@ fn folder() -> PathBuf {
 
 /// (relMSE noisy, relMSE denoised, p90 block error denoised, overall error denoised, same for noisy)
 fn study(name: &str, scene: &str, materials: &str) -> (f64, f64, f64, f64, f64, f64) {
+    study_at(name, scene, materials, SPP)
+}
+
+/// [`study`] at `spp` samples per pixel.
+fn study_at(name: &str, scene: &str, materials: &str, spp: u32) -> (f64, f64, f64, f64, f64, f64) {
     let dir = folder();
     let reference: Vec<[f32; 3]> = image::open(dir.join(format!("{name}.exr")))
         .expect("reference EXR")
@@ -41,7 +49,7 @@ fn study(name: &str, scene: &str, materials: &str) -> (f64, f64, f64, f64, f64, 
     let settings = RenderSettings {
         width: 96,
         height: 64,
-        spp: SPP,
+        spp,
         max_depth: 16,
         seed: 1,
         clamp_indirect: None,
@@ -68,7 +76,7 @@ fn study(name: &str, scene: &str, materials: &str) -> (f64, f64, f64, f64, f64, 
         overall_noisy,
     );
     println!(
-        "{name}: relMSE {:.5} -> {:.5} (ratio {:.3}); blocks p90 {:.2} % (noisy {:.2} %), overall {:.2} % (noisy {:.2} %)",
+        "{name} at {spp} spp: relMSE {:.5} -> {:.5} (ratio {:.3}); blocks p90 {:.2} % (noisy {:.2} %), overall {:.2} % (noisy {:.2} %)",
         row.0,
         row.1,
         row.1 / row.0,
@@ -147,4 +155,20 @@ fn cracked_slab() {
         "slab.materials.toml",
         (0.16, 0.045, 0.013),
     );
+}
+
+/// One sample per pixel (a quick preview, `--spp 1`): no pixel variance, so the filter estimates
+/// it from the pixels around that see the same surface. Measured: relMSE ratio 0.071, whole
+/// image 1.9 % off (the noisy one 1.5 %); without the estimate the filter took every
+/// difference for an edge and returned the image unchanged (ratio 1).
+#[test]
+fn one_sample_per_pixel() {
+    let (noisy, denoised, _, overall, _, _) = study_at(
+        "cornell_cracked",
+        "cornell_cracked.dae",
+        "cornell_cracked.materials.toml",
+        1,
+    );
+    assert!(denoised <= 0.2 * noisy, "relMSE {denoised} against {noisy}");
+    assert!(overall <= 0.03, "overall error {:.2} %", 100.0 * overall);
 }

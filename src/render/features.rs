@@ -105,8 +105,11 @@ pub struct Features {
     pub normal: Vec<[f32; 3]>,
     /// Mean distance to the first non-specular vertex.
     pub distance: Vec<f32>,
-    /// Variance of the pixel's mean colour (per channel): the samples' variance over their count.
+    /// Variance of the pixel's mean colour (per channel): the samples' variance over their count
+    /// (0 where a pixel has one sample: see `spp`).
     pub variance: Vec<[f32; 3]>,
+    /// Samples per pixel of the film (0: not known). With one, `variance` holds nothing.
+    pub spp: u32,
 }
 
 /// Sums over one pixel's samples, in f64 so that thousands of samples lose nothing.
@@ -170,6 +173,7 @@ impl Features {
             normal: vec![[0.0; 3]; n],
             distance: vec![0.0; n],
             variance: vec![[0.0; 3]; n],
+            spp: 0,
         }
     }
 

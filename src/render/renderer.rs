@@ -430,7 +430,10 @@ impl Renderer {
             None => run(),
         };
         let mut pixels = vec![[0.0f32; 3]; (w * h) as usize];
-        let mut features = with_features.then(|| Features::new(w, h));
+        let mut features = with_features.then(|| Features {
+            spp: settings.spp,
+            ..Features::new(w, h)
+        });
         for (&(x0, y0), tile) in tiles.iter().zip(tile_pixels) {
             let x1 = (x0 + TILE).min(w);
             for (k, (p, f)) in tile.into_iter().enumerate() {

@@ -137,8 +137,7 @@ impl Guides {
 
     /// The normal and distance weights of q seen from p, q at pixel offset (dx, dy), as written
     /// in the module's comment: the plain version the fast one ([`Guides::tap_weights`]) is
-    /// tested against.
-    #[cfg(test)]
+    /// tested against, and the weight of the one-sample variance estimate ([`spatial_sd`]).
     fn geometry_weight(&self, p: usize, q: usize, dx: f32, dy: f32, params: &Params) -> f32 {
         let (np, nq) = (self.normal[p], self.normal[q]);
         let p_none = np == [0.0; 3];
@@ -411,6 +410,45 @@ fn filter_reference(film: &Film, features: &Features, params: &Params) -> Film {
     })
 }
 
+/// Per-channel standard deviation of one-sample pixels, from their neighbours (as SVGF does where
+/// a pixel has no history): the pixels of the 5×5 window around p that see the same surface
+/// (the geometry weight) are samples of about the same integrand, so their weighted spread is
+/// the spread of one sample, which at one sample per pixel is that of the pixel's value.
+fn spatial_sd(light: &[[f32; 3]], guides: &Guides, params: &Params) -> Vec<[f32; 3]> {
+    const R: i64 = 2;
+    let (w, h) = (guides.w, guides.h);
+    (0..w * h)
+        .map(|p| {
+            let (px, py) = ((p % w) as i64, (p / w) as i64);
+            let (mut wsum, mut m1, mut m2) = (0.0f32, [0.0f32; 3], [0.0f32; 3]);
+            for qy in (py - R).max(0)..=(py + R).min(h as i64 - 1) {
+                for qx in (px - R).max(0)..=(px + R).min(w as i64 - 1) {
+                    let q = qy as usize * w + qx as usize;
+                    let (dx, dy) = ((qx - px) as f32, (qy - py) as f32);
+                    let wq = guides.geometry_weight(p, q, dx, dy, params);
+                    wsum += wq;
+                    for c in 0..3 {
+                        m1[c] += wq * light[q][c];
+                        m2[c] += wq * light[q][c] * light[q][c];
+                    }
+                }
+            }
+            // p itself has weight 1, so wsum ≥ 1.
+            std::array::from_fn(|c| {
+                let mean = m1[c] / wsum;
+                let spread = (m2[c] / wsum - mean * mean).max(0.0).sqrt();
+                // A lone sample far from what its neighbours saw is its own evidence of noise.
+                let others = if wsum > 1.0 {
+                    (m1[c] - light[p][c]) / (wsum - 1.0)
+                } else {
+                    mean
+                };
+                spread.max((light[p][c] - others).abs())
+            })
+        })
+        .collect()
+}
+
 fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl TapWeight) -> Film {
     assert_eq!(
         (film.width, film.height),
@@ -429,12 +467,16 @@ fn filter_with(film: &Film, features: &Features, params: &Params, weight: impl T
         .zip(&albedo)
         .map(|(c, a)| [c[0] / a[0], c[1] / a[1], c[2] / a[2]])
         .collect();
-    let sd: Vec<[f32; 3]> = features
-        .variance
-        .iter()
-        .zip(&albedo)
-        .map(|(v, a)| [v[0].sqrt() / a[0], v[1].sqrt() / a[1], v[2].sqrt() / a[2]])
-        .collect();
+    let sd: Vec<[f32; 3]> = if features.spp == 1 {
+        spatial_sd(&light, &guides, params)
+    } else {
+        features
+            .variance
+            .iter()
+            .zip(&albedo)
+            .map(|(v, a)| [v[0].sqrt() / a[0], v[1].sqrt() / a[1], v[2].sqrt() / a[2]])
+            .collect()
+    };
     let (mut samples, mut excess) = super::firefly::split(
         &light,
         &sd,
