@@ -17,11 +17,6 @@ mod sim_support;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use icefall::sim::World;
-use parry3d_f64::math::{Pose, Rotation, Vector};
-use parry3d_f64::query;
-use parry3d_f64::shape::ConvexPolyhedron;
-
 fn usage() -> ! {
     eprintln!("usage: contact_compare STATE [STEPS [RUNS]]");
     std::process::exit(1);
@@ -96,52 +91,6 @@ fn main() {
         end.bodies().len(),
         times[0],
         times[times.len() / 2],
-        deepest_penetration(&end, &cells)
+        sim_support::deepest_penetration(&end, &cells).0
     );
-}
-
-/// The deepest penetration between two pieces (m): the hulls of the loaded meshes moved by
-/// [`World::deltas`], pairs within 1 cm checked by parry's contact query.
-fn deepest_penetration(world: &World, cells: &[icefall::scene::TriMesh]) -> f64 {
-    let hulls: Vec<(Pose, ConvexPolyhedron, glam::DVec3, f64)> = world
-        .deltas()
-        .iter()
-        .zip(cells)
-        .map(|(&(_, delta), mesh)| {
-            let (_, q, t) = delta.to_scale_rotation_translation();
-            let points: Vec<Vector> = mesh
-                .positions
-                .iter()
-                .map(|p| Vector::new(p.x, p.y, p.z))
-                .collect();
-            let hull = ConvexPolyhedron::from_convex_hull(&points).expect("a solid piece");
-            let centre = delta.transform_point3(
-                mesh.positions.iter().copied().sum::<glam::DVec3>() / mesh.positions.len() as f64,
-            );
-            let radius = mesh
-                .positions
-                .iter()
-                .map(|&x| (delta.transform_point3(x) - centre).length())
-                .fold(0.0, f64::max);
-            let pose = Pose::from_parts(
-                Vector::new(t.x, t.y, t.z),
-                Rotation::from_xyzw(q.x, q.y, q.z, q.w),
-            );
-            (pose, hull, centre, radius)
-        })
-        .collect();
-    let mut worst: f64 = 0.0;
-    for i in 0..hulls.len() {
-        for j in i + 1..hulls.len() {
-            let (pi, hi, ci, ri) = &hulls[i];
-            let (pj, hj, cj, rj) = &hulls[j];
-            if (*ci - *cj).length() > ri + rj {
-                continue;
-            }
-            if let Ok(Some(c)) = query::contact(pi, hi, pj, hj, 0.0) {
-                worst = worst.max(-c.dist);
-            }
-        }
-    }
-    worst
 }

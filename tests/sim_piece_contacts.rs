@@ -7,9 +7,6 @@ mod sim_support;
 
 use glam::{DMat4, DQuat, DVec3};
 use icefall::sim::{Integrator, SimParams, World};
-use parry3d_f64::math::{Pose, Rotation, Vector};
-use parry3d_f64::query;
-use parry3d_f64::shape::ConvexPolyhedron;
 use sim_support::*;
 
 /// A world of axis-aligned boxes (half-size, centre) with `params` and the floor at 0.
@@ -208,50 +205,6 @@ fn a_fast_box_thrown_at_another_does_not_pass_through_it() {
         // The plate was hit: it moves along +x.
         assert!(world.bodies()[0].velocity().x > 0.0, "speed {speed}");
     }
-}
-
-/// Hulls of a world's pieces at their current poses, from the loaded meshes moved by
-/// [`World::deltas`] (not the simulation's own body-frame hulls).
-fn posed_hulls(world: &World, meshes: &[icefall::scene::TriMesh]) -> Vec<(Pose, ConvexPolyhedron)> {
-    world
-        .deltas()
-        .iter()
-        .zip(meshes)
-        .map(|(&(_, delta), mesh)| {
-            let (_, q, t) = delta.to_scale_rotation_translation();
-            let points: Vec<Vector> = mesh
-                .positions
-                .iter()
-                .map(|p| Vector::new(p.x, p.y, p.z))
-                .collect();
-            let pose = Pose::from_parts(
-                Vector::new(t.x, t.y, t.z),
-                Rotation::from_xyzw(q.x, q.y, q.z, q.w),
-            );
-            (
-                pose,
-                ConvexPolyhedron::from_convex_hull(&points).expect("a solid piece"),
-            )
-        })
-        .collect()
-}
-
-/// The deepest penetration between any two pieces (m), and the pair.
-fn deepest_penetration(world: &World, meshes: &[icefall::scene::TriMesh]) -> (f64, usize, usize) {
-    let hulls = posed_hulls(world, meshes);
-    let mut worst = (0.0, 0, 0);
-    for i in 0..hulls.len() {
-        for j in i + 1..hulls.len() {
-            let (pi, hi) = &hulls[i];
-            let (pj, hj) = &hulls[j];
-            if let Ok(Some(c)) = query::contact(pi, hi, pj, hj, 0.0)
-                && -c.dist > worst.0
-            {
-                worst = (-c.dist, i, j);
-            }
-        }
-    }
-    worst
 }
 
 /// A cube of `n` Voronoi cells (edge `size`) dropped from `height`, with `params`.

@@ -271,3 +271,56 @@ pub fn lowest(world: &World) -> f64 {
         .map(|b| b.lowest_z())
         .fold(f64::INFINITY, f64::min)
 }
+
+/// The deepest penetration between any two pieces of `world` (m), and the pair: the hulls of
+/// the loaded `meshes` moved by [`World::deltas`] (not the simulation's own body-frame hulls),
+/// each pair whose bounding spheres meet checked by parry's contact query.
+pub fn deepest_penetration(world: &World, meshes: &[TriMesh]) -> (f64, usize, usize) {
+    use parry3d_f64::math::{Pose, Rotation, Vector};
+    use parry3d_f64::query;
+    use parry3d_f64::shape::ConvexPolyhedron;
+
+    let hulls: Vec<(Pose, ConvexPolyhedron, DVec3, f64)> = world
+        .deltas()
+        .iter()
+        .zip(meshes)
+        .map(|(&(_, delta), mesh)| {
+            let (_, q, t) = delta.to_scale_rotation_translation();
+            let points: Vec<Vector> = mesh
+                .positions
+                .iter()
+                .map(|p| Vector::new(p.x, p.y, p.z))
+                .collect();
+            let hull = ConvexPolyhedron::from_convex_hull(&points).expect("a solid piece");
+            let centre = delta.transform_point3(
+                mesh.positions.iter().copied().sum::<DVec3>() / mesh.positions.len() as f64,
+            );
+            let radius = mesh
+                .positions
+                .iter()
+                .map(|&x| (delta.transform_point3(x) - centre).length())
+                .fold(0.0, f64::max);
+            let pose = Pose::from_parts(
+                Vector::new(t.x, t.y, t.z),
+                Rotation::from_xyzw(q.x, q.y, q.z, q.w),
+            );
+            (pose, hull, centre, radius)
+        })
+        .collect();
+    let mut worst = (0.0, 0, 0);
+    for i in 0..hulls.len() {
+        for j in i + 1..hulls.len() {
+            let (pi, hi, ci, ri) = &hulls[i];
+            let (pj, hj, cj, rj) = &hulls[j];
+            if (*ci - *cj).length() > ri + rj {
+                continue;
+            }
+            if let Ok(Some(c)) = query::contact(pi, hi, pj, hj, 0.0)
+                && -c.dist > worst.0
+            {
+                worst = (-c.dist, i, j);
+            }
+        }
+    }
+    worst
+}

@@ -418,6 +418,7 @@ fn spatial_sd(light: &[[f32; 3]], guides: &Guides, params: &Params) -> Vec<[f32;
     const R: i64 = 2;
     let (w, h) = (guides.w, guides.h);
     (0..w * h)
+        .into_par_iter()
         .map(|p| {
             let (px, py) = ((p % w) as i64, (p / w) as i64);
             let (mut wsum, mut m1, mut m2) = (0.0f32, [0.0f32; 3], [0.0f32; 3]);
