@@ -6,7 +6,7 @@
 mod sim_support;
 
 use glam::{DMat4, DQuat, DVec3};
-use icefall::sim::{Integrator, SimParams, World};
+use icefall::sim::{Integrator, SimParams, Sweeps, World};
 use sim_support::*;
 
 /// A world of axis-aligned boxes (half-size, centre) with `params` and the floor at 0.
@@ -397,4 +397,47 @@ fn a_box_dropped_on_a_resting_box_wakes_it_and_both_come_to_rest() {
     for b in world.bodies() {
         assert!(b.lowest_z() > -1e-3, "{}: {}", b.name, b.lowest_z());
     }
+}
+
+/// The total energy of `world`: kinetic (translation and rotation) and potential above the floor.
+fn energy(world: &World) -> f64 {
+    let g = world.params().gravity;
+    world
+        .bodies()
+        .iter()
+        .map(|b| {
+            0.5 * b.mass * b.velocity().length_squared()
+                + 0.5 * b.angular_momentum().dot(b.angular_velocity())
+                + b.mass * g * b.position().z
+        })
+        .sum()
+}
+
+#[test]
+fn the_fast_contact_sweeps_agree_with_the_plain_reference() {
+    // The same drop solved by the plain sweeps and by the vector lanes: the two differ only in
+    // rounding, which a tumbling pile could amplify, so the comparison is of what physics
+    // fixes: every piece's rest position and the energy along the way (measured: 1.1e-8 m and
+    // 5e-9; with the lanes' friction left out, 1.9 m and 0.2).
+    let (fast, _) = dropped_cells(30, 0.3, 1.2, 5, SimParams::default());
+    let mut plain = fast.clone();
+    plain.set_contact_sweeps(Sweeps::Reference);
+    let mut fast = fast;
+    let mut worst_energy: f64 = 0.0;
+    for _ in 0..(6.0 * fast.params().fps) as u64 {
+        fast.step_frame();
+        plain.step_frame();
+        let (e1, e2) = (energy(&fast), energy(&plain));
+        worst_energy = worst_energy.max((e1 - e2).abs() / e2.abs());
+    }
+    let moved = fast
+        .bodies()
+        .iter()
+        .zip(plain.bodies())
+        .map(|(a, b)| (a.position() - b.position()).length())
+        .fold(0.0, f64::max);
+    eprintln!("largest rest position difference {moved} m, energy difference {worst_energy}");
+    assert!(moved < 1e-6, "rest positions differ by {moved} m");
+    assert!(worst_energy < 1e-6, "energy differs by {worst_energy}");
+    assert!(fast.bodies().iter().chain(plain.bodies()).all(|b| b.is_asleep()));
 }

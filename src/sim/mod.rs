@@ -47,6 +47,7 @@ pub mod trajectory;
 pub mod world;
 
 pub use body::Body;
+pub use pipeline::solver::Sweeps;
 pub use world::{Impact, World};
 
 /// How the translational motion is advanced in free flight (rotation always uses the

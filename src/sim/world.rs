@@ -21,6 +21,7 @@ use super::contact::{self, Floor};
 use super::flight::{Flock, Turn};
 use super::impact::{self, Burst};
 use super::pipeline::Pipeline;
+use super::pipeline::solver::Sweeps;
 use super::{SimError, SimParams, floor, pieces};
 use crate::scene::Scene;
 
@@ -205,6 +206,14 @@ impl World {
     /// found it (the pairs' hulls' signed distance); 0 without piece contacts.
     pub fn deepest_overlap(&self) -> f64 {
         self.pipeline.as_ref().map_or(0.0, |p| p.deepest_overlap())
+    }
+
+    /// Solves the piece contacts with `sweeps` (the plain reference sweeps or the fast ones, the
+    /// default), to compare the two.
+    pub fn set_contact_sweeps(&mut self, sweeps: Sweeps) {
+        if let Some(p) = &mut self.pipeline {
+            p.sweeps = sweeps;
+        }
     }
 
     /// Frames done so far.

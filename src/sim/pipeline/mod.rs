@@ -8,7 +8,9 @@
 //! 3. [`islands`]: the groups of pieces joined by contact points (union–find);
 //! 4. for each island, the forces (gravity into the velocities), the contacts with each other
 //!    and with the floor (a half-space, every hull vertex within reach) solved together by
-//!    sequential impulses ([`solver`]), then the integration (the centre moves with the new
+//!    sequential impulses ([`solver`]: the rows in batches that share no body, swept four at a
+//!    time in vector lanes, with the plain one-row-at-a-time sweeps kept beside them as the
+//!    reference, [`solver::Sweeps`]), then the integration (the centre moves with the new
 //!    velocity, the piece turns torque-free about its centre, as in flight) and
 //!    [`sleep`] and waking. An island in which a piece would travel more than a tenth of its
 //!    radius in the step (see [`substeps`]) takes it in substeps, its pairs' manifolds found
@@ -32,7 +34,7 @@ pub(crate) mod islands;
 pub(crate) mod narrow_phase;
 pub(crate) mod shapes;
 pub(crate) mod sleep;
-pub(crate) mod solver;
+pub mod solver;
 
 use std::sync::Arc;
 
@@ -42,7 +44,7 @@ use parry3d_f64::shape::ConvexPolyhedron;
 use super::body::Body;
 use super::contact::Floor;
 use narrow_phase::{Pairs, Warm};
-use solver::{Row, SolverBody};
+use solver::{Row, SolverBody, Sweeps};
 
 /// Penetration left alone, relative to the smaller piece's radius.
 const SLOP: f64 = 1e-3;
@@ -76,6 +78,8 @@ pub struct Pipeline {
     calm: Vec<f64>,
     /// Whether a step after the impact has run (the pairs of the first are cracks).
     started: bool,
+    /// The solver's implementation of the sweeps.
+    pub(crate) sweeps: Sweeps,
     // Scratch of one step.
     reach: Vec<f64>,
     order: Vec<(f64, u32)>,
@@ -102,6 +106,7 @@ impl Pipeline {
             pairs: Pairs::default(),
             calm: vec![0.0; bodies.len()],
             started: false,
+            sweeps: Sweeps::default(),
             reach: Vec::new(),
             order: Vec::new(),
             candidates: Vec::new(),
@@ -291,18 +296,7 @@ impl Pipeline {
                 sources.push(Source::Floor(i, vertex));
             });
         }
-        let mut solved = start.clone();
-        solver::solve_velocities(&mut solved, &mut rows, floor.friction);
-        let energy = |s: &[SolverBody]| s.iter().map(SolverBody::kinetic_energy).sum::<f64>();
-        let before = energy(&start);
-        if energy(&solved) > before * (1.0 + 1e-12) {
-            solved = start.clone();
-            for row in &mut rows {
-                row.without_restitution();
-            }
-            solver::solve_velocities(&mut solved, &mut rows, floor.friction);
-        }
-        solver::solve_positions(&mut solved, &mut rows);
+        let solved = solver::solve(&start, &mut rows, floor.friction, self.sweeps);
         // The impulses kept for the next step's warm start.
         for &i in island {
             bodies[i].warm.clear();

@@ -4,8 +4,8 @@
 //! features, then the polygons of the two features clipped against each other: up to one point
 //! per corner of the touching area), with a prediction distance equal to the pair's reach in
 //! the step, so that every point that could touch within it is a (speculative) contact. The
-//! manifolds are kept from step to step: parry reuses them while the pair barely moves and
-//! carries each point's impulses over to the next step (warm starting) by feature.
+//! manifolds are found afresh every step and kept from step to step only so that parry carries
+//! each point's impulses over to the next step (warm starting) by feature.
 //!
 //! With the floor: every hull vertex within the piece's reach of the plane.
 
@@ -99,6 +99,19 @@ impl Pairs {
             });
             pair.stamp = self.stamp;
             let pos12 = pose(b1).inv_mul(&pose(b2));
+            // parry reuses the last points while the pair turns by less than 1° and they slide
+            // by less than 1 mm: thresholds that do not scale with the pieces. A piece pivoting
+            // on its points by 1° sinks its far side into the other by 1° of its size unseen
+            // (0.7 mm for 4 cm, 0.7 m for 40 m). The points are reused here only while the
+            // pair turns and slides by less than the slop (a fraction of the smaller piece);
+            // otherwise they are found afresh (the old ones kept to carry the impulses over).
+            let tolerance = super::SLOP * b1.radius().min(b2.radius());
+            if !pair
+                .manifold
+                .try_update_contacts_eps(&pos12, super::SLOP.cos(), tolerance * tolerance)
+            {
+                pair.manifold.mark_shapes_deformed();
+            }
             contact_manifold_pfm_pfm(
                 &pos12,
                 h1,

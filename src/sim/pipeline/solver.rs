@@ -19,6 +19,15 @@
 //! needs few. Penetration beyond a slop is removed by split impulses: a second, normal-only
 //! solve on pseudo-velocities that move the pieces apart by a fraction of the depth in the step
 //! and are then forgotten, so that position correction adds no kinetic energy.
+//!
+//! This module's sweeps are the plain reference, one row at a time as the equations above read;
+//! [`fast`] does the same sweeps four rows at a time in vector lanes. Both visit the rows in the
+//! order of [`batches`], so they differ by rounding only ([`Sweeps`] chooses; the fast one is
+//! the default).
+
+pub(crate) mod batches;
+pub(crate) mod fast;
+pub(crate) mod lane;
 
 use glam::{DMat3, DVec3};
 
@@ -69,7 +78,7 @@ pub(crate) struct Row {
     /// the contact was reached: see [`Row::new`]).
     pub push: f64,
     /// Whether the position correction is an equality (a bounce's lag), not a push ≥ 0.
-    lag: bool,
+    pub lag: bool,
     /// Accumulated impulses: normal, tangential, and the position correction's.
     pub jn: f64,
     pub jt: [f64; 2],
@@ -223,18 +232,81 @@ impl Row {
     }
 }
 
+/// Which implementation of the sweeps a solve uses: the plain one of this module, or
+/// [`fast`]'s (the same sweeps over Jacobians made once per solve).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sweeps {
+    Reference,
+    #[default]
+    Fast,
+}
+
+/// Solves one island's contacts: the velocities from `start` (warm started from the rows'
+/// impulses), done again without restitution and warm start if they would end with more kinetic
+/// energy than they began with (sequential impulses with restitution can, for several points at
+/// once), then the position correction. Returns the bodies after the solve.
+pub(crate) fn solve(
+    start: &[SolverBody],
+    rows: &mut [Row],
+    friction: f64,
+    sweeps: Sweeps,
+) -> Vec<SolverBody> {
+    // Both implementations visit the rows in the batches' order.
+    let (order, starts) = batches::batches(start.len(), rows.iter().map(|r| (r.a, r.b)));
+    let mut ordered: Vec<Row> = order.iter().map(|&k| rows[k]).collect();
+    let solved = solve_in_order(start, &mut ordered, &starts, friction, sweeps);
+    for (&k, row) in order.iter().zip(ordered) {
+        rows[k] = row;
+    }
+    solved
+}
+
+/// [`solve`] with the rows in batches (each batch's start in `starts`).
+fn solve_in_order(
+    start: &[SolverBody],
+    rows: &mut [Row],
+    starts: &[usize],
+    friction: f64,
+    sweeps: Sweeps,
+) -> Vec<SolverBody> {
+    let fast = (sweeps == Sweeps::Fast).then(|| fast::Solver::new(start, rows, starts));
+    let velocities = |bodies: &mut Vec<SolverBody>, rows: &mut [Row]| match &fast {
+        Some(f) => f.velocities(bodies, rows, friction),
+        None => solve_velocities(bodies, rows, friction),
+    };
+    let mut solved = start.to_vec();
+    velocities(&mut solved, rows);
+    let energy = |s: &[SolverBody]| s.iter().map(SolverBody::kinetic_energy).sum::<f64>();
+    if energy(&solved) > energy(start) * (1.0 + 1e-12) {
+        solved = start.to_vec();
+        for row in rows.iter_mut() {
+            row.without_restitution();
+        }
+        velocities(&mut solved, rows);
+    }
+    match &fast {
+        Some(f) => f.positions(&mut solved, rows),
+        None => solve_positions(&mut solved, rows),
+    }
+    solved
+}
+
+/// The warm start clamped to this step's friction cone.
+fn clamp_warm_start(row: &mut Row, friction: f64) {
+    let jt = DVec3::new(row.jt[0], row.jt[1], 0.0);
+    let limit = friction * row.jn;
+    let jt = if jt.length() > limit {
+        jt * (limit / jt.length())
+    } else {
+        jt
+    };
+    row.jt = [jt.x, jt.y];
+}
+
 /// Applies the warm-start impulses, then sweeps.
 pub(crate) fn solve_velocities(bodies: &mut [SolverBody], rows: &mut [Row], friction: f64) {
     for row in rows.iter_mut() {
-        // The warm start is clamped to this step's cone.
-        let jt = DVec3::new(row.jt[0], row.jt[1], 0.0);
-        let limit = friction * row.jn;
-        let jt = if jt.length() > limit {
-            jt * (limit / jt.length())
-        } else {
-            jt
-        };
-        row.jt = [jt.x, jt.y];
+        clamp_warm_start(row, friction);
         row.apply(bodies, row.impulse(), false);
     }
     for _ in 0..VELOCITY_ITERATIONS {
