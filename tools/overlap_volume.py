@@ -5,7 +5,7 @@ intersects every pair of pieces whose bounding boxes overlap as exact solids (th
 package), and prints per frame: the share of the ice volume that lies inside two pieces, the
 pair with the largest overlap relative to the smaller of its two pieces, and that share.
 
-    python tools/overlap_volume.py DIR [--json OUT]
+    python tools/overlap_volume.py DIR [--from FRAME] [--every K] [--json OUT]
 
 Needs `pip install manifold3d numpy`. Frames come from the COLLADA reading of `dae_facts.py`
 (node transforms composed as the spec says), independent of icefall's reader."""
@@ -38,8 +38,11 @@ def pieces(path):
             verts = np.array([_apply(world, p) for p in positions], dtype=np.float64)
             mesh = Mesh(vert_properties=verts.astype(np.float32), tri_verts=np.array(tris, dtype=np.uint32))
             mesh.merge()
-            solid = Manifold(mesh)
-            if solid.status().name == "NoError" and solid.volume() > 0:
+            try:
+                solid = Manifold(mesh)
+            except Exception:  # an open mesh (a wall, the floor): newer manifold3d raises
+                solid = None
+            if solid is not None and solid.status().name == "NoError" and solid.volume() > 0:
                 out.append((node.get("name"), solid))
                 in_piece = True
         for child in node.findall(NS + "node"):
@@ -75,12 +78,16 @@ def overlap(path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir")
+    ap.add_argument("--from", dest="first", type=int, default=0, help="the first frame measured")
+    ap.add_argument("--every", type=int, default=1, help="measure every K-th frame from the first")
     ap.add_argument("--json", help="write the per-frame rows here")
     args = ap.parse_args()
     rows = []
     for path in sorted(glob.glob(os.path.join(args.dir, "frame_*.dae"))):
-        total, inside, worst, pair = overlap(path)
         frame = int(os.path.basename(path)[6:10])
+        if frame < args.first or (frame - args.first) % args.every:
+            continue
+        total, inside, worst, pair = overlap(path)
         rows.append({"frame": frame, "volume": total, "overlap_percent": 100 * inside / total,
                      "worst_pair_percent": 100 * worst, "worst_pair": pair})
         print(f"frame {frame:4d}: {100 * inside / total:7.3f} % of the ice in two pieces; "
