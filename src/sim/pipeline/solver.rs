@@ -253,27 +253,39 @@ pub(crate) fn solve(
 ) -> Vec<SolverBody> {
     // Both implementations visit the rows in the batches' order.
     let (order, starts) = batches::batches(start.len(), rows.iter().map(|r| (r.a, r.b)));
-    let mut ordered: Vec<Row> = order.iter().map(|&k| rows[k]).collect();
-    let solved = solve_in_order(start, &mut ordered, &starts, friction, sweeps);
-    for (&k, row) in order.iter().zip(ordered) {
-        rows[k] = row;
+    match sweeps {
+        Sweeps::Fast => {
+            let fast = fast::Solver::new(start, rows, &order, &starts);
+            solve_with(
+                start,
+                rows,
+                |bodies, rows| fast.velocities(bodies, rows, friction),
+                |bodies, rows| fast.positions(bodies, rows),
+            )
+        }
+        Sweeps::Reference => {
+            let mut ordered: Vec<Row> = order.iter().map(|&k| rows[k]).collect();
+            let solved = solve_with(
+                start,
+                &mut ordered,
+                |bodies, rows| solve_velocities(bodies, rows, friction),
+                solve_positions,
+            );
+            for (&k, row) in order.iter().zip(ordered) {
+                rows[k] = row;
+            }
+            solved
+        }
     }
-    solved
 }
 
-/// [`solve`] with the rows in batches (each batch's start in `starts`).
-fn solve_in_order(
+/// [`solve`] by the sweeps `velocities` and `positions`.
+fn solve_with(
     start: &[SolverBody],
     rows: &mut [Row],
-    starts: &[usize],
-    friction: f64,
-    sweeps: Sweeps,
+    velocities: impl Fn(&mut [SolverBody], &mut [Row]),
+    positions: impl Fn(&mut [SolverBody], &mut [Row]),
 ) -> Vec<SolverBody> {
-    let fast = (sweeps == Sweeps::Fast).then(|| fast::Solver::new(start, rows, starts));
-    let velocities = |bodies: &mut Vec<SolverBody>, rows: &mut [Row]| match &fast {
-        Some(f) => f.velocities(bodies, rows, friction),
-        None => solve_velocities(bodies, rows, friction),
-    };
     let mut solved = start.to_vec();
     velocities(&mut solved, rows);
     let energy = |s: &[SolverBody]| s.iter().map(SolverBody::kinetic_energy).sum::<f64>();
@@ -284,10 +296,7 @@ fn solve_in_order(
         }
         velocities(&mut solved, rows);
     }
-    match &fast {
-        Some(f) => f.positions(&mut solved, rows),
-        None => solve_positions(&mut solved, rows),
-    }
+    positions(&mut solved, rows);
     solved
 }
 

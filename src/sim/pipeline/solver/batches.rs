@@ -19,32 +19,37 @@ pub(crate) fn batches(
 ) -> (Vec<usize>, Vec<usize>) {
     // The last batch holding each body, plus one (0: none yet).
     let mut after = vec![0usize; bodies];
-    let mut members: Vec<Vec<usize>> = Vec::new();
+    // Each batch's rows (the first `len` of them).
+    let mut members: Vec<([usize; LANES], usize)> = Vec::new();
     // Batches before this one are full.
     let mut open = 0;
+    let mut count = 0;
     for (k, (a, b)) in rows.enumerate() {
         let earliest = after[a].max(b.map_or(0, |b| after[b]));
         let mut at = earliest.max(open);
-        while at < members.len() && members[at].len() == LANES {
+        while at < members.len() && members[at].1 == LANES {
             at += 1;
         }
         if at == members.len() {
-            members.push(Vec::with_capacity(LANES));
+            members.push(([0; LANES], 0));
         }
-        members[at].push(k);
+        let (batch, len) = &mut members[at];
+        batch[*len] = k;
+        *len += 1;
         after[a] = at + 1;
         if let Some(b) = b {
             after[b] = at + 1;
         }
-        while open < members.len() && members[open].len() == LANES {
+        while open < members.len() && members[open].1 == LANES {
             open += 1;
         }
+        count += 1;
     }
     let mut starts = Vec::with_capacity(members.len() + 1);
-    let mut order = Vec::with_capacity(members.iter().map(Vec::len).sum());
-    for batch in members {
+    let mut order = Vec::with_capacity(count);
+    for (batch, len) in &members {
         starts.push(order.len());
-        order.extend(batch);
+        order.extend_from_slice(&batch[..*len]);
     }
     starts.push(order.len());
     (order, starts)

@@ -222,22 +222,22 @@ struct Batch {
 /// The batches of one solve.
 pub(crate) struct Solver {
     batches: Vec<Batch>,
-    /// Row of each lane of each batch (into the rows as ordered), `None` for an unused lane.
+    /// Row of each lane of each batch, `None` for an unused lane.
     rows: Vec<[Option<usize>; LANES]>,
     bodies: usize,
 }
 
 impl Solver {
-    /// The batches of `rows` between `bodies`, the rows in the order of
-    /// [`super::batches::batches`] with each batch's start in `starts`.
-    pub(crate) fn new(bodies: &[SolverBody], rows: &[Row], starts: &[usize]) -> Solver {
+    /// The batches of `rows` between `bodies`: the rows `order[starts[i]..starts[i + 1]]` make
+    /// batch i ([`super::batches::batches`]).
+    pub(crate) fn new(bodies: &[SolverBody], rows: &[Row], order: &[usize], starts: &[usize]) -> Solver {
         let n = bodies.len();
         let mut batches = Vec::with_capacity(starts.len());
         let mut lanes = Vec::with_capacity(starts.len());
         let none = Constants::of_none();
         for w in starts.windows(2) {
             let lane_rows: [Option<usize>; LANES] =
-                std::array::from_fn(|k| (w[0] + k < w[1]).then_some(w[0] + k));
+                std::array::from_fn(|k| (w[0] + k < w[1]).then(|| order[w[0] + k]));
             // Lane k's floor is body n + k; an unused lane pushes body n + LANES + k on it.
             let a = std::array::from_fn(|k| lane_rows[k].map_or(n + LANES + k, |r| rows[r].a));
             let b = std::array::from_fn(|k| lane_rows[k].and_then(|r| rows[r].b).unwrap_or(n + k));
@@ -498,11 +498,11 @@ mod tests {
                 .collect();
             let (order, starts) = batches(bodies.len(), rows.iter().map(|r| (r.a, r.b)));
             let mut plain_rows: Vec<Row> = order.iter().map(|&k| rows[k]).collect();
-            let mut fast_rows = plain_rows.clone();
+            let mut fast_rows = rows.clone();
             let (mut plain, mut fast) = (bodies.clone(), bodies.clone());
             solve_velocities(&mut plain, &mut plain_rows, 0.5);
             solve_positions(&mut plain, &mut plain_rows);
-            let solver = Solver::new(&bodies, &fast_rows, &starts);
+            let solver = Solver::new(&bodies, &fast_rows, &order, &starts);
             solver.velocities(&mut fast, &mut fast_rows, 0.5);
             solver.positions(&mut fast, &mut fast_rows);
             for (p, f) in plain.iter().zip(&fast) {
@@ -513,7 +513,7 @@ mod tests {
                     );
                 }
             }
-            for (p, f) in plain_rows.iter().zip(&fast_rows) {
+            for (p, f) in plain_rows.iter().zip(order.iter().map(|&k| &fast_rows[k])) {
                 for (x, y) in [(p.jn, f.jn), (p.jt[0], f.jt[0]), (p.jt[1], f.jt[1]), (p.jp, f.jp)] {
                     assert!((x - y).abs() <= 1e-9 * (1.0 + x.abs()), "case {case}: {x} {y}");
                 }
