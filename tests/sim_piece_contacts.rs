@@ -228,10 +228,20 @@ fn dropped_cells(
     (world, cells)
 }
 
+/// What became of a pile of [`pile`]: the deepest overlap of two pieces from 0.25 s after the
+/// impact on (m) and the first frame at which it exceeded 2 % of the smallest piece (time, the
+/// two pieces, depth), the smallest piece's size (m), and the pieces awake after 8 s.
+struct Pile {
+    worst: f64,
+    first_over: Option<(f64, usize, usize, f64)>,
+    smallest: f64,
+    awake: Vec<String>,
+}
+
 /// Drops `n` Voronoi cells of a 30 cm cube (cut with `seed`) from 1.5 m with the default burst
-/// and spin. From 0.25 s after the impact on, at every frame, no two pieces overlap by more than
-/// 2 % of the smallest piece's size; after 8 s every piece is asleep.
-fn pile_settles_and_sleeps(n: usize, seed: u64) {
+/// and spin for 8 s, measuring at every frame from 0.25 s after the impact on the deepest
+/// overlap of two pieces.
+fn pile(n: usize, seed: u64) -> Pile {
     let (mut world, cells) = dropped_cells(n, 0.3, 1.5, seed, SimParams::default());
     let smallest = world
         .bodies()
@@ -240,6 +250,7 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
         .fold(f64::INFINITY, f64::min);
     let frames = (8.0 * world.params().fps) as u64;
     let mut worst: f64 = 0.0;
+    let mut first_over = None;
     for _ in 0..frames {
         world.step_frame();
         let Some(impact) = world.impact() else { continue };
@@ -247,25 +258,80 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
             continue;
         }
         let (depth, i, j) = deepest_penetration(&world, &cells);
-        assert!(
-            depth < 0.02 * smallest,
-            "{n} cells, t = {:.3} s: pieces {i} and {j} overlap by {depth} m (smallest piece {smallest} m)",
-            world.time()
-        );
+        if depth >= 0.02 * smallest && first_over.is_none() {
+            first_over = Some((world.time(), i, j, depth));
+        }
         worst = worst.max(depth);
     }
-    eprintln!("{n} cells: deepest penetration {worst} m, smallest piece {smallest} m");
-    let awake: Vec<&str> = world
+    let awake = world
         .bodies()
         .iter()
         .filter(|b| !b.is_asleep())
-        .map(|b| b.name.as_str())
+        .map(|b| b.name.clone())
         .collect();
-    assert!(
-        awake.is_empty(),
-        "{n} cells: {} awake after 8 s: {awake:?}",
-        awake.len()
+    Pile {
+        worst,
+        first_over,
+        smallest,
+        awake,
+    }
+}
+
+/// [`pile`]: from 0.25 s after the impact on, at every frame, no two pieces overlap by more than
+/// 2 % of the smallest piece's size; after 8 s every piece is asleep.
+fn pile_settles_and_sleeps(n: usize, seed: u64) {
+    let p = pile(n, seed);
+    if let Some((t, i, j, depth)) = p.first_over {
+        panic!(
+            "{n} cells, t = {t:.3} s: pieces {i} and {j} overlap by {depth} m (smallest piece {} m)",
+            p.smallest
+        );
+    }
+    eprintln!(
+        "{n} cells: deepest penetration {} m, smallest piece {} m",
+        p.worst, p.smallest
     );
+    assert!(
+        p.awake.is_empty(),
+        "{n} cells: {} awake after 8 s: {:?}",
+        p.awake.len(),
+        p.awake
+    );
+}
+
+/// The piles of 40 and 64 cells cut with seeds 1 to 20: how many overlap by more than 2 % of
+/// the smallest piece at some frame from 0.25 s after the impact on, and how many have a piece
+/// awake after 8 s. A measurement (it prints a line per pile and the counts), run by hand:
+/// `cargo test --release --test sim_piece_contacts -- --ignored --nocapture seed_sweep`.
+#[test]
+#[ignore = "a measurement over 40 piles (minutes)"]
+fn seed_sweep_of_piles() {
+    use rayon::prelude::*;
+    let runs: Vec<(usize, u64)> = [40, 64]
+        .into_iter()
+        .flat_map(|n| (1..=20).map(move |seed| (n, seed)))
+        .collect();
+    let piles: Vec<Pile> = runs.par_iter().map(|&(n, seed)| pile(n, seed)).collect();
+    for n in [40, 64] {
+        let (mut over, mut awake) = (0, 0);
+        for (&(m, seed), p) in runs.iter().zip(&piles) {
+            if m != n {
+                continue;
+            }
+            over += usize::from(p.first_over.is_some());
+            awake += usize::from(!p.awake.is_empty());
+            eprintln!(
+                "{n} cells, seed {seed:2}: deepest {:.3} mm ({:.2} % of the smallest piece){}, {} awake",
+                p.worst * 1e3,
+                100.0 * p.worst / p.smallest,
+                p.first_over
+                    .map(|(t, i, j, _)| format!(" over the bound at t = {t:.3} s (pieces {i}, {j})"))
+                    .unwrap_or_default(),
+                p.awake.len()
+            );
+        }
+        eprintln!("{n} cells: {over} of 20 piles over the bound, {awake} with a piece awake after 8 s");
+    }
 }
 
 #[test]
@@ -286,6 +352,38 @@ fn a_pile_of_64_cells_cut_with_seed_7() {
     // still above 2 % of the smallest piece (0.73 mm); later a small piece pinched between the
     // floor and a heavier one overlaps it by 1.1 mm.
     pile_settles_and_sleeps(64, 7);
+}
+
+#[test]
+fn the_first_step_after_the_impact_finds_no_overlap_at_the_cracks() {
+    // A cube of 64 Voronoi cells dropped from 1.5 m: at the impact every piece touches its
+    // neighbours over whole coincident faces, so the narrow phase of the first step after it
+    // finds them touching, not overlapping; and the position correction, which only acts on
+    // overlaps, does not shove pieces into each other in the steps that follow.
+    for seed in [11, 7] {
+        let (mut world, _) = dropped_cells(64, 0.3, 1.5, seed, SimParams::default());
+        while world.impact().is_none() {
+            world.step();
+        }
+        world.step();
+        let first = world.deepest_overlap();
+        let smallest = world
+            .bodies()
+            .iter()
+            .map(|b| b.volume.cbrt())
+            .fold(f64::INFINITY, f64::min);
+        let mut worst: f64 = 0.0;
+        for _ in 0..60 {
+            world.step();
+            worst = worst.max(world.deepest_overlap());
+        }
+        eprintln!("seed {seed}: overlap {first} m in the first step after the impact, {worst} m at most in the 60 after (smallest piece {smallest} m)");
+        assert!(first < 1e-9, "seed {seed}: first step after the impact: overlap {first} m");
+        assert!(
+            worst < 1e-3 * smallest,
+            "seed {seed}: overlap {worst} m in the 60 steps after (smallest piece {smallest} m)"
+        );
+    }
 }
 
 #[test]
