@@ -3,8 +3,8 @@
 //!
 //! 1. [`broad_phase`]: the pairs of pieces whose bounding spheres, grown by how far the pieces
 //!    can move in the step, overlap (sweep and prune);
-//! 2. [`narrow_phase`]: the contact points of those pairs (parry's manifolds of the pieces'
-//!    convex hulls, [`shapes`]) within the pair's reach;
+//! 2. [`narrow_phase`]: the contact points of those pairs (the separating-axis test of the
+//!    pieces' convex hulls, [`shapes`], [`polytope`]) within the pair's reach;
 //! 3. [`islands`]: the groups of pieces joined by contact points (union–find);
 //! 4. for each island, the forces (gravity into the velocities), the contacts with each other
 //!    and with the floor (a half-space, every hull vertex within reach) solved together by
@@ -30,6 +30,7 @@
 pub(crate) mod broad_phase;
 pub(crate) mod islands;
 pub(crate) mod narrow_phase;
+pub mod polytope;
 pub(crate) mod shapes;
 pub(crate) mod sleep;
 pub(crate) mod solver;
@@ -37,11 +38,11 @@ pub(crate) mod solver;
 use std::sync::Arc;
 
 use glam::{DVec2, DVec3};
-use parry3d_f64::shape::ConvexPolyhedron;
 
 use super::body::Body;
 use super::contact::Floor;
 use narrow_phase::{Pairs, Warm};
+use polytope::Polytope;
 use solver::{Row, SolverBody};
 
 /// Penetration left alone, relative to the smaller piece's radius.
@@ -70,7 +71,7 @@ fn substeps(bodies: &[Body], island: &[usize], h: f64) -> usize {
 /// The state the pipeline keeps from step to step.
 #[derive(Debug, Clone)]
 pub struct Pipeline {
-    hulls: Arc<[Option<ConvexPolyhedron>]>,
+    hulls: Arc<[Option<Polytope>]>,
     pairs: Pairs,
     /// How long each piece has been calm (s).
     calm: Vec<f64>,

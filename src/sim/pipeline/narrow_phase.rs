@@ -1,22 +1,21 @@
 //! Narrow phase: the contact points of each candidate pair, and of the floor.
 //!
-//! Between two pieces: parry's contact manifold of their convex hulls (GJK for the closest
-//! features, then the polygons of the two features clipped against each other: up to one point
-//! per corner of the touching area), with a prediction distance equal to the pair's reach in
-//! the step, so that every point that could touch within it is a (speculative) contact. The
-//! manifolds are kept from step to step: parry reuses them while the pair barely moves and
-//! carries each point's impulses over to the next step (warm starting) by feature.
+//! Between two pieces: the contact points of their convex hulls by the separating-axis test
+//! ([`polytope`]: the axis of deepest overlap or widest gap among the faces' normals and the
+//! edge pairs' cross products, then the incident face clipped against the reference face, or
+//! the closest points of two edges: up to four points of the touching area), with a prediction
+//! distance equal to the pair's reach in the step, so that every point that could touch within
+//! it is a (speculative) contact. The manifolds are kept from step to step, and each point's
+//! impulses carry over to the next step (warm starting) while the same features make it.
 //!
 //! With the floor: every hull vertex within the piece's reach of the plane.
 
 use std::collections::HashMap;
 
 use glam::DVec3;
-use parry3d_f64::query::ContactManifold;
-use parry3d_f64::query::details::contact_manifold_pfm_pfm;
-use parry3d_f64::shape::ConvexPolyhedron;
 
-use super::shapes::{from_parry, pose};
+use super::polytope::{self, Manifold, Motion, Polytope, Scratch};
+use super::shapes::pose;
 use crate::sim::body::Body;
 
 /// What a contact point carries from one step to the next: its accumulated impulses.
@@ -30,7 +29,7 @@ pub(crate) struct Warm {
 /// were one surface, they do not bounce off each other while they stay in touch).
 #[derive(Debug, Clone)]
 pub(crate) struct Pair {
-    pub manifold: ContactManifold<(), Warm>,
+    pub manifold: Manifold<Warm>,
     pub crack: bool,
     /// The step at which the pair was last found.
     stamp: u64,
@@ -51,6 +50,7 @@ pub(crate) struct Point {
 pub(crate) struct Pairs {
     map: HashMap<(u32, u32), Pair>,
     stamp: u64,
+    scratch: Scratch,
 }
 
 impl Pairs {
@@ -60,7 +60,7 @@ impl Pairs {
     pub(crate) fn update(
         &mut self,
         bodies: &[Body],
-        hulls: &[Option<ConvexPolyhedron>],
+        hulls: &[Option<Polytope>],
         reach: &[f64],
         pairs: &[(u32, u32)],
         crack: bool,
@@ -79,7 +79,7 @@ impl Pairs {
     pub(crate) fn refresh(
         &mut self,
         bodies: &[Body],
-        hulls: &[Option<ConvexPolyhedron>],
+        hulls: &[Option<Polytope>],
         reach: &[f64],
         pairs: &[(u32, u32)],
         crack: bool,
@@ -93,24 +93,13 @@ impl Pairs {
             let (b1, b2) = (&bodies[i as usize], &bodies[j as usize]);
             let prediction = reach[i as usize] + reach[j as usize];
             let pair = self.map.entry((i, j)).or_insert_with(|| Pair {
-                manifold: ContactManifold::new(),
+                manifold: Manifold::default(),
                 crack,
                 stamp: 0,
             });
             pair.stamp = self.stamp;
-            let pos12 = pose(b1).inv_mul(&pose(b2));
-            contact_manifold_pfm_pfm(
-                &pos12,
-                h1,
-                0.0,
-                None,
-                h2,
-                0.0,
-                None,
-                prediction,
-                &mut pair.manifold,
-            );
-            pair.manifold.points.retain(|p| p.dist < prediction);
+            let motion = Motion::between(pose(b1), pose(b2));
+            polytope::contacts(h1, h2, &motion, prediction, &mut pair.manifold, &mut self.scratch);
             if !pair.manifold.points.is_empty() {
                 touching.push((i, j));
             }
@@ -137,11 +126,11 @@ impl Pairs {
 
 /// The world contact points of `pair`'s manifold between `b1` and `b2`.
 pub(crate) fn points<'a>(pair: &'a Pair, b1: &Body, b2: &Body) -> impl Iterator<Item = Point> + 'a {
-    let (pos1, pos2) = (pose(b1), pose(b2));
-    let n = from_parry(pos1.rotation * pair.manifold.local_n1);
+    let ((r1, x1), (r2, x2)) = (pose(b1), pose(b2));
+    let n = r1 * pair.manifold.local_n1;
     pair.manifold.points.iter().map(move |c| Point {
-        p1: from_parry(pos1 * c.local_p1),
-        p2: from_parry(pos2 * c.local_p2),
+        p1: r1 * c.local_p1 + x1,
+        p2: r2 * c.local_p2 + x2,
         n,
         gap: c.dist,
     })

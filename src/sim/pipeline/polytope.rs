@@ -1,0 +1,936 @@
+//! Contact between two convex polyhedra by the separating-axis test (SAT), and the contact
+//! points of the features it finds (Gregorius, "The Separating Axis Test between Convex
+//! Polyhedra", GDC 2013; the clipping of Box2D and Bullet).
+//!
+//! **Axes.** Two convex polyhedra A and B are apart along a unit direction n by
+//! `sep(n) = min_B n·x − max_A n·x`, the gap between their projections on n (negative: the
+//! projections overlap). `max_n sep(n)` is the signed distance of the pair (the distance when
+//! they are apart, minus the penetration depth when they overlap), attained at the point of the
+//! Minkowski difference A − B nearest the origin. For overlapping polyhedra that point lies on a
+//! face of A − B, and the faces of A − B have the normals of A's faces, of B's faces, and of
+//! some edge pairs (one of A, one of B): so the largest `sep` over those axes is the exact
+//! penetration depth. For polyhedra apart, it is the distance when the nearest features are a
+//! face and a vertex or two edges, and a lower bound (the gap along a face or edge axis) when
+//! they are two vertices or a vertex and an edge.
+//!
+//! **Gauss map pruning.** An edge pair gives a face of A − B only when the arcs of the two edges
+//! on the unit sphere cross: the edge of A between faces of normals a and b maps to the great
+//! arc from a to b, the edge of B between faces of normals c and d to the arc from −c to −d
+//! (B is negated in A − B). The arcs cross when each one's end points are on opposite sides of
+//! the other's great circle and both lie on the same hemisphere; three sign tests of dot
+//! products. The other edge pairs' cross products are not normals of A − B and are skipped:
+//! most of them, for cells of twenty faces.
+//!
+//! **Contact points.** If the best axis is a face normal (the reference face), the other
+//! polyhedron's face most anti-parallel to it (the incident face, among those around its
+//! deepest vertex) is clipped against the side planes of the reference face (Sutherland–
+//! Hodgman: the planes through the reference face's edges, perpendicular to it): the clipped
+//! polygon is the incident face's part over the reference face, and each of its corners within
+//! the prediction distance of the reference plane is a contact point, at its height above the
+//! plane. The faces are whole polygons (coplanar triangles of the hull merged), so the contact
+//! area of two coincident faces is the whole face. A polygon of more than four corners is
+//! reduced to four: the deepest, the farthest from it, and the two that span the most area.
+//! Face axes are preferred to edge axes, and A's faces to B's, unless the other is deeper by
+//! more than a tolerance, so that the choice does not flicker between equally good axes. If the
+//! best axis is an edge pair, the contact point is the pair of closest points of the two edges.
+//!
+//! **Feature ids.** Each point is named by the features that made it (the reference face and
+//! the incident vertex, or the incident edge and the reference face's side it crossed, or two
+//! sides: a corner of the reference face; or the two edges), so that the impulses a point
+//! carries from step to step (warm starting) follow it while the same features touch.
+
+use glam::{DMat3, DVec3};
+use parry3d_f64::math::Vector;
+
+/// Coplanar triangles of the hull within this distance (relative to the hull's radius) of one
+/// plane are merged into one face.
+const COPLANAR: f64 = 1e-6;
+/// A face axis is kept over an edge axis unless the edge axis separates more by this much
+/// (relative to the smaller radius), and A's face over B's likewise.
+const EDGE_BIAS: f64 = 1e-4;
+const FACE_BIAS: f64 = 1e-5;
+/// Points on the side plane of a reference face within this distance (relative to the smaller
+/// radius) are inside it; points this close to each other are one.
+const ON_PLANE: f64 = 1e-9;
+
+/// A convex polyhedron in its own frame: vertices, faces (planar polygons, their corners in a
+/// counter-clockwise loop seen from outside) and edges (each between two faces).
+#[derive(Debug, Clone)]
+pub struct Polytope {
+    vertices: Vec<DVec3>,
+    faces: Vec<Face>,
+    /// The corners of every face, face after face.
+    loops: Vec<u32>,
+    edges: Vec<Edge>,
+    /// The faces around each vertex: `vertex_faces[around[v]..around[v + 1]]`.
+    around: Vec<u32>,
+    vertex_faces: Vec<u32>,
+    radius: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Face {
+    normal: DVec3,
+    /// The polyhedron's extent along the normal: `max n·x` over its vertices.
+    offset: f64,
+    /// Its corners: `loops[start..start + len]`.
+    start: u32,
+    len: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    vertices: [u32; 2],
+    faces: [u32; 2],
+    /// The edge's direction, `normalize(n0 × n1)` of its faces' normals: the normal of the
+    /// great circle of its arc on the Gauss map.
+    dir: DVec3,
+}
+
+impl Polytope {
+    /// The convex hull of `points`, or `None` if they span no volume.
+    pub fn from_points(points: &[DVec3]) -> Option<Polytope> {
+        let input: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
+        let (vertices, triangles) = parry3d_f64::transformation::try_convex_hull(&input).ok()?;
+        let vertices: Vec<DVec3> = vertices.iter().map(|v| DVec3::new(v.x, v.y, v.z)).collect();
+        Polytope::from_triangles(vertices, &triangles)
+    }
+
+    /// The polyhedron of a closed convex triangle mesh (outward, counter-clockwise triangles):
+    /// the triangles within [`COPLANAR`] of one plane are merged into one face.
+    fn from_triangles(vertices: Vec<DVec3>, triangles: &[[u32; 3]]) -> Option<Polytope> {
+        if triangles.len() < 4 {
+            return None;
+        }
+        let radius = vertices.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let tol = COPLANAR * radius;
+        // The triangle across each directed edge (a, b): the one holding (b, a).
+        let mut across = std::collections::HashMap::with_capacity(3 * triangles.len());
+        for (t, tri) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                across.insert((tri[k], tri[(k + 1) % 3]), t as u32);
+            }
+        }
+        let corner = |t: usize, k: usize| vertices[triangles[t][k] as usize];
+        let area = |t: usize| (corner(t, 1) - corner(t, 0)).cross(corner(t, 2) - corner(t, 0));
+        // Grow faces from the largest triangles: a neighbour joins while its corners are within
+        // `tol` of the seed's plane.
+        let mut order: Vec<usize> = (0..triangles.len()).collect();
+        order.sort_by(|&s, &t| area(t).length_squared().total_cmp(&area(s).length_squared()));
+        let degenerate = |t: usize| area(t).length() <= (1e-12 * radius).powi(2);
+        let mut face_of = vec![u32::MAX; triangles.len()];
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for &seed in &order {
+            if face_of[seed] != u32::MAX {
+                continue;
+            }
+            if degenerate(seed) {
+                // A sliver none of whose neighbours took it: a face of its own, no axis.
+                face_of[seed] = groups.len() as u32;
+                groups.push(vec![seed]);
+                continue;
+            }
+            let n = area(seed).normalize_or_zero();
+            let d = n.dot(corner(seed, 0));
+            let id = groups.len() as u32;
+            let mut group = vec![seed];
+            face_of[seed] = id;
+            let mut next = 0;
+            while next < group.len() {
+                let t = group[next];
+                next += 1;
+                for k in 0..3 {
+                    let (a, b) = (triangles[t][k], triangles[t][(k + 1) % 3]);
+                    let Some(&u) = across.get(&(b, a)) else {
+                        return None; // not closed
+                    };
+                    let u = u as usize;
+                    let flat = (0..3).all(|m| (n.dot(corner(u, m)) - d).abs() <= tol);
+                    if face_of[u] == u32::MAX && flat && (degenerate(u) || area(u).dot(n) > 0.0) {
+                        face_of[u] = id;
+                        group.push(u);
+                    }
+                }
+            }
+            groups.push(group);
+        }
+        // Each face's boundary: the directed edges of its triangles whose twin is in another
+        // face, chained into one loop. A face whose boundary is not one loop is split back
+        // into its triangles.
+        let mut loops_of: Vec<Vec<u32>> = Vec::new();
+        let mut tri_face = vec![0u32; triangles.len()];
+        for group in &groups {
+            match boundary_loop(group, triangles, &face_of, &across) {
+                Some(lp) => {
+                    for &t in group {
+                        tri_face[t] = loops_of.len() as u32;
+                    }
+                    loops_of.push(lp);
+                }
+                None => {
+                    for &t in group {
+                        tri_face[t] = loops_of.len() as u32;
+                        loops_of.push(triangles[t].to_vec());
+                    }
+                }
+            }
+        }
+        // Faces: the normal of the loop's vector area (Newell), the extent along it.
+        let mut faces = Vec::with_capacity(loops_of.len());
+        let mut loops = Vec::new();
+        for lp in &loops_of {
+            let mut vector_area = DVec3::ZERO;
+            for k in 0..lp.len() {
+                let (p, q) = (
+                    vertices[lp[k] as usize],
+                    vertices[lp[(k + 1) % lp.len()] as usize],
+                );
+                vector_area += p.cross(q);
+            }
+            let normal = vector_area.normalize_or_zero();
+            // A face of no area gives no axis: its extent is infinite, its separation −∞.
+            let offset = if normal == DVec3::ZERO {
+                f64::INFINITY
+            } else {
+                vertices
+                    .iter()
+                    .map(|v| normal.dot(*v))
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            faces.push(Face {
+                normal,
+                offset,
+                start: loops.len() as u32,
+                len: lp.len() as u32,
+            });
+            loops.extend_from_slice(lp);
+        }
+        // Edges: along each face's loop, the runs of sides shared with one neighbouring face
+        // (a run of several sides: corners left on a straight edge by the merging) are one edge,
+        // kept once (from the face of the smaller index).
+        let mut edges = Vec::new();
+        for (f, lp) in loops_of.iter().enumerate() {
+            let m = lp.len();
+            let neighbour = |k: usize| {
+                let t = across[&(lp[(k + 1) % m], lp[k])];
+                tri_face[t as usize]
+            };
+            // Start the walk where the neighbour changes, so that no run wraps around.
+            let Some(first) = (0..m).find(|&k| neighbour(k) != neighbour((k + m - 1) % m)) else {
+                return None; // a face with a single neighbour
+            };
+            let mut k = 0;
+            while k < m {
+                let s = (first + k) % m;
+                let g = neighbour(s);
+                let mut len = 1;
+                while len < m && neighbour((s + len) % m) == g {
+                    len += 1;
+                }
+                if (f as u32) < g {
+                    let (a, b) = (lp[s], lp[(s + len) % m]);
+                    let (n0, n1) = (faces[f].normal, faces[g as usize].normal);
+                    let dir = n0
+                        .cross(n1)
+                        .try_normalize()
+                        .unwrap_or_else(|| (vertices[b as usize] - vertices[a as usize]).normalize_or_zero());
+                    edges.push(Edge {
+                        vertices: [a, b],
+                        faces: [f as u32, g],
+                        dir,
+                    });
+                }
+                k += len;
+            }
+        }
+        // The faces around each vertex.
+        let mut count = vec![0u32; vertices.len() + 1];
+        for &v in &loops {
+            count[v as usize + 1] += 1;
+        }
+        for v in 0..vertices.len() {
+            count[v + 1] += count[v];
+        }
+        let around = count.clone();
+        let mut vertex_faces = vec![0u32; loops.len()];
+        for (f, face) in faces.iter().enumerate() {
+            for &v in &loops[face.start as usize..(face.start + face.len) as usize] {
+                vertex_faces[count[v as usize] as usize] = f as u32;
+                count[v as usize] += 1;
+            }
+        }
+        Some(Polytope {
+            vertices,
+            faces,
+            loops,
+            edges,
+            around,
+            vertex_faces,
+            radius,
+        })
+    }
+
+    /// The vertices (own frame).
+    pub fn vertices(&self) -> &[DVec3] {
+        &self.vertices
+    }
+
+    /// The faces: outward unit normal and corners (counter-clockwise seen from outside).
+    pub fn faces(&self) -> impl Iterator<Item = (DVec3, Vec<DVec3>)> + '_ {
+        self.faces.iter().map(|f| {
+            (
+                f.normal,
+                self.corners(f).map(|v| self.vertices[v as usize]).collect(),
+            )
+        })
+    }
+
+    /// How many edges (one per pair of adjacent faces).
+    pub fn edge_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// The largest distance of a vertex from the frame's origin.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    fn corners(&self, f: &Face) -> impl Iterator<Item = u32> + '_ {
+        self.loops[f.start as usize..(f.start + f.len) as usize]
+            .iter()
+            .copied()
+    }
+
+    fn faces_around(&self, v: u32) -> &[u32] {
+        &self.vertex_faces[self.around[v as usize] as usize..self.around[v as usize + 1] as usize]
+    }
+}
+
+/// The boundary of the triangles `group` (all in one face) as one loop of vertices, or `None`
+/// if it is not one simple loop.
+fn boundary_loop(
+    group: &[usize],
+    triangles: &[[u32; 3]],
+    face_of: &[u32],
+    across: &std::collections::HashMap<(u32, u32), u32>,
+) -> Option<Vec<u32>> {
+    let face = face_of[group[0]];
+    let mut next = std::collections::HashMap::new();
+    for &t in group {
+        for k in 0..3 {
+            let (a, b) = (triangles[t][k], triangles[t][(k + 1) % 3]);
+            if face_of[across[&(b, a)] as usize] != face && next.insert(a, b).is_some() {
+                return None; // two boundary edges leave a: a pinched face
+            }
+        }
+    }
+    let &start = next.keys().min()?;
+    let mut lp = vec![start];
+    let mut v = next[&start];
+    while v != start {
+        if lp.len() > next.len() {
+            return None;
+        }
+        lp.push(v);
+        v = *next.get(&v)?;
+    }
+    (lp.len() == next.len() && lp.len() >= 3).then_some(lp)
+}
+
+/// A rigid motion: `x ↦ rot·x + pos` (from B's frame to A's).
+#[derive(Debug, Clone, Copy)]
+pub struct Motion {
+    pub rot: DMat3,
+    pub pos: DVec3,
+}
+
+impl Motion {
+    /// B's frame to A's, from the two frames' poses in the world (rotation, origin).
+    pub fn between(a: (DMat3, DVec3), b: (DMat3, DVec3)) -> Motion {
+        let ra_t = a.0.transpose();
+        Motion {
+            rot: ra_t * b.0,
+            pos: ra_t * (b.1 - a.1),
+        }
+    }
+
+    fn inverse_point(&self, x: DVec3) -> DVec3 {
+        self.rot.transpose() * (x - self.pos)
+    }
+}
+
+/// The axis the separating-axis test found: the signed distance of the pair along it (negative:
+/// penetration), the axis (unit, A's frame, from A to B) and the features whose normal it is.
+#[derive(Debug, Clone, Copy)]
+pub struct Separation {
+    pub distance: f64,
+    pub axis: DVec3,
+    pub feature: Feature,
+}
+
+/// What gives a separating axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// A face of A (its normal).
+    FaceA(u32),
+    /// A face of B (minus its normal).
+    FaceB(u32),
+    /// An edge of A and an edge of B (their cross product).
+    Edges(u32, u32),
+}
+
+const NONE: Separation = Separation {
+    distance: f64::NEG_INFINITY,
+    axis: DVec3::Z,
+    feature: Feature::FaceA(0),
+};
+
+/// Buffers reused from call to call.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    /// B's vertices and face normals in A's frame, B's edge directions too.
+    vb: Vec<DVec3>,
+    nb: Vec<DVec3>,
+    eb: Vec<DVec3>,
+    /// Per face of B: its normal's dot product with the current edge of A.
+    side: Vec<f64>,
+    polygon: Vec<Corner>,
+    clipped: Vec<Corner>,
+    reference: Vec<(DVec3, u32)>,
+}
+
+/// The best axis of each kind: A's faces, B's faces, the edge pairs.
+#[derive(Debug, Clone, Copy)]
+struct Best {
+    face_a: Separation,
+    face_b: Separation,
+    edges: Separation,
+}
+
+impl Best {
+    fn overall(&self) -> Separation {
+        [self.face_b, self.edges]
+            .into_iter()
+            .fold(self.face_a, |b, s| if s.distance > b.distance { s } else { b })
+    }
+}
+
+/// The separating-axis test of `a` and `b` (B placed in A's frame by `m`): the axis of the
+/// largest separation, which is the signed distance of the pair when they overlap (see the
+/// module's notes for pairs apart).
+pub fn separation(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
+    sat(a, b, m, f64::INFINITY, scratch).overall()
+}
+
+/// The test itself, stopping early (with the separating axis) once an axis separates by more
+/// than `limit`. Fills `scratch.vb` and `scratch.nb`.
+fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
+    s.vb.clear();
+    s.vb.extend(b.vertices.iter().map(|&v| m.rot * v + m.pos));
+    s.nb.clear();
+    s.nb.extend(b.faces.iter().map(|f| m.rot * f.normal));
+    let mut best = Best {
+        face_a: NONE,
+        face_b: NONE,
+        edges: NONE,
+    };
+    // A's faces: B's lowest vertex over the face's plane.
+    for (i, f) in a.faces.iter().enumerate() {
+        let low =
+            s.vb.iter()
+                .map(|v| f.normal.dot(*v))
+                .fold(f64::INFINITY, f64::min);
+        let sep = low - f.offset;
+        if sep > best.face_a.distance {
+            best.face_a = Separation {
+                distance: sep,
+                axis: f.normal,
+                feature: Feature::FaceA(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    // B's faces: A's lowest vertex over the face's plane (A's frame: the offset moves by pos).
+    for (i, (f, &n)) in b.faces.iter().zip(&s.nb).enumerate() {
+        let low = a.vertices.iter().map(|v| n.dot(*v)).fold(f64::INFINITY, f64::min);
+        let sep = low - (f.offset + n.dot(m.pos));
+        if sep > best.face_b.distance {
+            best.face_b = Separation {
+                distance: sep,
+                axis: -n,
+                feature: Feature::FaceB(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    // Edge pairs whose arcs cross on the Gauss map. For A's edge between faces of normals a
+    // and b (arc from a to b, on the great circle of normal u ∝ a × b) and B's edge between
+    // faces of normals c and d (arc from −c to −d, great circle of normal v ∝ c × d): the
+    // great circles meet at ±u × v, and the arcs cross there when −c and −d are on opposite
+    // sides of u's circle, a and b on opposite sides of v's, and (−c)·u has the sign of b·v
+    // (the crossing point is on both arcs, not on one arc and the other's antipodal arc).
+    // Gregorius writes the test with b × a and d × c: both signs flip, the product keeps.
+    s.eb.clear();
+    s.eb.extend(b.edges.iter().map(|e| m.rot * e.dir));
+    for (i, ea) in a.edges.iter().enumerate() {
+        let u = ea.dir;
+        s.side.clear();
+        s.side.extend(s.nb.iter().map(|n| n.dot(u)));
+        let (na, nb) = (
+            a.faces[ea.faces[0] as usize].normal,
+            a.faces[ea.faces[1] as usize].normal,
+        );
+        let pa = a.vertices[ea.vertices[0] as usize];
+        for (j, (eb, &v)) in b.edges.iter().zip(&s.eb).enumerate() {
+            // c·u and d·u with c, d the negated normals of B's faces.
+            let (cu, du) = (-s.side[eb.faces[0] as usize], -s.side[eb.faces[1] as usize]);
+            if cu * du >= 0.0 {
+                continue;
+            }
+            let (av, bv) = (na.dot(v), nb.dot(v));
+            if av * bv >= 0.0 || cu * bv <= 0.0 {
+                continue;
+            }
+            let axis = u.cross(v);
+            let len = axis.length();
+            if len < 1e-9 {
+                continue; // parallel edges: their faces' normals are the axes
+            }
+            // Outward from A at its edge: towards its faces' normals.
+            let axis = if axis.dot(na + nb) < 0.0 {
+                -axis / len
+            } else {
+                axis / len
+            };
+            let sep = axis.dot(s.vb[eb.vertices[0] as usize] - pa);
+            if sep > best.edges.distance {
+                best.edges = Separation {
+                    distance: sep,
+                    axis,
+                    feature: Feature::Edges(i as u32, j as u32),
+                };
+                if sep > limit {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// A contact point: on A (A's frame), on B (B's frame), the gap along the manifold's normal
+/// (negative: penetration), the features that made it, and what it carries between steps.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactPoint<D> {
+    pub local_p1: DVec3,
+    pub local_p2: DVec3,
+    pub dist: f64,
+    pub id: [u32; 4],
+    pub data: D,
+}
+
+/// The contact points of a pair and their normal (A's frame, from A to B).
+#[derive(Debug, Clone)]
+pub struct Manifold<D> {
+    pub points: Vec<ContactPoint<D>>,
+    pub local_n1: DVec3,
+    /// The points of the last update, to carry their data over.
+    old: Vec<ContactPoint<D>>,
+}
+
+impl<D> Default for Manifold<D> {
+    fn default() -> Self {
+        Manifold {
+            points: Vec::new(),
+            local_n1: DVec3::Z,
+            old: Vec::new(),
+        }
+    }
+}
+
+// Feature id tags (the first word of a point's id).
+const REF_B: u32 = 1 << 31;
+const INCIDENT_VERTEX: u32 = 1;
+const INCIDENT_EDGE: u32 = 2;
+const REFERENCE_CORNER: u32 = 3;
+const EDGES: u32 = 4;
+const NEAREST: u32 = 5;
+
+/// A corner of the polygon being clipped: where it is, its id, and what the side from it to
+/// the next corner lies on (an incident edge, as the pair of its vertices, or a side plane of
+/// the reference face, as its first corner).
+#[derive(Debug, Clone, Copy)]
+struct Corner {
+    p: DVec3,
+    id: [u32; 4],
+    side: Side,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Side {
+    Incident(u32, u32),
+    Reference(u32),
+}
+
+/// Updates `manifold` to the contact points of `a` and `b` (B placed in A's frame by `m`) within
+/// `prediction` of each other; the data of a point whose features touched in the last update
+/// is carried over, the others start at `D::default()`.
+pub fn contacts<D: Copy + Default>(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    prediction: f64,
+    manifold: &mut Manifold<D>,
+    s: &mut Scratch,
+) {
+    std::mem::swap(&mut manifold.points, &mut manifold.old);
+    manifold.points.clear();
+    let best = sat(a, b, m, prediction, s);
+    let overall = best.overall();
+    if overall.distance > prediction {
+        manifold.old.clear();
+        return;
+    }
+    let scale = a.radius.min(b.radius);
+    let face = if best.face_b.distance > best.face_a.distance + FACE_BIAS * scale {
+        best.face_b
+    } else {
+        best.face_a
+    };
+    if best.edges.distance > face.distance + EDGE_BIAS * scale {
+        edge_contact(a, b, m, best.edges, manifold, s);
+    } else {
+        face_contact(a, b, m, face, prediction, manifold, s);
+    }
+    // Warm start: each point takes the data of the last update's point of the same features.
+    for p in &mut manifold.points {
+        if let Some(old) = manifold.old.iter().find(|o| o.id == p.id) {
+            p.data = old.data;
+        }
+    }
+    manifold.points.retain(|p| p.dist < prediction);
+    manifold.old.clear();
+}
+
+/// The contact of the closest points of two edges (the best axis `sep`).
+fn edge_contact<D: Copy + Default>(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    sep: Separation,
+    manifold: &mut Manifold<D>,
+    s: &Scratch,
+) {
+    let Feature::Edges(i, j) = sep.feature else {
+        unreachable!()
+    };
+    let (ea, eb) = (a.edges[i as usize], b.edges[j as usize]);
+    let (p1, q1) = (
+        a.vertices[ea.vertices[0] as usize],
+        a.vertices[ea.vertices[1] as usize],
+    );
+    let (p2, q2) = (s.vb[eb.vertices[0] as usize], s.vb[eb.vertices[1] as usize]);
+    let (c1, c2) = closest_on_segments(p1, q1, p2, q2);
+    // When the edges' lines meet beyond an end (the pair apart, nearest at a vertex), the
+    // nearest points of the segments give the normal and the gap; else the axis does.
+    let d = c2 - c1;
+    let (n, gap) = if sep.distance > 0.0 && d.length() > sep.distance * (1.0 + 1e-9) {
+        (d / d.length(), d.length())
+    } else {
+        (sep.axis, sep.distance)
+    };
+    manifold.local_n1 = n;
+    manifold.points.push(ContactPoint {
+        local_p1: c1,
+        local_p2: m.inverse_point(c2),
+        dist: gap,
+        id: [EDGES, i, j, 0],
+        data: D::default(),
+    });
+}
+
+/// The contact of a reference face (the best face axis `sep`) and the other polyhedron's
+/// incident face clipped against it.
+fn face_contact<D: Copy + Default>(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    sep: Separation,
+    prediction: f64,
+    manifold: &mut Manifold<D>,
+    s: &mut Scratch,
+) {
+    // Everything in A's frame. `rv`, `rn`: the reference polyhedron's vertices and face
+    // normals there, `iv`, `in_`: the incident one's.
+    let (flip, f) = match sep.feature {
+        Feature::FaceA(f) => (false, f),
+        Feature::FaceB(f) => (true, f),
+        Feature::Edges(..) => unreachable!(),
+    };
+    let (rp, ip) = if flip { (b, a) } else { (a, b) };
+    let (rv, iv): (&[DVec3], &[DVec3]) = if flip {
+        (&s.vb, &a.vertices)
+    } else {
+        (&a.vertices, &s.vb)
+    };
+    let rface = rp.faces[f as usize];
+    // The reference face's outward normal and plane in A's frame.
+    let (n, offset) = if flip {
+        let n = s.nb[f as usize];
+        (n, rface.offset + n.dot(m.pos))
+    } else {
+        (rface.normal, rface.offset)
+    };
+    let inormal = |g: u32| {
+        if flip {
+            ip.faces[g as usize].normal
+        } else {
+            s.nb[g as usize]
+        }
+    };
+    // The incident face: among the faces around the incident polyhedron's deepest vertex
+    // along −n, the one most anti-parallel to n.
+    let deepest = (0..iv.len())
+        .min_by(|&x, &y| n.dot(iv[x]).total_cmp(&n.dot(iv[y])))
+        .expect("a polyhedron has vertices") as u32;
+    let most_opposed = |faces: &mut dyn Iterator<Item = u32>| {
+        faces.min_by(|&x, &y| inormal(x).dot(n).total_cmp(&inormal(y).dot(n)))
+    };
+    let g = most_opposed(&mut ip.faces_around(deepest).iter().copied())
+        .or_else(|| most_opposed(&mut (0..ip.faces.len() as u32)))
+        .expect("a polyhedron has faces");
+    let tag = if flip { REF_B } else { 0 };
+    // The incident polygon, then clipped by each side plane of the reference face.
+    let iface = ip.faces[g as usize];
+    let icorners: Vec<u32> = ip.corners(&iface).collect();
+    s.polygon.clear();
+    for (k, &v) in icorners.iter().enumerate() {
+        let w = icorners[(k + 1) % icorners.len()];
+        s.polygon.push(Corner {
+            p: iv[v as usize],
+            id: [tag | INCIDENT_VERTEX, f, v, 0],
+            side: Side::Incident(v.min(w), v.max(w)),
+        });
+    }
+    s.reference.clear();
+    s.reference
+        .extend(rp.corners(&rface).map(|v| (rv[v as usize], v)));
+    let scale = a.radius.min(b.radius);
+    let eps = ON_PLANE * scale;
+    for k in 0..s.reference.len() {
+        if s.polygon.is_empty() {
+            break;
+        }
+        let (r0, id0) = s.reference[k];
+        let r1 = s.reference[(k + 1) % s.reference.len()].0;
+        // The side plane through the edge r0 → r1, perpendicular to the face, outward.
+        let Some(out) = (r1 - r0).cross(n).try_normalize() else {
+            continue;
+        };
+        let level = out.dot(r0);
+        clip(&s.polygon, out, level, eps, id0, tag | f, &mut s.clipped);
+        std::mem::swap(&mut s.polygon, &mut s.clipped);
+    }
+    // The corners within the prediction distance of the reference plane.
+    let to_b = |x: DVec3| m.inverse_point(x);
+    let mut push = |p_inc: DVec3, depth: f64, id: [u32; 4]| {
+        let p_ref = p_inc - depth * n;
+        let (p1, p2) = if flip { (p_inc, p_ref) } else { (p_ref, p_inc) };
+        manifold.points.push(ContactPoint {
+            local_p1: p1,
+            local_p2: to_b(p2),
+            dist: depth,
+            id,
+            data: D::default(),
+        });
+    };
+    let mut kept: Vec<(DVec3, f64, [u32; 4])> = Vec::with_capacity(s.polygon.len());
+    for c in &s.polygon {
+        let depth = n.dot(c.p) - offset;
+        if depth < prediction && !kept.iter().any(|k| (k.0 - c.p).length_squared() <= eps * eps) {
+            kept.push((c.p, depth, c.id));
+        }
+    }
+    manifold.local_n1 = if flip { -n } else { n };
+    if kept.len() > 4 {
+        reduce(&mut kept, n);
+    }
+    if !kept.is_empty() {
+        for (p, depth, id) in kept {
+            push(p, depth, id);
+        }
+        return;
+    }
+    // Nothing of the incident face over the reference face within reach: the faces meet (or
+    // will) at their rims. Apart, the nearest points of the two faces give the point and its
+    // normal; overlapping, the incident polyhedron's deepest vertex does.
+    if sep.distance > 0.0 {
+        let rpoly: Vec<DVec3> = s.reference.iter().map(|r| r.0).collect();
+        let ipoly: Vec<DVec3> = icorners.iter().map(|&v| iv[v as usize]).collect();
+        let (cr, ci) = closest_on_polygons(&rpoly, n, &ipoly, inormal(g));
+        let d = ci - cr;
+        let len = d.length();
+        if len >= prediction {
+            return;
+        }
+        let normal = if len > sep.distance * (1.0 + 1e-9) {
+            d / len
+        } else {
+            n
+        };
+        let (p1, p2) = if flip { (ci, cr) } else { (cr, ci) };
+        manifold.local_n1 = if flip { -normal } else { normal };
+        manifold.points.push(ContactPoint {
+            local_p1: p1,
+            local_p2: to_b(p2),
+            dist: len.max(sep.distance),
+            id: [tag | NEAREST, f, g, 0],
+            data: D::default(),
+        });
+    } else {
+        let p = iv[deepest as usize];
+        push(p, n.dot(p) - offset, [tag | NEAREST, f, deepest, 1]);
+    }
+}
+
+/// Sutherland–Hodgman: the part of the polygon `input` where `out·x ≤ level` (within `eps`)
+/// into `output`. `plane` names the side plane (its first corner) and `face` the reference
+/// face (with the tag), for the ids of the corners made on it.
+fn clip(input: &[Corner], out: DVec3, level: f64, eps: f64, plane: u32, face: u32, output: &mut Vec<Corner>) {
+    output.clear();
+    let tag = face & REF_B;
+    let f = face & !REF_B;
+    for k in 0..input.len() {
+        let (c, d) = (input[k], input[(k + 1) % input.len()]);
+        let (hc, hd) = (out.dot(c.p) - level, out.dot(d.p) - level);
+        let (c_in, d_in) = (hc <= eps, hd <= eps);
+        if c_in {
+            output.push(c);
+        }
+        if c_in != d_in {
+            // The side from c to d crosses the plane: a new corner there.
+            let x = c.p + (d.p - c.p) * (hc / (hc - hd));
+            let id = match c.side {
+                Side::Incident(v, w) => [tag | INCIDENT_EDGE, f, (v << 16) | (w & 0xffff), plane],
+                Side::Reference(q) => [tag | REFERENCE_CORNER, f, q.min(plane), q.max(plane)],
+            };
+            // Leaving, the polygon goes on along the plane; entering, along c's side.
+            let side = if c_in { Side::Reference(plane) } else { c.side };
+            output.push(Corner { p: x, id, side });
+        }
+    }
+}
+
+/// Keeps four of `points` (position, depth, id) that span the most: the deepest, the farthest
+/// from it, the one making the largest triangle with those two, and the one farthest outside
+/// that triangle (areas measured in the plane of normal `n`).
+fn reduce(points: &mut Vec<(DVec3, f64, [u32; 4])>, n: DVec3) {
+    let area = |a: DVec3, b: DVec3, c: DVec3| (b - a).cross(c - a).dot(n);
+    let argmax = |f: &dyn Fn(DVec3) -> f64, pts: &[(DVec3, f64, [u32; 4])]| {
+        (0..pts.len())
+            .max_by(|&x, &y| f(pts[x].0).total_cmp(&f(pts[y].0)))
+            .expect("points")
+    };
+    let i0 = (0..points.len())
+        .min_by(|&x, &y| points[x].1.total_cmp(&points[y].1))
+        .expect("points");
+    let p0 = points[i0].0;
+    let i1 = argmax(&|p| (p - p0).length_squared(), points);
+    let p1 = points[i1].0;
+    let i2 = argmax(&|p| area(p0, p1, p).abs(), points);
+    let p2 = points[i2].0;
+    let sign = area(p0, p1, p2).signum();
+    let outside = |p: DVec3| {
+        -(sign * area(p0, p1, p))
+            .min(sign * area(p1, p2, p))
+            .min(sign * area(p2, p0, p))
+    };
+    let i3 = argmax(&outside, points);
+    let mut keep = vec![i0, i1, i2];
+    if outside(points[i3].0) > 0.0 {
+        keep.push(i3);
+    }
+    keep.sort_unstable();
+    keep.dedup();
+    let chosen: Vec<_> = keep.iter().map(|&k| points[k]).collect();
+    *points = chosen;
+}
+
+/// The closest points of the segments p1–q1 and p2–q2 (Ericson, "Real-Time Collision
+/// Detection", 5.1.9).
+fn closest_on_segments(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3) {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
+    let tiny = 1e-30;
+    let (s, t) = if a <= tiny && e <= tiny {
+        (0.0, 0.0)
+    } else if a <= tiny {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(r);
+        if e <= tiny {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let s = if denom > tiny {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let t = (b * s + f) / e;
+            if t < 0.0 {
+                ((-c / a).clamp(0.0, 1.0), 0.0)
+            } else if t > 1.0 {
+                (((b - c) / a).clamp(0.0, 1.0), 1.0)
+            } else {
+                (s, t)
+            }
+        }
+    };
+    (p1 + d1 * s, p2 + d2 * t)
+}
+
+/// The point of the convex polygon `poly` (normal `n`) closest to `x`.
+fn closest_on_polygon(x: DVec3, poly: &[DVec3], n: DVec3) -> DVec3 {
+    let inside = (0..poly.len()).all(|k| {
+        let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+        (q - p).cross(x - p).dot(n) >= 0.0
+    });
+    if inside {
+        return x - n * n.dot(x - poly[0]);
+    }
+    (0..poly.len())
+        .map(|k| closest_on_segments(x, x, poly[k], poly[(k + 1) % poly.len()]).1)
+        .min_by(|p, q| (*p - x).length_squared().total_cmp(&(*q - x).length_squared()))
+        .expect("a polygon has corners")
+}
+
+/// The closest points of two convex polygons that do not cross (each with its normal): a
+/// corner of one and the other polygon, or a side of each.
+fn closest_on_polygons(p: &[DVec3], np: DVec3, q: &[DVec3], nq: DVec3) -> (DVec3, DVec3) {
+    let mut best = (f64::INFINITY, p[0], q[0]);
+    let mut consider = |a: DVec3, b: DVec3| {
+        let d = (b - a).length_squared();
+        if d < best.0 {
+            best = (d, a, b);
+        }
+    };
+    for &x in p {
+        consider(x, closest_on_polygon(x, q, nq));
+    }
+    for &y in q {
+        consider(closest_on_polygon(y, p, np), y);
+    }
+    for k in 0..p.len() {
+        for l in 0..q.len() {
+            let (a, b) = closest_on_segments(p[k], p[(k + 1) % p.len()], q[l], q[(l + 1) % q.len()]);
+            consider(a, b);
+        }
+    }
+    (best.1, best.2)
+}
