@@ -336,21 +336,18 @@ fn seed_sweep_of_piles() {
 
 #[test]
 fn a_pile_of_cells_settles_sleeps_and_no_piece_ends_inside_another() {
-    // Measured: 0.12 mm deepest for 40 cells, 0.10 mm for 64 (pieces of ~3.7 cm).
+    // Measured: 0.10 mm deepest for 40 cells, 0.05 mm for 64 (pieces of ~3.7 cm).
     pile_settles_and_sleeps(40, 7);
     pile_settles_and_sleeps(64, 11);
 }
 
 #[test]
-#[ignore = "fails: pieces 10 and 32 overlap by 0.89 mm at t = 0.958 s (allowed: 0.73 mm)"]
 fn a_pile_of_64_cells_cut_with_seed_7() {
-    // Pieces 10 and 32 fall touching at a single corner (parry's manifold is one point, that
-    // of the closest features); 32 lands first and both spin at 30-70 rad/s, turning by 7-17
-    // degrees in a step, and 10 sinks into 32 beside that point before the manifold finds the
-    // new features: 23 mm in one step with one step per 1/240 s. Fast islands now take their
-    // step in substeps with their contacts found again before each, which brings it to 0.89 mm,
-    // still above 2 % of the smallest piece (0.73 mm); later a small piece pinched between the
-    // floor and a heavier one overlaps it by 1.1 mm.
+    // Pieces 10 and 32 fall touching at a single corner; 32 lands first and both spin at 30-70
+    // rad/s, turning by 7-17 degrees in a step. A narrow phase with only the closest features'
+    // points let 10 sink into 32 beside them (0.89 mm, with the island's substeps); the
+    // separating-axis test's whole face polygons and the points of the second-best axis hold
+    // it off. Measured: 0.45 mm deepest (2 % of the smallest piece is 0.73 mm).
     pile_settles_and_sleeps(64, 7);
 }
 

@@ -46,11 +46,11 @@ fn two_boxes_overlapping_face_to_face_by_a_known_depth() {
     assert!((s.distance + 0.1).abs() < 1e-12, "{s:?}");
     assert!((s.axis - DVec3::X).length() < 1e-12, "{s:?}");
     let c = manifold(&a, &b, &m, 0.0);
-    assert!((c.local_n1 - DVec3::X).length() < 1e-12);
     assert_eq!(c.points.len(), 4, "{:?}", c.points);
     let mut corners: Vec<(f64, f64)> = Vec::new();
     for p in &c.points {
         assert!((p.dist + 0.1).abs() < 1e-12, "{p:?}");
+        assert!((p.local_n1 - DVec3::X).length() < 1e-12);
         // On A's face x = 0.5; on B (its frame) at its face x = −0.5.
         assert!((p.local_p1.x - 0.5).abs() < 1e-12 && (p.local_p2.x + 0.5).abs() < 1e-12);
         corners.push((p.local_p1.y, p.local_p1.z));
@@ -334,7 +334,7 @@ fn the_signed_distance_of_random_cell_pairs_agrees_with_independent_computations
             );
             let p2 = m.rot * p.local_p2 + m.pos;
             assert!(
-                (p2 - p.local_p1 - c.local_n1 * p.dist).length() < 1e-9 * scale,
+                (p2 - p.local_p1 - p.local_n1 * p.dist).length() < 1e-9 * scale,
                 "trial {trial}: {p:?}"
             );
             assert!(on_surface(&hulls[i], p.local_p1, scale), "trial {trial}: {p:?}");

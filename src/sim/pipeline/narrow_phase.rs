@@ -127,11 +127,10 @@ impl Pairs {
 /// The world contact points of `pair`'s manifold between `b1` and `b2`.
 pub(crate) fn points<'a>(pair: &'a Pair, b1: &Body, b2: &Body) -> impl Iterator<Item = Point> + 'a {
     let ((r1, x1), (r2, x2)) = (pose(b1), pose(b2));
-    let n = r1 * pair.manifold.local_n1;
     pair.manifold.points.iter().map(move |c| Point {
         p1: r1 * c.local_p1 + x1,
         p2: r2 * c.local_p2 + x2,
-        n,
+        n: r1 * c.local_n1,
         gap: c.dist,
     })
 }

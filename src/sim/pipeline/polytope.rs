@@ -33,6 +33,11 @@
 //! Face axes are preferred to edge axes, and A's faces to B's, unless the other is deeper by
 //! more than a tolerance, so that the choice does not flicker between equally good axes. If the
 //! best axis is an edge pair, the contact point is the pair of closest points of the two edges.
+//! The points of the best axis of the other kind (the best face's clipped polygon, or the best
+//! edge pair's closest points) that are apart by less than the prediction distance are added
+//! as well: a spinning piece that touches at an edge or a corner meets the features beside it
+//! within the step, and the best axis's points alone would not hold them off. Each point
+//! carries its own normal (that of the axis that made it).
 //!
 //! **Feature ids.** Each point is named by the features that made it (the reference face and
 //! the incident vertex, or the incident edge and the reference face's side it crossed, or two
@@ -522,22 +527,23 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
     best
 }
 
-/// A contact point: on A (A's frame), on B (B's frame), the gap along the manifold's normal
-/// (negative: penetration), the features that made it, and what it carries between steps.
+/// A contact point: on A (A's frame), on B (B's frame), the normal (A's frame, from A to B),
+/// the gap along it (negative: penetration), the features that made it, and what it carries
+/// between steps.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactPoint<D> {
     pub local_p1: DVec3,
     pub local_p2: DVec3,
+    pub local_n1: DVec3,
     pub dist: f64,
     pub id: [u32; 4],
     pub data: D,
 }
 
-/// The contact points of a pair and their normal (A's frame, from A to B).
+/// The contact points of a pair.
 #[derive(Debug, Clone)]
 pub struct Manifold<D> {
     pub points: Vec<ContactPoint<D>>,
-    pub local_n1: DVec3,
     /// The points of the last update, to carry their data over.
     old: Vec<ContactPoint<D>>,
 }
@@ -546,7 +552,6 @@ impl<D> Default for Manifold<D> {
     fn default() -> Self {
         Manifold {
             points: Vec::new(),
-            local_n1: DVec3::Z,
             old: Vec::new(),
         }
     }
@@ -601,11 +606,30 @@ pub fn contacts<D: Copy + Default>(
     } else {
         best.face_a
     };
-    if best.edges.distance > face.distance + EDGE_BIAS * scale {
+    // The best axis's points, then those of the best axis of the other kind that are apart
+    // within reach: a piece turning about an edge or a corner that touches meets the features
+    // beside it within the step, which the best axis's points alone do not hold off. (Only
+    // those apart: along an axis that is not the best, an overlap is no penetration depth.)
+    let edges_first = best.edges.distance > face.distance + EDGE_BIAS * scale;
+    if edges_first {
         edge_contact(a, b, m, best.edges, manifold, s);
     } else {
         face_contact(a, b, m, face, prediction, manifold, s);
     }
+    let first = manifold.points.len();
+    if edges_first && face.distance < prediction {
+        face_contact(a, b, m, face, prediction, manifold, s);
+    } else if !edges_first
+        && matches!(best.edges.feature, Feature::Edges(..))
+        && best.edges.distance < prediction
+    {
+        edge_contact(a, b, m, best.edges, manifold, s);
+    }
+    let mut k = 0;
+    manifold.points.retain(|p| {
+        k += 1;
+        k <= first || p.dist > 0.0
+    });
     // Warm start: each point takes the data of the last update's point of the same features.
     for p in &mut manifold.points {
         if let Some(old) = manifold.old.iter().find(|o| o.id == p.id) {
@@ -643,10 +667,10 @@ fn edge_contact<D: Copy + Default>(
     } else {
         (sep.axis, sep.distance)
     };
-    manifold.local_n1 = n;
     manifold.points.push(ContactPoint {
         local_p1: c1,
         local_p2: m.inverse_point(c2),
+        local_n1: n,
         dist: gap,
         id: [EDGES, i, j, 0],
         data: D::default(),
@@ -737,12 +761,14 @@ fn face_contact<D: Copy + Default>(
     }
     // The corners within the prediction distance of the reference plane.
     let to_b = |x: DVec3| m.inverse_point(x);
+    let normal = if flip { -n } else { n };
     let mut push = |p_inc: DVec3, depth: f64, id: [u32; 4]| {
         let p_ref = p_inc - depth * n;
         let (p1, p2) = if flip { (p_inc, p_ref) } else { (p_ref, p_inc) };
         manifold.points.push(ContactPoint {
             local_p1: p1,
             local_p2: to_b(p2),
+            local_n1: normal,
             dist: depth,
             id,
             data: D::default(),
@@ -755,7 +781,6 @@ fn face_contact<D: Copy + Default>(
             kept.push((c.p, depth, c.id));
         }
     }
-    manifold.local_n1 = if flip { -n } else { n };
     if kept.len() > 4 {
         reduce(&mut kept, n);
     }
@@ -783,10 +808,10 @@ fn face_contact<D: Copy + Default>(
             n
         };
         let (p1, p2) = if flip { (ci, cr) } else { (cr, ci) };
-        manifold.local_n1 = if flip { -normal } else { normal };
         manifold.points.push(ContactPoint {
             local_p1: p1,
             local_p2: to_b(p2),
+            local_n1: if flip { -normal } else { normal },
             dist: len.max(sep.distance),
             id: [tag | NEAREST, f, g, 0],
             data: D::default(),
