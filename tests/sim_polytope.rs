@@ -325,7 +325,13 @@ fn the_signed_distance_of_random_cell_pairs_agrees_with_independent_computations
         // the two ends apart by the gap along the normal; at least one if they overlap.
         let c = manifold(&hulls[i], &hulls[j], &m, 0.1 * scale);
         if s.distance < 0.0 {
-            assert!(!c.points.is_empty(), "trial {trial}: overlapping without a point");
+            // The deepest point is the penetration depth, up to the preference of face axes
+            // over edge axes (1e-4 of the smaller radius).
+            let deepest = c.points.iter().map(|p| p.dist).fold(f64::INFINITY, f64::min);
+            assert!(
+                deepest <= brute + 1e-9 * scale && deepest >= brute - 1e-4 * scale,
+                "trial {trial}: deepest point {deepest}, brute force {brute}"
+            );
         }
         for p in &c.points {
             assert!(

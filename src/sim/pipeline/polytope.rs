@@ -90,6 +90,9 @@ struct Edge {
     /// The edge's direction, `normalize(n0 × n1)` of its faces' normals: the normal of the
     /// great circle of its arc on the Gauss map.
     dir: DVec3,
+    /// Its middle and half its length (a sphere holding it).
+    middle: DVec3,
+    half: f64,
 }
 
 impl Polytope {
@@ -239,10 +242,13 @@ impl Polytope {
                         .cross(n1)
                         .try_normalize()
                         .unwrap_or_else(|| (vertices[b as usize] - vertices[a as usize]).normalize_or_zero());
+                    let (p, q) = (vertices[a as usize], vertices[b as usize]);
                     edges.push(Edge {
                         vertices: [a, b],
                         faces: [f as u32, g],
                         dir,
+                        middle: 0.5 * (p + q),
+                        half: 0.5 * (q - p).length(),
                     });
                 }
                 k += len;
@@ -342,6 +348,11 @@ fn boundary_loop(
     (lp.len() == next.len() && lp.len() >= 3).then_some(lp)
 }
 
+/// The smallest `n·x` over `points`.
+fn lowest(n: DVec3, points: &[DVec3]) -> f64 {
+    points.iter().map(|v| n.dot(*v)).fold(f64::INFINITY, f64::min)
+}
+
 /// A rigid motion: `x ↦ rot·x + pos` (from B's frame to A's).
 #[derive(Debug, Clone, Copy)]
 pub struct Motion {
@@ -393,12 +404,16 @@ const NONE: Separation = Separation {
 /// Buffers reused from call to call.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
-    /// B's vertices and face normals in A's frame, B's edge directions too.
+    /// B's vertices and face normals in A's frame.
     vb: Vec<DVec3>,
     nb: Vec<DVec3>,
     eb: Vec<DVec3>,
     /// Per face of B: its normal's dot product with the current edge of A.
     side: Vec<f64>,
+    /// Per edge of B: which of A's faces have a normal on the positive side of its great circle.
+    above_b: Vec<u64>,
+    /// The edges of B near A, and their directions in A's frame.
+    near_b: Vec<u32>,
     polygon: Vec<Corner>,
     clipped: Vec<Corner>,
     reference: Vec<(DVec3, u32)>,
@@ -427,13 +442,18 @@ pub fn separation(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch)
     sat(a, b, m, f64::INFINITY, scratch).overall()
 }
 
-/// The test itself, stopping early (with the separating axis) once an axis separates by more
-/// than `limit`. Fills `scratch.vb` and `scratch.nb`.
-fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
+/// B's vertices and face normals in A's frame, into `s.vb` and `s.nb`.
+fn place(b: &Polytope, m: &Motion, s: &mut Scratch) {
     s.vb.clear();
     s.vb.extend(b.vertices.iter().map(|&v| m.rot * v + m.pos));
     s.nb.clear();
     s.nb.extend(b.faces.iter().map(|f| m.rot * f.normal));
+}
+
+/// The test itself, stopping early (with the separating axis) once an axis separates by more
+/// than `limit`. Fills `scratch.vb` and `scratch.nb`.
+fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
+    place(b, m, s);
     let mut best = Best {
         face_a: NONE,
         face_b: NONE,
@@ -441,11 +461,7 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
     };
     // A's faces: B's lowest vertex over the face's plane.
     for (i, f) in a.faces.iter().enumerate() {
-        let low =
-            s.vb.iter()
-                .map(|v| f.normal.dot(*v))
-                .fold(f64::INFINITY, f64::min);
-        let sep = low - f.offset;
+        let sep = lowest(f.normal, &s.vb) - f.offset;
         if sep > best.face_a.distance {
             best.face_a = Separation {
                 distance: sep,
@@ -459,8 +475,7 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
     }
     // B's faces: A's lowest vertex over the face's plane (A's frame: the offset moves by pos).
     for (i, (f, &n)) in b.faces.iter().zip(&s.nb).enumerate() {
-        let low = a.vertices.iter().map(|v| n.dot(*v)).fold(f64::INFINITY, f64::min);
-        let sep = low - (f.offset + n.dot(m.pos));
+        let sep = lowest(n, &a.vertices) - (f.offset + n.dot(m.pos));
         if sep > best.face_b.distance {
             best.face_b = Separation {
                 distance: sep,
@@ -479,20 +494,66 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
     // sides of u's circle, a and b on opposite sides of v's, and (−c)·u has the sign of b·v
     // (the crossing point is on both arcs, not on one arc and the other's antipodal arc).
     // Gregorius writes the test with b × a and d × c: both signs flip, the product keeps.
+    // Only edges near the other polyhedron can make the best edge axis: overlapping, the two
+    // edges of a face of A − B nearest the origin are as far apart as the axis's overlap, less
+    // than the best face's; apart, within reach. An edge whose sphere is farther than that from
+    // the sphere about the other polyhedron's origin is skipped. (With no limit, none is.)
+    let faces_best = best.face_a.distance.max(best.face_b.distance);
+    let near = (-faces_best).max(limit) * (1.0 + 1e-9) + ON_PLANE * a.radius.min(b.radius);
+    s.near_b.clear();
+    s.near_b.extend((0..b.edges.len() as u32).filter(|&j| {
+        let e = &b.edges[j as usize];
+        (m.rot * e.middle + m.pos).length() - e.half - a.radius <= near
+    }));
     s.eb.clear();
-    s.eb.extend(b.edges.iter().map(|e| m.rot * e.dir));
+    s.eb.extend(s.near_b.iter().map(|&j| m.rot * b.edges[j as usize].dir));
+    // The sign tests as bits, when each polyhedron has at most 64 faces: for every edge of A,
+    // which of B's faces have a normal on the positive side of its great circle (`above_a`),
+    // and for every edge of B, which of A's faces (`above_b`). An edge pair passes when B's
+    // edge's faces differ in A's edge's bits, A's edge's faces differ in B's edge's bits, and
+    // the third sign test agrees; the few pairs that pass are checked again in floating point
+    // (a sign that is exactly zero fails there).
+    let bits = a.faces.len() <= 64 && b.faces.len() <= 64;
+    if bits {
+        s.above_b.clear();
+        s.above_b.extend(s.eb.iter().map(|&v| {
+            a.faces.iter().enumerate().fold(0u64, |m, (f, face)| {
+                m | (u64::from(face.normal.dot(v) > 0.0) << f)
+            })
+        }));
+    }
     for (i, ea) in a.edges.iter().enumerate() {
+        if (ea.middle - m.pos).length() - ea.half - b.radius > near {
+            continue;
+        }
         let u = ea.dir;
         s.side.clear();
         s.side.extend(s.nb.iter().map(|n| n.dot(u)));
-        let (na, nb) = (
-            a.faces[ea.faces[0] as usize].normal,
-            a.faces[ea.faces[1] as usize].normal,
-        );
+        let (fa, fb) = (ea.faces[0], ea.faces[1]);
+        let (na, nb) = (a.faces[fa as usize].normal, a.faces[fb as usize].normal);
         let pa = a.vertices[ea.vertices[0] as usize];
-        for (j, (eb, &v)) in b.edges.iter().zip(&s.eb).enumerate() {
+        let above_a = if bits {
+            s.side
+                .iter()
+                .enumerate()
+                .fold(0u64, |m, (g, &x)| m | (u64::from(x > 0.0) << g))
+        } else {
+            0
+        };
+        for (k, (&j, &v)) in s.near_b.iter().zip(&s.eb).enumerate() {
+            let eb = &b.edges[j as usize];
+            let (g0, g1) = (eb.faces[0], eb.faces[1]);
+            if bits {
+                // c·u > 0 is bit g0 clear (c = −n_g0); b·v > 0 is bit fb set.
+                let (c0, c1) = ((above_a >> g0) & 1, (above_a >> g1) & 1);
+                let ab = s.above_b[k];
+                let (a0, a1) = ((ab >> fa) & 1, (ab >> fb) & 1);
+                if (c0 ^ c1) & (a0 ^ a1) & (c0 ^ a1) == 0 {
+                    continue;
+                }
+            }
             // c·u and d·u with c, d the negated normals of B's faces.
-            let (cu, du) = (-s.side[eb.faces[0] as usize], -s.side[eb.faces[1] as usize]);
+            let (cu, du) = (-s.side[g0 as usize], -s.side[g1 as usize]);
             if cu * du >= 0.0 {
                 continue;
             }
@@ -500,31 +561,78 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
             if av * bv >= 0.0 || cu * bv <= 0.0 {
                 continue;
             }
-            let axis = u.cross(v);
-            let len = axis.length();
-            if len < 1e-9 {
-                continue; // parallel edges: their faces' normals are the axes
-            }
-            // Outward from A at its edge: towards its faces' normals.
-            let axis = if axis.dot(na + nb) < 0.0 {
-                -axis / len
-            } else {
-                axis / len
+            let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
+                continue;
             };
-            let sep = axis.dot(s.vb[eb.vertices[0] as usize] - pa);
-            if sep > best.edges.distance {
+            if sep.0 > best.edges.distance {
                 best.edges = Separation {
-                    distance: sep,
-                    axis,
-                    feature: Feature::Edges(i as u32, j as u32),
+                    distance: sep.0,
+                    axis: sep.1,
+                    feature: Feature::Edges(i as u32, j),
                 };
-                if sep > limit {
+                if sep.0 > limit {
                     return best;
                 }
             }
         }
     }
     best
+}
+
+/// The separation along the cross product of edge directions `u` (A's) and `v` (B's, in A's
+/// frame), oriented outward from A (towards `outward`, the sum of its edge's faces' normals),
+/// from A's edge through `pa` to B's through `pb`: (separation, axis), or `None` for parallel
+/// edges (their faces' normals are the axes).
+fn edge_separation(u: DVec3, v: DVec3, outward: DVec3, pa: DVec3, pb: DVec3) -> Option<(f64, DVec3)> {
+    let axis = u.cross(v);
+    let len = axis.length();
+    if len < 1e-9 {
+        return None;
+    }
+    let axis = if axis.dot(outward) < 0.0 {
+        -axis / len
+    } else {
+        axis / len
+    };
+    Some((axis.dot(pb - pa), axis))
+}
+
+/// The separation along `feature`'s axis alone (B's vertices and normals in A's frame already
+/// in `s`), if that axis is still a separating axis candidate (an edge pair whose arcs cross).
+fn cached_separation(a: &Polytope, b: &Polytope, m: &Motion, feature: Feature, s: &Scratch) -> Option<f64> {
+    match feature {
+        Feature::FaceA(f) => {
+            let f = a.faces.get(f as usize)?;
+            Some(
+                s.vb.iter()
+                    .map(|v| f.normal.dot(*v))
+                    .fold(f64::INFINITY, f64::min)
+                    - f.offset,
+            )
+        }
+        Feature::FaceB(g) => {
+            let (f, n) = (b.faces.get(g as usize)?, *s.nb.get(g as usize)?);
+            Some(lowest(n, &a.vertices) - (f.offset + n.dot(m.pos)))
+        }
+        Feature::Edges(i, j) => {
+            let (ea, eb) = (a.edges.get(i as usize)?, b.edges.get(j as usize)?);
+            let (u, v) = (ea.dir, m.rot * eb.dir);
+            let (na, nb) = (
+                a.faces[ea.faces[0] as usize].normal,
+                a.faces[ea.faces[1] as usize].normal,
+            );
+            let (cu, du) = (
+                -s.nb[eb.faces[0] as usize].dot(u),
+                -s.nb[eb.faces[1] as usize].dot(u),
+            );
+            let (av, bv) = (na.dot(v), nb.dot(v));
+            if cu * du >= 0.0 || av * bv >= 0.0 || cu * bv <= 0.0 {
+                return None;
+            }
+            let pa = a.vertices[ea.vertices[0] as usize];
+            edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]).map(|x| x.0)
+        }
+    }
 }
 
 /// A contact point: on A (A's frame), on B (B's frame), the normal (A's frame, from A to B),
@@ -544,6 +652,8 @@ pub struct ContactPoint<D> {
 #[derive(Debug, Clone)]
 pub struct Manifold<D> {
     pub points: Vec<ContactPoint<D>>,
+    /// The axis that last separated the pair beyond reach, tried first at the next update.
+    separating: Option<Feature>,
     /// The points of the last update, to carry their data over.
     old: Vec<ContactPoint<D>>,
 }
@@ -552,6 +662,7 @@ impl<D> Default for Manifold<D> {
     fn default() -> Self {
         Manifold {
             points: Vec::new(),
+            separating: None,
             old: Vec::new(),
         }
     }
@@ -594,12 +705,22 @@ pub fn contacts<D: Copy + Default>(
 ) {
     std::mem::swap(&mut manifold.points, &mut manifold.old);
     manifold.points.clear();
+    // Temporal coherence: the axis that separated the pair last time most often still does.
+    if let Some(feature) = manifold.separating {
+        place(b, m, s);
+        if cached_separation(a, b, m, feature, s).is_some_and(|d| d > prediction) {
+            manifold.old.clear();
+            return;
+        }
+    }
     let best = sat(a, b, m, prediction, s);
     let overall = best.overall();
     if overall.distance > prediction {
+        manifold.separating = Some(overall.feature);
         manifold.old.clear();
         return;
     }
+    manifold.separating = None;
     let scale = a.radius.min(b.radius);
     let face = if best.face_b.distance > best.face_a.distance + FACE_BIAS * scale {
         best.face_b
