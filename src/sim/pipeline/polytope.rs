@@ -54,6 +54,9 @@ const COPLANAR: f64 = 1e-6;
 /// (relative to the smaller radius), and A's face over B's likewise.
 const EDGE_BIAS: f64 = 1e-4;
 const FACE_BIAS: f64 = 1e-5;
+/// The points of the second-best axis are kept when apart by more than this (relative to the
+/// smaller radius): touching ones would come and go with the last bits of the poses.
+const SECONDARY_GAP: f64 = 1e-4;
 /// Points on the side plane of a reference face within this distance (relative to the smaller
 /// radius) are inside it; points this close to each other are one.
 const ON_PLANE: f64 = 1e-9;
@@ -730,7 +733,8 @@ pub fn contacts<D: Copy + Default>(
     // The best axis's points, then those of the best axis of the other kind that are apart
     // within reach: a piece turning about an edge or a corner that touches meets the features
     // beside it within the step, which the best axis's points alone do not hold off. (Only
-    // those apart: along an axis that is not the best, an overlap is no penetration depth.)
+    // those apart: along an axis that is not the best, an overlap is no penetration depth.
+    // And clearly apart: at coincident crack faces many are at zero, ± rounding.)
     let edges_first = best.edges.distance > face.distance + EDGE_BIAS * scale;
     if edges_first {
         edge_contact(a, b, m, best.edges, manifold, s);
@@ -749,7 +753,7 @@ pub fn contacts<D: Copy + Default>(
     let mut k = 0;
     manifold.points.retain(|p| {
         k += 1;
-        k <= first || p.dist > 0.0
+        k <= first || p.dist > SECONDARY_GAP * scale
     });
     // Warm start: each point takes the data of the last update's point of the same features.
     for p in &mut manifold.points {
