@@ -342,14 +342,12 @@ fn a_pile_of_cells_settles_sleeps_and_no_piece_ends_inside_another() {
 }
 
 #[test]
-#[ignore = "fails: pieces 38 and 51 overlap by 1.07 mm at t = 1.250 s (allowed: 0.73 mm)"]
 fn a_pile_of_64_cells_cut_with_seed_7() {
     // Pieces 10 and 32 fall touching at a single corner; 32 lands first and both spin at 30-70
     // rad/s, turning by 7-17 degrees in a step. A narrow phase with only the closest features'
-    // points let 10 sink into 32 beside them (0.89 mm, with the island's substeps); the
-    // separating-axis test's whole face polygons and the points of the second-best axis hold
-    // it off (0.1 mm). Later two other pieces, 38 and 51, overlap by 1.07 mm, above 2 % of the
-    // smallest piece (0.73 mm).
+    // points let 10 sink into 32 beside them (0.89 mm, with the island's substeps, where 2 % of
+    // the smallest piece is 0.73 mm); the separating-axis test's whole face polygons and the
+    // points of the second-best axis hold it off. Measured: 0.23 mm deepest.
     pile_settles_and_sleeps(64, 7);
 }
 

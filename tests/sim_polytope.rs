@@ -334,8 +334,9 @@ fn the_signed_distance_of_random_cell_pairs_agrees_with_independent_computations
             );
         }
         for p in &c.points {
+            // (A point of the second-best axis may be deeper by 1e-4 of the smaller radius.)
             assert!(
-                p.dist >= s.distance - 1e-9 * scale,
+                p.dist >= s.distance - 1e-4 * scale,
                 "trial {trial}: {p:?} vs {s:?}"
             );
             let p2 = m.rot * p.local_p2 + m.pos;

@@ -19,7 +19,11 @@
 //! (B is negated in A − B). The arcs cross when each one's end points are on opposite sides of
 //! the other's great circle and both lie on the same hemisphere; three sign tests of dot
 //! products. The other edge pairs' cross products are not normals of A − B and are skipped:
-//! most of them, for cells of twenty faces.
+//! about 98 in 100 for the pairs of Voronoi cells of the 1,000-piece benchmark. Edges farther
+//! from the other polyhedron than the overlap along the best face axis (or the prediction
+//! distance) cannot give a better axis and are skipped before that. The axis that last
+//! separated a pair beyond the prediction distance is tried first at the next update: it most
+//! often still does, and then nothing else is computed.
 //!
 //! **Contact points.** If the best axis is a face normal (the reference face), the other
 //! polyhedron's face most anti-parallel to it (the incident face, among those around its
@@ -33,11 +37,13 @@
 //! Face axes are preferred to edge axes, and A's faces to B's, unless the other is deeper by
 //! more than a tolerance, so that the choice does not flicker between equally good axes. If the
 //! best axis is an edge pair, the contact point is the pair of closest points of the two edges.
+//! If nothing of the incident face lies over the reference face (the faces meet at their rims,
+//! pieces apart corner to corner), the point is the nearest points of the two faces.
 //! The points of the best axis of the other kind (the best face's clipped polygon, or the best
-//! edge pair's closest points) that are apart by less than the prediction distance are added
-//! as well: a spinning piece that touches at an edge or a corner meets the features beside it
-//! within the step, and the best axis's points alone would not hold them off. Each point
-//! carries its own normal (that of the axis that made it).
+//! edge pair's closest points) within the prediction distance and no deeper than the pair's
+//! penetration (for a pair that touches, only those clearly apart) are added as well: a spinning piece that touches at an edge or a corner meets
+//! the features beside it within the step, and a piece resting on an edge pair's single point
+//! would topple. Each point carries its own normal (that of the axis that made it).
 //!
 //! **Feature ids.** Each point is named by the features that made it (the reference face and
 //! the incident vertex, or the incident edge and the reference face's side it crossed, or two
@@ -55,7 +61,9 @@ const COPLANAR: f64 = 1e-6;
 const EDGE_BIAS: f64 = 1e-4;
 const FACE_BIAS: f64 = 1e-5;
 /// The points of the second-best axis are kept when apart by more than this (relative to the
-/// smaller radius): touching ones would come and go with the last bits of the poses.
+/// smaller radius), or, if the pair overlaps by more than this, when no deeper than the overlap
+/// by more than this. Touching ones (at coincident crack faces many are at zero, ± rounding)
+/// would come and go with the last bits of the poses.
 const SECONDARY_GAP: f64 = 1e-4;
 /// Points on the side plane of a reference face within this distance (relative to the smaller
 /// radius) are inside it; points this close to each other are one.
@@ -730,11 +738,13 @@ pub fn contacts<D: Copy + Default>(
     } else {
         best.face_a
     };
-    // The best axis's points, then those of the best axis of the other kind that are apart
-    // within reach: a piece turning about an edge or a corner that touches meets the features
-    // beside it within the step, which the best axis's points alone do not hold off. (Only
-    // those apart: along an axis that is not the best, an overlap is no penetration depth.
-    // And clearly apart: at coincident crack faces many are at zero, ± rounding.)
+    // The best axis's points, then those of the best axis of the other kind within reach: a
+    // piece turning about an edge or a corner that touches meets the features beside it within
+    // the step, which the best axis's points alone do not hold off, and a piece resting on an
+    // edge pair's single point has the face's points as well. Not those deeper than the pair's
+    // penetration (along an axis that is not the best, such an overlap is no depth: at
+    // coincident crack faces the best edge pair's is centimetres), and of a pair that touches
+    // only those clearly apart (see SECONDARY_GAP).
     let edges_first = best.edges.distance > face.distance + EDGE_BIAS * scale;
     if edges_first {
         edge_contact(a, b, m, best.edges, manifold, s);
@@ -750,10 +760,11 @@ pub fn contacts<D: Copy + Default>(
     {
         edge_contact(a, b, m, best.edges, manifold, s);
     }
+    let tol = SECONDARY_GAP * scale;
     let mut k = 0;
     manifold.points.retain(|p| {
         k += 1;
-        k <= first || p.dist > SECONDARY_GAP * scale
+        k <= first || p.dist > tol || (overall.distance < -tol && p.dist >= overall.distance - tol)
     });
     // Warm start: each point takes the data of the last update's point of the same features.
     for p in &mut manifold.points {
@@ -787,6 +798,11 @@ fn edge_contact<D: Copy + Default>(
     // When the edges' lines meet beyond an end (the pair apart, nearest at a vertex), the
     // nearest points of the segments give the normal and the gap; else the axis does.
     let d = c2 - c1;
+    // Overlapping, the edges of a face of A − B cross within both (their nearest points are
+    // the axis's overlap apart); edges that do not (a second-best pair) make no point.
+    if sep.distance <= 0.0 && (d - sep.axis * sep.distance).length() > 1e-6 * a.radius.min(b.radius) {
+        return;
+    }
     let (n, gap) = if sep.distance > 0.0 && d.length() > sep.distance * (1.0 + 1e-9) {
         (d / d.length(), d.length())
     } else {
