@@ -304,7 +304,7 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
 /// awake after 8 s. A measurement (it prints a line per pile and the counts), run by hand:
 /// `cargo test --release --test sim_piece_contacts -- --ignored --nocapture seed_sweep`.
 #[test]
-#[ignore = "a measurement over 40 piles (minutes)"]
+#[ignore = "a measurement over 40 piles (about a minute on 2 cores)"]
 fn seed_sweep_of_piles() {
     use rayon::prelude::*;
     let runs: Vec<(usize, u64)> = [40, 64]
