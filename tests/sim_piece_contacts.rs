@@ -228,10 +228,20 @@ fn dropped_cells(
     (world, cells)
 }
 
+/// What became of a pile of [`pile`]: the deepest overlap of two pieces from 0.25 s after the
+/// impact on (m) and the first frame at which it exceeded 2 % of the smallest piece (time, the
+/// two pieces, depth), the smallest piece's size (m), and the pieces awake after 8 s.
+struct Pile {
+    worst: f64,
+    first_over: Option<(f64, usize, usize, f64)>,
+    smallest: f64,
+    awake: Vec<String>,
+}
+
 /// Drops `n` Voronoi cells of a 30 cm cube (cut with `seed`) from 1.5 m with the default burst
-/// and spin. From 0.25 s after the impact on, at every frame, no two pieces overlap by more than
-/// 2 % of the smallest piece's size; after 8 s every piece is asleep.
-fn pile_settles_and_sleeps(n: usize, seed: u64) {
+/// and spin for 8 s, measuring at every frame from 0.25 s after the impact on the deepest
+/// overlap of two pieces.
+fn pile(n: usize, seed: u64) -> Pile {
     let (mut world, cells) = dropped_cells(n, 0.3, 1.5, seed, SimParams::default());
     let smallest = world
         .bodies()
@@ -240,6 +250,7 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
         .fold(f64::INFINITY, f64::min);
     let frames = (8.0 * world.params().fps) as u64;
     let mut worst: f64 = 0.0;
+    let mut first_over = None;
     for _ in 0..frames {
         world.step_frame();
         let Some(impact) = world.impact() else { continue };
@@ -247,45 +258,136 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
             continue;
         }
         let (depth, i, j) = deepest_penetration(&world, &cells);
-        assert!(
-            depth < 0.02 * smallest,
-            "{n} cells, t = {:.3} s: pieces {i} and {j} overlap by {depth} m (smallest piece {smallest} m)",
-            world.time()
-        );
+        if depth >= 0.02 * smallest && first_over.is_none() {
+            first_over = Some((world.time(), i, j, depth));
+        }
         worst = worst.max(depth);
     }
-    eprintln!("{n} cells: deepest penetration {worst} m, smallest piece {smallest} m");
-    let awake: Vec<&str> = world
+    let awake = world
         .bodies()
         .iter()
         .filter(|b| !b.is_asleep())
-        .map(|b| b.name.as_str())
+        .map(|b| b.name.clone())
         .collect();
-    assert!(
-        awake.is_empty(),
-        "{n} cells: {} awake after 8 s: {awake:?}",
-        awake.len()
+    Pile {
+        worst,
+        first_over,
+        smallest,
+        awake,
+    }
+}
+
+/// [`pile`]: from 0.25 s after the impact on, at every frame, no two pieces overlap by more than
+/// 2 % of the smallest piece's size; after 8 s every piece is asleep.
+fn pile_settles_and_sleeps(n: usize, seed: u64) {
+    let p = pile(n, seed);
+    if let Some((t, i, j, depth)) = p.first_over {
+        panic!(
+            "{n} cells, t = {t:.3} s: pieces {i} and {j} overlap by {depth} m (smallest piece {} m)",
+            p.smallest
+        );
+    }
+    eprintln!(
+        "{n} cells: deepest penetration {} m, smallest piece {} m",
+        p.worst, p.smallest
     );
+    assert!(
+        p.awake.is_empty(),
+        "{n} cells: {} awake after 8 s: {:?}",
+        p.awake.len(),
+        p.awake
+    );
+}
+
+/// The piles of 40 and 64 cells cut with seeds 1 to 20: how many overlap by more than 2 % of
+/// the smallest piece at some frame from 0.25 s after the impact on, and how many have a piece
+/// awake after 8 s. A measurement (it prints a line per pile and the counts), run by hand:
+/// `cargo test --release --test sim_piece_contacts -- --ignored --nocapture seed_sweep`.
+#[test]
+#[ignore = "a measurement over 40 piles (about a minute on 2 cores)"]
+fn seed_sweep_of_piles() {
+    use rayon::prelude::*;
+    let runs: Vec<(usize, u64)> = [40, 64]
+        .into_iter()
+        .flat_map(|n| (1..=20).map(move |seed| (n, seed)))
+        .collect();
+    let piles: Vec<Pile> = runs.par_iter().map(|&(n, seed)| pile(n, seed)).collect();
+    for n in [40, 64] {
+        let (mut over, mut awake) = (0, 0);
+        for (&(m, seed), p) in runs.iter().zip(&piles) {
+            if m != n {
+                continue;
+            }
+            over += usize::from(p.first_over.is_some());
+            awake += usize::from(!p.awake.is_empty());
+            eprintln!(
+                "{n} cells, seed {seed:2}: deepest {:.3} mm ({:.2} % of the smallest piece){}, {} awake",
+                p.worst * 1e3,
+                100.0 * p.worst / p.smallest,
+                p.first_over
+                    .map(|(t, i, j, _)| format!(" over the bound at t = {t:.3} s (pieces {i}, {j})"))
+                    .unwrap_or_default(),
+                p.awake.len()
+            );
+        }
+        eprintln!("{n} cells: {over} of 20 piles over the bound, {awake} with a piece awake after 8 s");
+    }
 }
 
 #[test]
 fn a_pile_of_cells_settles_sleeps_and_no_piece_ends_inside_another() {
-    // Measured: 0.12 mm deepest for 40 cells, 0.10 mm for 64 (pieces of ~3.7 cm).
+    // Measured: 0.12 mm deepest for 40 cells, 0.11 mm for 64 (pieces of ~3.7 cm).
     pile_settles_and_sleeps(40, 7);
     pile_settles_and_sleeps(64, 11);
 }
 
 #[test]
-#[ignore = "fails: pieces 10 and 32 overlap by 0.89 mm at t = 0.958 s (allowed: 0.73 mm)"]
 fn a_pile_of_64_cells_cut_with_seed_7() {
-    // Pieces 10 and 32 fall touching at a single corner (parry's manifold is one point, that
-    // of the closest features); 32 lands first and both spin at 30-70 rad/s, turning by 7-17
-    // degrees in a step, and 10 sinks into 32 beside that point before the manifold finds the
-    // new features: 23 mm in one step with one step per 1/240 s. Fast islands now take their
-    // step in substeps with their contacts found again before each, which brings it to 0.89 mm,
-    // still above 2 % of the smallest piece (0.73 mm); later a small piece pinched between the
-    // floor and a heavier one overlaps it by 1.1 mm.
+    // Pieces 10 and 32 fall touching at a single corner; 32 lands first and both spin at 30-70
+    // rad/s, turning by 7-17 degrees in a step. A narrow phase with only the closest features'
+    // points let 10 sink into 32 beside them (0.89 mm, with the island's substeps, where 2 % of
+    // the smallest piece is 0.73 mm); the separating-axis test's whole face polygons and the
+    // points of the second-best axis hold it off. Measured: 0.23 mm deepest.
     pile_settles_and_sleeps(64, 7);
+}
+
+#[test]
+fn the_first_step_after_the_impact_finds_no_overlap_at_the_cracks() {
+    // A cube of 64 Voronoi cells dropped from 1.5 m: at the impact every piece touches its
+    // neighbours over whole coincident faces. Stopped there (no burst, so that the step takes no
+    // substeps and its only narrow phase sees the pieces as they were cut), the narrow phase
+    // finds them touching, not overlapping. With the burst, the position correction (which acts
+    // on overlaps only) does not shove pieces into each other in the quarter second after it.
+    for seed in [11, 7] {
+        let (mut world, _) = dropped_cells(64, 0.3, 1.5, seed, SimParams::default());
+        while world.impact().is_none() {
+            world.step();
+        }
+        let smallest = world
+            .bodies()
+            .iter()
+            .map(|b| b.volume.cbrt())
+            .fold(f64::INFINITY, f64::min);
+        let mut stopped = world.clone();
+        for body in stopped.bodies_mut() {
+            body.set_velocity(DVec3::ZERO, DVec3::ZERO);
+        }
+        stopped.step();
+        let first = stopped.deepest_overlap();
+        let mut worst: f64 = 0.0;
+        for _ in 0..60 {
+            world.step();
+            worst = worst.max(world.deepest_overlap());
+        }
+        eprintln!(
+            "seed {seed}: overlap {first} m at the cracks, {worst} m at most in the 60 steps after the impact (smallest piece {smallest} m)"
+        );
+        assert!(first < 1e-12, "seed {seed}: overlap {first} m at the cracks");
+        assert!(
+            worst < 0.02 * smallest,
+            "seed {seed}: overlap {worst} m in the 60 steps after the impact (smallest piece {smallest} m)"
+        );
+    }
 }
 
 #[test]
