@@ -3,6 +3,7 @@
 //! energy; nothing passes through; no piece ends inside another) and rest (a stack stands, a
 //! pile sleeps).
 
+mod cli_support;
 mod sim_support;
 
 use glam::{DMat4, DQuat, DVec3};
@@ -542,4 +543,57 @@ fn the_fast_contact_sweeps_agree_with_the_plain_reference() {
     assert!(moved < 1e-6, "rest positions differ by {moved} m");
     assert!(worst_energy < 1e-6, "energy differs by {worst_energy}");
     assert!(fast.bodies().iter().chain(plain.bodies()).all(|b| b.is_asleep()));
+}
+
+#[test]
+fn a_cube_cut_by_the_fracture_command_lands_without_pieces_inside_each_other() {
+    // `icefall fracture` writes cells whose faces are triangulated finely and rounded to the
+    // file's digits, so their hulls have faces all but coplanar. The separating-axis test took
+    // an edge pair between such faces for a Minkowski face and measured pieces 20 and 35 apart
+    // while they sank 4 cm into each other right after the impact (exact booleans of the
+    // exported frames: 24-31 % of the smaller piece inside the other).
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, _, err) = cli_support::icefall(
+        dir.path(),
+        &[
+            "fracture", "--cube", "0.3", "--pieces", "64", "--seed", "1", "-o", "cube.dae",
+        ],
+    );
+    assert!(ok, "{err}");
+    let scene = icefall::scene::load(&dir.path().join("cube.dae"), None).unwrap();
+    let params = SimParams {
+        floor: Some(-1.65),
+        ..SimParams::default()
+    };
+    let mut world = World::from_scene(&scene, &params).unwrap();
+    let meshes: Vec<icefall::scene::TriMesh> = world
+        .piece_nodes()
+        .iter()
+        .map(|&n| {
+            let node = &scene.nodes[n];
+            let geometry = node.instance.as_ref().unwrap().geometry;
+            let icefall::scene::Shape::Mesh(mesh) = &scene.geometries[geometry].shape else {
+                panic!("a piece is a mesh")
+            };
+            let mut mesh = mesh.clone();
+            mesh.positions
+                .iter_mut()
+                .for_each(|p| *p = node.world.transform_point3(*p));
+            mesh
+        })
+        .collect();
+    let smallest = world
+        .bodies()
+        .iter()
+        .map(|b| b.volume.cbrt())
+        .fold(f64::INFINITY, f64::min);
+    let mut worst: f64 = 0.0;
+    for _ in 0..(3.0 * world.params().fps) as u64 {
+        world.step_frame();
+        if world.impact().is_some() {
+            worst = worst.max(deepest_penetration(&world, &meshes).0);
+        }
+    }
+    eprintln!("deepest penetration {worst} m (smallest piece {smallest} m)");
+    assert!(worst < 0.02 * smallest, "pieces overlap by {worst} m");
 }

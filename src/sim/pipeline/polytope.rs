@@ -575,7 +575,7 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
             let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
                 continue;
             };
-            if sep.0 > best.edges.distance {
+            if sep.0 > best.edges.distance && supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)) {
                 best.edges = Separation {
                     distance: sep.0,
                     axis: sep.1,
@@ -641,9 +641,23 @@ fn cached_separation(a: &Polytope, b: &Polytope, m: &Motion, feature: Feature, s
                 return None;
             }
             let pa = a.vertices[ea.vertices[0] as usize];
-            edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]).map(|x| x.0)
+            edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize])
+                .filter(|&sep| supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)))
+                .map(|x| x.0)
         }
     }
+}
+
+/// Whether two edges at separation `sep.0` along `sep.1` are where A (vertices `va`) and B (`vb`,
+/// in A's frame) come nearest along that axis: their arcs then cross on the Gauss map, and the
+/// edges' distance is the polyhedra's. Between faces that are all but coplanar an edge's arc is
+/// a rounding error long and the sign tests can pass for arcs that do not cross; the edges'
+/// distance along such an axis overstates the gap (a pair overlapping by centimetres measured
+/// apart), so the axis counts only if the supports agree with it.
+fn supports(sep: (f64, DVec3), va: &[DVec3], vb: &[DVec3], radius: f64) -> bool {
+    let (distance, axis) = sep;
+    let along = lowest(axis, vb) + lowest(-axis, va);
+    (along - distance).abs() <= ON_PLANE * radius
 }
 
 /// A contact point: on A (A's frame), on B (B's frame), the normal (A's frame, from A to B),
