@@ -57,7 +57,7 @@ def main():
             continue
         first = impact["frame"] + round(0.25 * summary["fps"]) + 1
         inside = worst = 0.0
-        count = pieces = 0
+        count = 0
         for frame in range(first, summary["frames"] + 1, every):
             total, overlap_volume, share, _ = overlap(os.path.join(out, "dae", f"frame_{frame:04d}.dae"))
             inside, worst = max(inside, overlap_volume / total), max(worst, share)

@@ -86,11 +86,7 @@ pub(crate) struct Constants<T> {
 impl Constants<f64> {
     /// The constants of `row` between `bodies`.
     fn of(row: &Row, bodies: &[SolverBody]) -> Constants<f64> {
-        let v3 = |v: DVec3| V3 {
-            x: v.x,
-            y: v.y,
-            z: v.z,
-        };
+        let v3 = V3::from_dvec3;
         let ia = bodies[row.a].inv_inertia;
         let ib = row.b.map_or(DMat3::ZERO, |b| bodies[b].inv_inertia);
         let axis = |d: DVec3, mass: f64| {
@@ -299,22 +295,31 @@ impl Solver {
                 if i < self.bodies {
                     let (v, w) = of(i);
                     Vel {
-                        v: V3 {
-                            x: v.x,
-                            y: v.y,
-                            z: v.z,
-                        },
-                        w: V3 {
-                            x: w.x,
-                            y: w.y,
-                            z: w.z,
-                        },
+                        v: V3::from_dvec3(v),
+                        w: V3::from_dvec3(w),
                     }
                 } else {
                     Vel::zero()
                 }
             })
             .collect()
+    }
+
+    /// One pass over the batches in order: each batch's bodies loaded into the lanes, `update`d,
+    /// and written back before the next batch reads them.
+    #[inline(always)]
+    fn sweep(
+        &self,
+        vel: &mut [Vel<f64>],
+        impulses: &mut [Impulses<f64x4>],
+        mut update: impl FnMut(&Constants<f64x4>, &mut Impulses<f64x4>, &mut Vel<f64x4>, &mut Vel<f64x4>),
+    ) {
+        for (batch, j) in self.batches.iter().zip(impulses) {
+            let (mut a, mut b) = (load(vel, &batch.a), load(vel, &batch.b));
+            update(&batch.c, j, &mut a, &mut b);
+            store(vel, &batch.a, a);
+            store(vel, &batch.b, b);
+        }
     }
 
     /// [`super::solve_velocities`]: the warm start (the rows' impulses clamped to the cone),
@@ -326,27 +331,19 @@ impl Solver {
         }
         let mut impulses = self.impulses(rows);
         let mut vel = self.slots(|i| (bodies[i].v, bodies[i].w));
-        for (batch, j) in self.batches.iter().zip(&impulses) {
-            let (mut a, mut b) = (load(&vel, &batch.a), load(&vel, &batch.b));
-            let c = &batch.c;
-            c.n.apply(&mut a, &mut b, c.inv_mass, j.jn);
-            c.t[0].apply(&mut a, &mut b, c.inv_mass, j.jt[0]);
-            c.t[1].apply(&mut a, &mut b, c.inv_mass, j.jt[1]);
-            store(&mut vel, &batch.a, a);
-            store(&mut vel, &batch.b, b);
-        }
+        self.sweep(&mut vel, &mut impulses, |c, j, a, b| {
+            c.n.apply(a, b, c.inv_mass, j.jn);
+            c.t[0].apply(a, b, c.inv_mass, j.jt[0]);
+            c.t[1].apply(a, b, c.inv_mass, j.jt[1]);
+        });
         let friction = f64x4::splat(friction);
         for _ in 0..VELOCITY_ITERATIONS {
-            for (batch, j) in self.batches.iter().zip(&mut impulses) {
-                let (mut a, mut b) = (load(&vel, &batch.a), load(&vel, &batch.b));
-                velocity_update(&batch.c, j, &mut a, &mut b, friction);
-                store(&mut vel, &batch.a, a);
-                store(&mut vel, &batch.b, b);
-            }
+            self.sweep(&mut vel, &mut impulses, |c, j, a, b| {
+                velocity_update(c, j, a, b, friction)
+            });
         }
         for (body, s) in bodies.iter_mut().zip(&vel) {
-            body.v = DVec3::new(s.v.x, s.v.y, s.v.z);
-            body.w = DVec3::new(s.w.x, s.w.y, s.w.z);
+            (body.v, body.w) = (s.v.to_dvec3(), s.w.to_dvec3());
         }
         // The torques of the accumulated impulses: r_A × λ on A, −r_B × λ on B.
         let mut dl = vec![DVec3::ZERO; self.bodies + 2 * LANES];
@@ -373,16 +370,10 @@ impl Solver {
         let mut impulses = self.impulses(rows);
         let mut vel = self.slots(|_| (DVec3::ZERO, DVec3::ZERO));
         for _ in 0..POSITION_ITERATIONS {
-            for (batch, j) in self.batches.iter().zip(&mut impulses) {
-                let (mut a, mut b) = (load(&vel, &batch.a), load(&vel, &batch.b));
-                position_update(&batch.c, j, &mut a, &mut b);
-                store(&mut vel, &batch.a, a);
-                store(&mut vel, &batch.b, b);
-            }
+            self.sweep(&mut vel, &mut impulses, position_update);
         }
         for (body, s) in bodies.iter_mut().zip(&vel) {
-            body.vp = DVec3::new(s.v.x, s.v.y, s.v.z);
-            body.wp = DVec3::new(s.w.x, s.w.y, s.w.z);
+            (body.vp, body.wp) = (s.v.to_dvec3(), s.w.to_dvec3());
         }
         self.keep(&impulses, rows);
     }

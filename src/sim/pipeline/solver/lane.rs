@@ -111,6 +111,20 @@ impl<T: Lane> Sub for V3<T> {
     }
 }
 
+impl V3<f64> {
+    pub(crate) fn from_dvec3(v: glam::DVec3) -> V3<f64> {
+        V3 {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
+    }
+
+    pub(crate) fn to_dvec3(self) -> glam::DVec3 {
+        glam::DVec3::new(self.x, self.y, self.z)
+    }
+}
+
 impl V3<f64x4> {
     /// Vector k in lane k.
     pub(crate) fn lanes(v: [V3<f64>; 4]) -> V3<f64x4> {
