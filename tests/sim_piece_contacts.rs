@@ -302,10 +302,11 @@ fn pile_settles_and_sleeps(n: usize, seed: u64) {
 
 /// The piles of 40 and 64 cells cut with seeds 1 to 20: how many overlap by more than 2 % of
 /// the smallest piece at some frame from 0.25 s after the impact on, and how many have a piece
-/// awake after 8 s. A measurement (it prints a line per pile and the counts), run by hand:
-/// `cargo test --release --test sim_piece_contacts -- --ignored --nocapture seed_sweep`.
+/// awake after 8 s: none of either (the README's claim). It prints a line per pile and the
+/// counts; run by hand: `cargo test --release --test sim_piece_contacts -- --ignored --nocapture
+/// seed_sweep`.
 #[test]
-#[ignore = "a measurement over 40 piles (about a minute on 2 cores)"]
+#[ignore = "40 piles of 8 s (about 10 s on 2 cores)"]
 fn seed_sweep_of_piles() {
     use rayon::prelude::*;
     let runs: Vec<(usize, u64)> = [40, 64]
@@ -313,6 +314,7 @@ fn seed_sweep_of_piles() {
         .flat_map(|n| (1..=20).map(move |seed| (n, seed)))
         .collect();
     let piles: Vec<Pile> = runs.par_iter().map(|&(n, seed)| pile(n, seed)).collect();
+    let mut failed = 0;
     for n in [40, 64] {
         let (mut over, mut awake) = (0, 0);
         for (&(m, seed), p) in runs.iter().zip(&piles) {
@@ -332,7 +334,9 @@ fn seed_sweep_of_piles() {
             );
         }
         eprintln!("{n} cells: {over} of 20 piles over the bound, {awake} with a piece awake after 8 s");
+        failed += over + awake;
     }
+    assert_eq!(failed, 0, "piles over the bound or not asleep");
 }
 
 #[test]
