@@ -32,6 +32,7 @@ fn settings(spp: u32) -> RenderSettings {
         threads: None,
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     }
 }
 

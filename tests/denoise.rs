@@ -57,6 +57,7 @@ fn study_at(name: &str, scene: &str, materials: &str, spp: u32) -> (f64, f64, f6
         // The references show the lamps, as Mitsuba does.
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     };
     let (film, features) = renderer.render_with_features(&settings, &|_| {});
     assert_eq!(film.pixels.len(), reference.len(), "{name}: size");

@@ -23,6 +23,7 @@ fn settings(size: u32, spp: u32, max_depth: u32) -> RenderSettings {
         threads: None,
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     }
 }
 
@@ -242,6 +243,7 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
             show_lamps: true,
             // 2 light paths per sample, 16 per pixel: 20,736, two of the light tracer's chunks.
             caustic_paths: 2.0,
+            caustic_guide: true,
         };
         let one = renderer.render(&s, &|_| {});
         // 48×27 is 3×2 tiles of 16 pixels (the last row and column partial): 2 and an odd 3
@@ -264,80 +266,148 @@ fn cornell_ice_is_deterministic_across_threads_and_finite() {
     }
 }
 
+/// Per pixel of `w` × `h` renders (channels summed): the mean over `SEEDS` seeds and the variance
+/// of one render, for the settings `caustic_paths` and `caustic_guide`.
+fn pixel_stats(
+    renderer: &Renderer,
+    w: usize,
+    h: usize,
+    caustic_paths: f32,
+    caustic_guide: bool,
+) -> Vec<(f64, f64)> {
+    const SEEDS: u64 = 4;
+    let films: Vec<Film> = (0..SEEDS)
+        .map(|seed| {
+            let s = RenderSettings {
+                width: w as u32,
+                height: h as u32,
+                spp: 64,
+                max_depth: 16,
+                clamp_indirect: None,
+                seed: seed + 11,
+                threads: None,
+                show_lamps: true,
+                caustic_paths,
+                caustic_guide,
+            };
+            renderer.render(&s, &|_| {})
+        })
+        .collect();
+    let n = SEEDS as f64;
+    (0..w * h)
+        .map(|i| {
+            let v: Vec<f64> = films
+                .iter()
+                .map(|f| f.pixels[i].iter().map(|&c| f64::from(c)).sum())
+                .collect();
+            let mean = v.iter().sum::<f64>() / n;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            (mean, var)
+        })
+        .collect()
+}
+
+/// Asserts that two techniques' 16×16 block means agree within 5 standard errors (over the
+/// seeds' mean) plus 1 %.
+fn assert_same_blocks(a: &[(f64, f64)], b: &[(f64, f64)], w: usize, h: usize, what: &str) {
+    const BLOCK: usize = 16;
+    let seeds = 4.0;
+    for by in 0..h / BLOCK {
+        for bx in 0..w / BLOCK {
+            let block = |s: &[(f64, f64)]| {
+                let (mut m, mut var) = (0.0, 0.0);
+                for y in by * BLOCK..(by + 1) * BLOCK {
+                    for x in bx * BLOCK..(bx + 1) * BLOCK {
+                        m += s[y * w + x].0;
+                        var += s[y * w + x].1;
+                    }
+                }
+                let px = (BLOCK * BLOCK) as f64;
+                // The block mean, and its standard error over the seeds' mean.
+                (m / px, (var / (px * px * seeds)).sqrt())
+            };
+            let ((ma, ea), (mb, eb)) = (block(a), block(b));
+            let tol = 5.0 * (ea * ea + eb * eb).sqrt() + 0.01 * ma;
+            assert!(
+                (ma - mb).abs() <= tol,
+                "{what}: block ({bx}, {by}) {ma:.4} ± {ea:.4} against {mb:.4} ± {eb:.4}"
+            );
+        }
+    }
+}
+
+/// The mean over pixels of one render's variance relative to the squared mean (+0.01).
+fn relative_noise(s: &[(f64, f64)]) -> f64 {
+    s.iter().map(|p| p.1 / (p.0 * p.0 + 0.01)).sum::<f64>() / s.len() as f64
+}
+
 /// Caustics by light tracing (`render::caustics`) take over the paths E D … D G⁺ L from the path
 /// tracer: the image converges to the same values (16×16 block means, channels summed, within 5
 /// standard errors measured over seeds plus 1 %), with less noise on the surfaces lit through
 /// the ice (the floor under the cube and the walls around it), smooth and rough.
 #[test]
 fn light_traced_caustics_keep_the_image_and_lower_its_noise() {
-    const SEEDS: u64 = 4;
-    const BLOCK: usize = 16;
     for rough in [false, true] {
         let renderer = Renderer::new(&cornell_ice(rough)).unwrap();
         let (w, h) = (64usize, 48usize);
-        // Per technique: per pixel the mean over the seeds and the variance of one render.
-        let stats = |caustic_paths: f32| {
-            let films: Vec<Film> = (0..SEEDS)
-                .map(|seed| {
-                    let s = RenderSettings {
-                        width: w as u32,
-                        height: h as u32,
-                        spp: 64,
-                        max_depth: 16,
-                        clamp_indirect: None,
-                        seed: seed + 11,
-                        threads: None,
-                        show_lamps: true,
-                        caustic_paths,
-                    };
-                    renderer.render(&s, &|_| {})
-                })
-                .collect();
-            let n = SEEDS as f64;
-            (0..w * h)
-                .map(|i| {
-                    let v: Vec<f64> = films
-                        .iter()
-                        .map(|f| f.pixels[i].iter().map(|&c| f64::from(c)).sum())
-                        .collect();
-                    let mean = v.iter().sum::<f64>() / n;
-                    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-                    (mean, var)
-                })
-                .collect::<Vec<_>>()
-        };
-        let (pt, lt) = (stats(0.0), stats(4.0 / 64.0));
-        for by in 0..h / BLOCK {
-            for bx in 0..w / BLOCK {
-                let block = |s: &[(f64, f64)]| {
-                    let (mut m, mut var) = (0.0, 0.0);
-                    for y in by * BLOCK..(by + 1) * BLOCK {
-                        for x in bx * BLOCK..(bx + 1) * BLOCK {
-                            m += s[y * w + x].0;
-                            var += s[y * w + x].1;
-                        }
-                    }
-                    let px = (BLOCK * BLOCK) as f64;
-                    // The block mean, and its standard error over the seeds' mean.
-                    (m / px, (var / (px * px * SEEDS as f64)).sqrt())
-                };
-                let ((a, ea), (b, eb)) = (block(&pt), block(&lt));
-                let tol = 5.0 * (ea * ea + eb * eb).sqrt() + 0.01 * a;
-                assert!(
-                    (a - b).abs() <= tol,
-                    "rough {rough}: block ({bx}, {by}) path traced {a:.4} ± {ea:.4}, with light tracing {b:.4} ± {eb:.4}"
-                );
-            }
-        }
-        let noise =
-            |s: &[(f64, f64)]| s.iter().map(|p| p.1 / (p.0 * p.0 + 0.01)).sum::<f64>() / s.len() as f64;
-        let (noise_pt, noise_lt) = (noise(&pt), noise(&lt));
+        let (pt, lt) = (
+            pixel_stats(&renderer, w, h, 0.0, false),
+            pixel_stats(&renderer, w, h, 4.0 / 64.0, false),
+        );
+        assert_same_blocks(
+            &pt,
+            &lt,
+            w,
+            h,
+            &format!("rough {rough}: path traced / with light tracing"),
+        );
+        let (noise_pt, noise_lt) = (relative_noise(&pt), relative_noise(&lt));
         eprintln!(
             "rough {rough}: relative variance per render: path traced {noise_pt:.4}, with light tracing {noise_lt:.4}"
         );
         assert!(
             noise_lt < 0.35 * noise_pt,
             "rough {rough}: light tracing did not lower the noise ({noise_lt} against {noise_pt})"
+        );
+    }
+}
+
+/// The caustic guide (`render::guide`) changes only how the path tracer samples directions at
+/// diffuse points seen through the ice, so the image keeps its block means; the caustic seen
+/// through the ice (the floor under the cube, the wall behind it) gets less noisy. The scene is
+/// the Blender-written 8-piece cube of the equal-time measurement (tools/equal_time), resting on
+/// the floor of a Cornell box, its cracks open.
+#[test]
+fn the_caustic_guide_keeps_the_image_and_lowers_the_noise_seen_through_the_ice() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/equal_time");
+    for rough in [false, true] {
+        let materials = dir.join(if rough { "rough.toml" } else { "glass.toml" });
+        let scene =
+            icefall::scene::load(&dir.join("cornell_ice8.dae"), Some(&materials)).expect("scene loads");
+        let renderer = Renderer::new(&scene).unwrap();
+        let (w, h) = (96usize, 64usize);
+        let (plain, guided) = (
+            pixel_stats(&renderer, w, h, 4.0 / 64.0, false),
+            pixel_stats(&renderer, w, h, 4.0 / 64.0, true),
+        );
+        assert_same_blocks(
+            &plain,
+            &guided,
+            w,
+            h,
+            &format!("rough {rough}: unguided / guided"),
+        );
+        let (noise_plain, noise_guided) = (relative_noise(&plain), relative_noise(&guided));
+        eprintln!(
+            "rough {rough}: relative variance per render: unguided {noise_plain:.4}, guided {noise_guided:.4}"
+        );
+        // Measured 0.84 smooth and 0.96 rough (the rough ice blurs the view, and the caustic with
+        // it); a guide that misleads the path tracer or a roulette that kills guided paths
+        // leaves the noise where it was or raises it.
+        let bound = if rough { 1.0 } else { 0.9 };
+        assert!(
+            noise_guided < bound * noise_plain,
+            "rough {rough}: the guide did not lower the noise ({noise_guided} against {noise_plain})"
         );
     }
 }
@@ -356,6 +426,7 @@ fn progress_counts_every_sample() {
         threads: Some(2),
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     };
     let last = std::sync::atomic::AtomicU64::new(0);
     renderer.render(&s, &|n| {
@@ -439,6 +510,7 @@ fn indirect_clamp_bounds_pixels_and_keeps_a_diffuse_scene_mean() {
         threads: None,
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     };
     let run = |s: RenderSettings| renderer.render(&s, &|_| {});
     let mean =

@@ -124,6 +124,7 @@ fn render_icefall(entry: &Entry, spp: u32, caustic_paths: f32) -> (Image, Vec<[f
                 threads: None,
                 show_lamps: true,
                 caustic_paths,
+                caustic_guide: true,
             };
             renderer.render(&s, &|_| {})
         })

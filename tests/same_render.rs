@@ -50,6 +50,7 @@ fn render(scene: &Scene, seed: u64) -> Film {
         // The area light and the panel are both seen by camera rays (the panel is a mesh).
         show_lamps: true,
         caustic_paths: 0.0,
+        caustic_guide: true,
     };
     Renderer::new(scene).expect("renderer").render(&settings, &|_| {})
 }

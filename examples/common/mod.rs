@@ -31,5 +31,6 @@ pub fn settings(width: u32, height: u32, spp: u32, seed: u64, show_lamps: bool) 
         threads: None,
         show_lamps,
         caustic_paths: 0.0,
+        caustic_guide: true,
     }
 }

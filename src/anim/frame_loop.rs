@@ -84,7 +84,7 @@ pub fn job_fingerprint(
         .part(
             "render",
             format!(
-                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} caustic_paths {} view {} exposure {} denoise {denoise}",
+                "{}x{} spp {} max_depth {} seed {} clamp_indirect {:?} show_lamps {} caustic_paths {} caustic_guide {} view {} exposure {} denoise {denoise}",
                 render.width,
                 render.height,
                 render.spp,
@@ -93,6 +93,7 @@ pub fn job_fingerprint(
                 render.clamp_indirect,
                 render.show_lamps,
                 render.caustic_paths,
+                render.caustic_guide,
                 view.view.name(),
                 view.exposure_ev
             )

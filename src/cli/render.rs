@@ -45,6 +45,10 @@ pub struct Args {
     /// fraction, e.g. 1/64 (one light path per pixel at 64 spp); 0 leaves them to the path tracer
     #[arg(long, value_name = "R", default_value = "1/64", value_parser = parse_caustic_paths)]
     pub caustic_paths: f32,
+    /// With light tracing on: do not guide the path tracer towards the caustics seen through the
+    /// ice (by default light paths of their own teach it where that light comes from)
+    #[arg(long)]
+    pub no_caustic_guide: bool,
     /// Denoise the image (guided by the albedo, normals and depth the path tracer writes beside
     /// it); an EXR then holds the denoised linear image. Default: the unbiased path-traced image
     #[arg(long)]
@@ -165,6 +169,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         threads: args.threads.map(|t| t as usize),
         show_lamps: args.look.show_lamps,
         caustic_paths: args.caustic_paths,
+        caustic_guide: !args.no_caustic_guide,
     };
     let total = settings.width as u64 * settings.height as u64 * settings.spp as u64;
     let bar = ProgressBar::new(total).with_style(

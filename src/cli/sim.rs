@@ -82,6 +82,10 @@ pub struct Args {
     /// the denoiser carry the caustics instead
     #[arg(long, value_name = "R", default_value = "0", value_parser = crate::cli::render::parse_caustic_paths)]
     pub caustic_paths: f32,
+    /// With light tracing on: do not guide the path tracer towards the caustics seen through the
+    /// ice (by default light paths of their own teach it where that light comes from)
+    #[arg(long)]
+    pub no_caustic_guide: bool,
     /// Worker threads (default: all cores); the frames do not depend on it
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
@@ -198,6 +202,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 threads: args.threads.map(|t| t as usize),
                 show_lamps: args.look.show_lamps,
                 caustic_paths: args.caustic_paths,
+                caustic_guide: !args.no_caustic_guide,
             },
             view: args.look.view_transform(),
             denoise: !args.no_denoise,

@@ -45,11 +45,12 @@ use super::{
     accel::Skip,
     camera::PinholeCamera,
     frame::Frame,
+    guide::Photon,
     integrator::{PathTracer, spawn},
     lights::Light,
     materials::Surface,
     ray::{gamma, offset_ray_origin_cos},
-    sampler::PixelStream,
+    sampler::{PixelSampler, PixelStream},
 };
 
 /// Light paths per deterministic chunk: each chunk has its own sample stream and its own list of
@@ -160,6 +161,14 @@ fn towards_glass(p: Vec3A, n: Vec3A, g: GlassBounds, u: Vec2) -> (Vec3A, f32) {
     (w, 1.0 / (TAU * one_minus_cos_max))
 }
 
+/// What a light path leaves behind.
+enum Sink<'s> {
+    /// Its connections to the camera: (pixel, value).
+    Camera(&'s mut Vec<(u32, Vec3A)>),
+    /// Where it first lands on an opaque surface after the glass (it ends there).
+    Photons(&'s mut Vec<Photon>),
+}
+
 pub struct CausticTracer<'a> {
     /// The scene's surfaces and the crack-aware ray rules are the path tracer's.
     pub tracer: &'a PathTracer<'a>,
@@ -181,40 +190,83 @@ impl CausticTracer<'_> {
     ) -> Vec<Vec3A> {
         let (w, h) = (self.width, self.height);
         let mut film = vec![Vec3A::ZERO; (w * h) as usize];
-        let emitters = Emitters::new(lights);
-        if paths == 0 || emitters.lights.is_empty() || emitters.pmf.iter().all(|&p| p == 0.0) {
-            return film;
-        }
         // A pixel's area on the image plane at distance 1, and the estimator's 1/N.
         let pixel_area = self.camera.image_plane_area() / (w * h) as f32;
         let scale = 1.0 / (pixel_area * paths as f32);
+        let splats = self.run(
+            lights,
+            paths,
+            seed ^ 0x6c69_6768_7470_6174,
+            pool,
+            |emitters, sampler, out| self.trace(emitters, sampler, &mut Sink::Camera(out)),
+        );
+        for (pixel, value) in splats {
+            film[pixel as usize] += value * scale;
+        }
+        film
+    }
+
+    /// Traces `paths` light paths up to where each first lands on an opaque surface after the
+    /// glass, and returns those landings (the caustic guide's photons), with their throughput
+    /// divided by `paths`.
+    pub fn photons(
+        &self,
+        lights: &[Light],
+        paths: u32,
+        seed: u64,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Vec<Photon> {
+        let mut photons = self.run(
+            lights,
+            paths,
+            seed ^ 0x6775_6964_696e_6721,
+            pool,
+            |emitters, sampler, out| self.trace(emitters, sampler, &mut Sink::Photons(out)),
+        );
+        let scale = 1.0 / paths.max(1) as f32;
+        for ph in &mut photons {
+            ph.power *= scale;
+        }
+        photons
+    }
+
+    /// Runs `trace` for `paths` light paths in deterministic chunks and concatenates what they
+    /// push, in chunk order.
+    fn run<T: Send>(
+        &self,
+        lights: &[Light],
+        paths: u32,
+        seed: u64,
+        pool: Option<&rayon::ThreadPool>,
+        trace: impl Fn(&Emitters, &mut PixelSampler, &mut Vec<T>) + Sync,
+    ) -> Vec<T> {
+        let emitters = Emitters::new(lights);
+        if paths == 0 || emitters.lights.is_empty() || emitters.pmf.iter().all(|&p| p == 0.0) {
+            return Vec::new();
+        }
         let chunks: Vec<u32> = (0..paths.div_ceil(CHUNK)).collect();
         let run_chunk = |&chunk: &u32| {
-            let stream = PixelStream::new(chunk, u32::MAX, seed ^ 0x6c69_6768_7470_6174);
+            let stream = PixelStream::new(chunk, u32::MAX, seed);
             let first = chunk * CHUNK;
             let count = CHUNK.min(paths - first);
-            let mut splats = Vec::new();
+            let mut out = Vec::new();
             for i in 0..count {
-                self.trace(&emitters, &stream, i, &mut splats);
+                trace(&emitters, &mut stream.sample(i), &mut out);
             }
-            splats
+            out
         };
         let run = || chunks.par_iter().map(run_chunk).collect::<Vec<_>>();
         let lists = match pool {
             Some(pool) => pool.install(run),
             None => run(),
         };
-        for (pixel, value) in lists.into_iter().flatten() {
-            film[pixel as usize] += value * scale;
-        }
-        film
+        lists.into_iter().flatten().collect()
     }
 
     /// One light path; a connection to the camera is pushed as (pixel, β·f·G) before the
-    /// estimator's scale.
-    fn trace(&self, emitters: &Emitters, stream: &PixelStream, index: u32, splats: &mut Vec<(u32, Vec3A)>) {
+    /// estimator's scale, or the path's first landing after the glass as a photon.
+    fn trace(&self, emitters: &Emitters, sampler: &mut PixelSampler, sink: &mut Sink) {
         let tracer = self.tracer;
-        let mut sampler = stream.sample(index);
         let u = sampler.next_4d();
         let i = emitters
             .cdf
@@ -275,8 +327,17 @@ impl CausticTracer<'_> {
                             return;
                         }
                         past_d = true;
+                        if let Sink::Photons(photons) = sink {
+                            photons.push(Photon {
+                                p: hit.p,
+                                n: if cos_wo < 0.0 { -hit.n } else { hit.n },
+                                w: wo,
+                                power: super::lights::luminance(beta),
+                            });
+                            return;
+                        }
                     }
-                    if !b.is_specular() {
+                    if let (Sink::Camera(splats), false) = (&mut *sink, b.is_specular()) {
                         self.connect(&hit, &b, wo, beta, splats);
                     }
                     (b, false)

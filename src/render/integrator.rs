@@ -27,8 +27,10 @@ use glam::{Vec2, Vec3A};
 use super::{
     accel::Accel,
     accel::{Hit, Skip},
+    bsdf::{Bsdf, BsdfSample},
     features::Record,
     frame::Frame,
+    guide::{CausticGuide, Directions, GUIDED},
     lights::Lights,
     materials::{InstanceSurfaces, Surface},
     ray::{BEHIND, SHADOW_EPSILON, offset_behind_cos, offset_ray_origin_cos},
@@ -52,6 +54,10 @@ pub struct PathTracer<'a> {
     /// Paths E D G⁺ L (a non-specular first surface, then glass only, then an area emitter) are
     /// left to the light tracer (`caustics`): this tracer adds nothing for them.
     pub caustics_by_light_tracing: bool,
+    /// Directions towards the caustics, learnt from light paths (`guide`): at a diffuse vertex
+    /// of a path whose light through the glass is this tracer's, the direction is drawn from a
+    /// mixture of the guide and the BSDF.
+    pub guide: Option<&'a CausticGuide>,
 }
 
 /// Where a camera path stands with respect to the light tracer's paths (`caustics`): from the
@@ -109,6 +115,48 @@ fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
     } else {
         a / (a + b)
     }
+}
+
+/// A direction at a guided vertex: with probability `GUIDED` from the caustic guide's
+/// `directions`, otherwise from the BSDF (`u[0]` chooses, and is reused within the choice), with
+/// the weight f·cos/pdf and the pdf of the one-sample mixture (Veach 1997, §9.2.4). Returns the
+/// sample in the local frame, its world direction, and the mixture's pdf over the BSDF's: a
+/// guided direction towards a bright caustic has a high pdf and so a small weight (the light it
+/// finds makes up for it), and the roulette judges the path by its weight times that ratio, the
+/// BSDF sample's weight f·cos/pdf_bsdf, not by the small weight alone.
+#[inline]
+fn mixture_sample(
+    bsdf: &Bsdf,
+    directions: &Directions,
+    frame: &Frame,
+    wo: Vec3A,
+    u: [f32; 4],
+) -> Option<(BsdfSample, Vec3A, f32)> {
+    let (wi, world) = if u[0] < GUIDED {
+        let (world, _) = directions.sample(u[0] / GUIDED, Vec2::new(u[1], u[2]));
+        (frame.to_local(world), world)
+    } else {
+        let u_lobe = ((u[0] - GUIDED) / (1.0 - GUIDED)).min(1.0 - f32::EPSILON);
+        let bs = bsdf.sample(wo, u_lobe, Vec2::new(u[1], u[2]))?;
+        (bs.wi, frame.to_world(bs.wi))
+    };
+    let pdf_bsdf = bsdf.pdf(wo, wi);
+    let pdf = GUIDED * directions.pdf(world) + (1.0 - GUIDED) * pdf_bsdf;
+    let f = bsdf.eval(wo, wi) * wi.z.abs();
+    if !(pdf > 0.0 && pdf_bsdf > 0.0) || f == Vec3A::ZERO {
+        return None;
+    }
+    Some((
+        BsdfSample {
+            wi,
+            weight: f / pdf,
+            pdf,
+            specular: false,
+            eta: 1.0,
+        },
+        world,
+        pdf / pdf_bsdf,
+    ))
 }
 
 /// The start of a ray leaving `hit` in unit direction `w`, and what it must not see.
@@ -222,9 +270,10 @@ impl PathTracer<'_> {
             clamp: self.clamp_indirect,
         };
         let mut beta = Vec3A::ONE;
-        // Π η'² over the refractions so far: β·eta_scale is β without the radiance scaling of
-        // the interfaces crossed, what the roulette judges a path by.
-        let mut eta_scale = 1.0f32;
+        // Π η'² over the refractions so far, times the guided vertices' pdf ratios (see
+        // `mixture_sample`): β·rr_scale is β without the radiance scaling of the interfaces
+        // crossed and without the guide's small weights, what the roulette judges a path by.
+        let mut rr_scale = 1.0f32;
         // The previous vertex, for weighting emitters hit by a BSDF sample.
         let mut prev_specular = true;
         let mut prev_pdf = 0.0f32;
@@ -315,9 +364,17 @@ impl PathTracer<'_> {
             // world direction is unit to within a few ulps too: renormalising it (a square root
             // and a division on the way to the next query) would only trade that rounding error
             // for its own.
-            let sampled = bsdf
-                .sample(wo_local, u_bsdf[0], Vec2::new(u_bsdf[1], u_bsdf[2]))
-                .map(|bs| (bs, frame.to_world(bs.wi)));
+            // A diffuse vertex whose light through the glass is this tracer's is guided there.
+            let guided = match self.guide {
+                Some(guide) if opaque && !bsdf.is_specular() && caustic == Caustic::No => guide.at(hit.p, n),
+                _ => None,
+            };
+            let sampled = match guided {
+                None => bsdf
+                    .sample(wo_local, u_bsdf[0], Vec2::new(u_bsdf[1], u_bsdf[2]))
+                    .map(|bs| (bs, frame.to_world(bs.wi), 1.0)),
+                Some(directions) => mixture_sample(bsdf, directions, &frame, wo_local, u_bsdf),
+            };
 
             if !bsdf.is_specular() {
                 let u_light = std::mem::replace(&mut ahead, sampler.next_4d());
@@ -348,7 +405,12 @@ impl PathTracer<'_> {
                                 let w = if delta {
                                     1.0
                                 } else {
-                                    power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local))
+                                    let pdf = bsdf.pdf(wo_local, wi_local);
+                                    let pdf = match guided {
+                                        Some(d) => GUIDED * d.pdf(ls.wi) + (1.0 - GUIDED) * pdf,
+                                        None => pdf,
+                                    };
+                                    power_heuristic(ls.pdf, pdf)
                                 };
                                 radiance.add(beta * f * ls.weight * w, depth);
                             }
@@ -357,11 +419,11 @@ impl PathTracer<'_> {
                 }
             }
 
-            let Some((bs, next_dir)) = sampled else {
+            let Some((bs, next_dir, guide_scale)) = sampled else {
                 break;
             };
             beta *= bs.weight;
-            eta_scale *= bs.eta * bs.eta;
+            rr_scale *= bs.eta * bs.eta * guide_scale;
             if beta.max_element() <= 0.0 || !beta.is_finite() {
                 break;
             }
@@ -385,7 +447,7 @@ impl PathTracer<'_> {
             if depth >= RR_DEPTH {
                 // The sample's fourth number is the roulette's own dimension: the first three
                 // chose the lobe and the direction, so the decision is independent of both.
-                let judged = if ETA_SCALED { beta * eta_scale } else { beta };
+                let judged = if ETA_SCALED { beta * rr_scale } else { beta };
                 let survive = judged.max_element().min(RR_MAX_SURVIVAL);
                 if u_bsdf[3] >= survive {
                     break;
@@ -443,6 +505,7 @@ mod tests {
             clamp_indirect: None,
             hidden_from_camera: u32::MAX,
             caustics_by_light_tracing: false,
+            guide: None,
         };
         let origin = Vec3A::new(-2.5, 0.0, 0.0);
         let (mut sum, mut sum2) = (0.0f64, 0.0f64);

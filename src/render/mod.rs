@@ -31,6 +31,7 @@ pub mod denoise;
 pub mod features;
 pub mod film;
 pub mod frame;
+pub mod guide;
 pub mod integrator;
 pub mod lights;
 pub mod materials;
@@ -70,6 +71,10 @@ pub struct RenderSettings {
     /// together. 0 leaves those paths to the path tracer alone. Either way the image is
     /// unbiased; light tracing renders the caustics on diffuse surfaces with far less noise.
     pub caustic_paths: f32,
+    /// With light tracing on, learn from as many light paths again where the caustics come from
+    /// and send the path tracer's diffuse vertices seen through the ice towards them (`guide`;
+    /// unbiased).
+    pub caustic_guide: bool,
 }
 
 #[derive(Debug, thiserror::Error)]

@@ -17,6 +17,7 @@ use super::{
     caustics::{CausticTracer, GlassBounds},
     features::{Features, PathFeatures, PixelSums},
     film::Film,
+    guide::CausticGuide,
     integrator::PathTracer,
     lights::{AreaEmitter, Light, Lights},
     materials::{self, InstanceSurfaces, Surface},
@@ -362,10 +363,41 @@ impl Renderer {
                 (self.instances.len() - self.area_shapes.len()) as u32
             },
             caustics_by_light_tracing: false,
+            guide: None,
         };
         let caustic_paths = light_path_count(settings.caustic_paths, w, h, settings.spp);
         let tracer = PathTracer {
             caustics_by_light_tracing: caustic_paths > 0 && self.glass.is_some(),
+            ..tracer
+        };
+        let pool = settings
+            .threads
+            .and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok());
+        // The caustic guide, trained on light paths of its own before the image.
+        let guide = match (
+            tracer.caustics_by_light_tracing && settings.caustic_guide,
+            self.glass,
+        ) {
+            (true, Some(glass)) => {
+                let trainer = CausticTracer {
+                    tracer: &tracer,
+                    camera: &camera,
+                    glass,
+                    width: w,
+                    height: h,
+                };
+                let photons = trainer.photons(
+                    self.lights.all(),
+                    caustic_paths.saturating_mul(GUIDE_TRAINING),
+                    settings.seed,
+                    pool.as_ref(),
+                );
+                CausticGuide::new(&photons, glass.radius)
+            }
+            _ => None,
+        };
+        let tracer = PathTracer {
+            guide: guide.as_ref(),
             ..tracer
         };
         let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
@@ -422,9 +454,6 @@ impl Renderer {
             out
         };
         let run = || tiles.par_iter().map(render_tile).collect::<Vec<_>>();
-        let pool = settings
-            .threads
-            .and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok());
         let tile_pixels = match &pool {
             Some(pool) => pool.install(run),
             None => run(),
@@ -470,6 +499,10 @@ impl Renderer {
         )
     }
 }
+
+/// Light paths that train the caustic guide, per light path of the light tracer: a light path
+/// that only has to reach its first landing is cheap, and finer cells need more photons.
+const GUIDE_TRAINING: u32 = 4;
 
 /// The number of light paths for the caustics of a `width` × `height` film at `spp`:
 /// `per_sample` for every camera sample, so the light tracer's share of the noise falls as

@@ -75,6 +75,7 @@ pub fn sweep(scene: &Scene, sweep: &Sweep) -> Result<Vec<Run>, RenderError> {
         show_lamps: true,
         // As `icefall render` does.
         caustic_paths: 1.0 / 64.0,
+        caustic_guide: true,
     };
     // A different seed makes the reference independent of the renders it judges.
     let reference = renderer.render(
