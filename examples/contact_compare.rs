@@ -72,6 +72,10 @@ fn main() {
             eprintln!("contact_compare: cannot write {state}: {e}");
             std::process::exit(1);
         });
+    // CONTACT_COMPARE_NARROW=reference: the plain separating-axis test, to compare with the fast.
+    if std::env::var("CONTACT_COMPARE_NARROW").is_ok_and(|v| v == "reference") {
+        world.set_narrow_phase(icefall::sim::NarrowPhase::Reference);
+    }
     let mut times = Vec::new();
     let mut end = None;
     for _ in 0..runs {
@@ -93,4 +97,16 @@ fn main() {
         times[times.len() / 2],
         sim_support::deepest_penetration(&end, &cells).0
     );
+    // A digest of every piece's final pose (FNV-1a over the bits), to tell two builds' runs
+    // apart to the last bit.
+    let mut digest = 0xcbf2_9ce4_8422_2325_u64;
+    for b in end.bodies() {
+        let q = b.orientation();
+        for x in b.position().to_array().into_iter().chain(q.to_array()) {
+            for byte in x.to_bits().to_le_bytes() {
+                digest = (digest ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+    }
+    println!("final poses digest {digest:016x}");
 }

@@ -7,7 +7,7 @@ mod cli_support;
 mod sim_support;
 
 use glam::{DMat4, DQuat, DVec3};
-use icefall::sim::{Integrator, SimParams, Sweeps, World};
+use icefall::sim::{Integrator, NarrowPhase, SimParams, Sweeps, World};
 use sim_support::*;
 
 /// A world of axis-aligned boxes (half-size, centre) with `params` and the floor at 0.
@@ -547,6 +547,32 @@ fn the_fast_contact_sweeps_agree_with_the_plain_reference() {
     assert!(moved < 1e-6, "rest positions differ by {moved} m");
     assert!(worst_energy < 1e-6, "energy differs by {worst_energy}");
     assert!(fast.bodies().iter().chain(plain.bodies()).all(|b| b.is_asleep()));
+}
+
+#[test]
+fn the_fast_narrow_phase_gives_the_plain_ones_trajectory_to_the_bit() {
+    // The same drop with the fast separating-axis test (which keeps the pairs near without a
+    // point, and skips the faces it shows no better) and the plain one: the same contact
+    // points, so every pose is the same bits at every frame.
+    let (fast, _) = dropped_cells(40, 0.3, 1.2, 9, SimParams::default());
+    let mut plain = fast.clone();
+    plain.set_narrow_phase(NarrowPhase::Reference);
+    let mut fast = fast;
+    let poses = |w: &World| -> Vec<[u64; 7]> {
+        w.bodies()
+            .iter()
+            .map(|b| {
+                let (x, q) = (b.position(), b.orientation());
+                [x.x, x.y, x.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+            })
+            .collect()
+    };
+    for frame in 0..(3.0 * fast.params().fps) as u64 {
+        fast.step_frame();
+        plain.step_frame();
+        assert!(poses(&fast) == poses(&plain), "frame {frame}");
+    }
+    assert!(fast.impact().is_some());
 }
 
 #[test]

@@ -9,7 +9,7 @@ mod sim_support;
 
 use glam::{DMat3, DQuat, DVec3};
 use icefall::scene::TriMesh;
-use icefall::sim::pipeline::polytope::{self, Feature, Manifold, Motion, Polytope, Scratch};
+use icefall::sim::pipeline::polytope::{self, Feature, Manifold, Motion, NarrowPhase, Polytope, Scratch};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::ConvexPolyhedron;
@@ -418,4 +418,98 @@ fn the_cells_of_a_cut_cube_touch_at_their_cracks_without_overlap() {
         }
         assert!(touching > 150, "seed {seed}: {touching} pairs touching");
     }
+}
+
+#[test]
+fn the_fast_separating_axis_test_finds_the_plain_tests_points_to_the_bit() {
+    // Pairs of cells moving through a sequence of nearby poses (from overlapping to apart and
+    // back), each pair's manifold updated by both implementations: the fast one starts from
+    // the last update's best faces and skips the faces it shows no better, the plain one scans
+    // them all; the separations and every contact point must be the same bits.
+    let cells: Vec<TriMesh> = fractured_cube(DVec3::ZERO, DVec3::splat(0.3), 64, 3)
+        .iter()
+        .map(centred)
+        .collect();
+    let hulls: Vec<Polytope> = cells
+        .iter()
+        .map(|c| Polytope::from_points(&c.positions).unwrap())
+        .collect();
+    let mut rng = Lcg(77);
+    let (mut fast_scratch, mut plain_scratch) = (Scratch::default(), Scratch::default());
+    let (mut points, mut apart) = (0, 0);
+    for trial in 0..60 {
+        let i = (rng.next() * cells.len() as f64) as usize;
+        let j = (rng.next() * cells.len() as f64) as usize;
+        let (mut ra, mut rb) = (random_rotation(&mut rng), random_rotation(&mut rng));
+        let reach = hulls[i].radius() + hulls[j].radius();
+        let dir = random_rotation(&mut rng) * DVec3::X;
+        let (spin_a, spin_b) = (random_rotation(&mut rng), random_rotation(&mut rng));
+        let (turn_a, turn_b) = (
+            DQuat::from_axis_angle(spin_a * DVec3::X, 0.02),
+            DQuat::from_axis_angle(spin_b * DVec3::X, 0.03),
+        );
+        let scale = hulls[i].radius().min(hulls[j].radius());
+        let mut fast: Manifold<u32> = Manifold::default();
+        let mut plain: Manifold<u32> = Manifold::default();
+        for step in 0..40 {
+            // In and out along `dir`, turning a little each step.
+            let phase = step as f64 / 40.0 * std::f64::consts::TAU;
+            let xb = dir * reach * (0.55 + 0.35 * phase.cos());
+            (ra, rb) = (turn_a * ra, turn_b * rb);
+            let m = motion(ra, DVec3::ZERO, rb, xb);
+            let (s1, s2) = (
+                polytope::separation(&hulls[i], &hulls[j], &m, &mut fast_scratch),
+                polytope::separation_reference(&hulls[i], &hulls[j], &m, &mut plain_scratch),
+            );
+            assert_eq!(
+                (s1.distance.to_bits(), s1.feature),
+                (s2.distance.to_bits(), s2.feature),
+                "trial {trial}, step {step}"
+            );
+            let prediction = 0.05 * scale;
+            polytope::contacts_with(
+                &hulls[i],
+                &hulls[j],
+                &m,
+                prediction,
+                &mut fast,
+                &mut fast_scratch,
+                NarrowPhase::Fast,
+            );
+            polytope::contacts_with(
+                &hulls[i],
+                &hulls[j],
+                &m,
+                prediction,
+                &mut plain,
+                &mut plain_scratch,
+                NarrowPhase::Reference,
+            );
+            let bits = |c: &Manifold<u32>| -> Vec<_> {
+                c.points
+                    .iter()
+                    .map(|p| {
+                        let v = |x: DVec3| x.to_array().map(f64::to_bits);
+                        (
+                            p.id,
+                            p.dist.to_bits(),
+                            v(p.local_p1),
+                            v(p.local_p2),
+                            v(p.local_n1),
+                            p.data,
+                        )
+                    })
+                    .collect()
+            };
+            assert_eq!(bits(&fast), bits(&plain), "trial {trial}, step {step}");
+            points += fast.points.len();
+            apart += usize::from(fast.points.is_empty());
+            // Data to carry over, the same on both.
+            for (k, (p, q)) in fast.points.iter_mut().zip(&mut plain.points).enumerate() {
+                (p.data, q.data) = (k as u32 + 1, k as u32 + 1);
+            }
+        }
+    }
+    eprintln!("{points} points, {apart} updates without");
+    assert!(points > 500 && apart > 300);
 }

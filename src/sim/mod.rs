@@ -47,6 +47,7 @@ pub mod trajectory;
 pub mod world;
 
 pub use body::Body;
+pub use pipeline::polytope::NarrowPhase;
 pub use pipeline::solver::Sweeps;
 pub use world::{Impact, World};
 

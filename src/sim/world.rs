@@ -21,6 +21,7 @@ use super::contact::{self, Floor};
 use super::flight::{Flock, Turn};
 use super::impact::{self, Burst};
 use super::pipeline::Pipeline;
+use super::pipeline::polytope::NarrowPhase;
 use super::pipeline::solver::Sweeps;
 use super::{SimError, SimParams, floor, pieces};
 use crate::scene::Scene;
@@ -213,6 +214,14 @@ impl World {
     pub fn set_contact_sweeps(&mut self, sweeps: Sweeps) {
         if let Some(p) = &mut self.pipeline {
             p.sweeps = sweeps;
+        }
+    }
+
+    /// Finds the pairs' contact points by `narrow` (the plain separating-axis test or the fast
+    /// one, the default), to compare the two.
+    pub fn set_narrow_phase(&mut self, narrow: NarrowPhase) {
+        if let Some(p) = &mut self.pipeline {
+            p.set_narrow_phase(narrow);
         }
     }
 

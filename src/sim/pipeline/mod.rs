@@ -124,6 +124,11 @@ impl Pipeline {
         &self.impulses
     }
 
+    /// Finds the pairs' contact points by `narrow`.
+    pub(crate) fn set_narrow_phase(&mut self, narrow: polytope::NarrowPhase) {
+        self.pairs.narrow = narrow;
+    }
+
     /// The deepest overlap of two pieces (m) found by the last narrow phase.
     pub fn deepest_overlap(&self) -> f64 {
         self.pairs.deepest()

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::polytope::{self, Manifold, Motion, Polytope, Scratch};
+use super::polytope::{self, Manifold, Motion, NarrowPhase, Polytope, Scratch};
 use super::shapes::pose;
 use crate::sim::body::Body;
 
@@ -51,6 +51,8 @@ pub(crate) struct Pairs {
     map: HashMap<(u32, u32), Pair>,
     stamp: u64,
     scratch: Scratch,
+    /// The separating-axis test's implementation.
+    pub(crate) narrow: NarrowPhase,
 }
 
 impl Pairs {
@@ -68,10 +70,22 @@ impl Pairs {
     ) {
         self.stamp += 1;
         self.refresh(bodies, hulls, reach, pairs, crack, touching);
-        // A pair no longer near, or near without a point, starts afresh (and is no crack).
+        // A pair no longer near, or near without a point, starts afresh (and is no crack). The
+        // fast test keeps a pair near without a point, with its axis that separated it (tried
+        // first at the next update) and no point to carry over, as one started afresh would
+        // have: so it finds the same points.
         let stamp = self.stamp;
-        self.map
-            .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
+        match self.narrow {
+            NarrowPhase::Reference => self
+                .map
+                .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty()),
+            NarrowPhase::Fast => self.map.retain(|_, p| {
+                if p.manifold.points.is_empty() {
+                    p.crack = false;
+                }
+                p.stamp == stamp
+            }),
+        }
     }
 
     /// Updates the manifolds of `pairs` as [`Pairs::update`] does, but forgets no other pair
@@ -99,7 +113,15 @@ impl Pairs {
             });
             pair.stamp = self.stamp;
             let motion = Motion::between(pose(b1), pose(b2));
-            polytope::contacts(h1, h2, &motion, prediction, &mut pair.manifold, &mut self.scratch);
+            polytope::contacts_with(
+                h1,
+                h2,
+                &motion,
+                prediction,
+                &mut pair.manifold,
+                &mut self.scratch,
+                self.narrow,
+            );
             if !pair.manifold.points.is_empty() {
                 touching.push((i, j));
             }

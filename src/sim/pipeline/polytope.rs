@@ -450,7 +450,12 @@ impl Best {
 /// largest separation, which is the signed distance of the pair when they overlap (see the
 /// module's notes for pairs apart).
 pub fn separation(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
-    sat(a, b, m, f64::INFINITY, scratch).overall()
+    sat(a, b, m, f64::INFINITY, scratch, [None; 2]).overall()
+}
+
+/// [`separation`] by the plain test (see [`NarrowPhase`]).
+pub fn separation_reference(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
+    sat_reference(a, b, m, f64::INFINITY, scratch).overall()
 }
 
 /// B's vertices and face normals in A's frame, into `s.vb` and `s.nb`.
@@ -461,9 +466,23 @@ fn place(b: &Polytope, m: &Motion, s: &mut Scratch) {
     s.nb.extend(b.faces.iter().map(|f| m.rot * f.normal));
 }
 
+/// Which implementation of the separating-axis test the narrow phase uses: the plain one (every
+/// face's support found by a scan of the other polyhedron's vertices, and a pair without contact
+/// points forgotten from one step to the next), or the fast one, which finds the same axes (the
+/// same bits) and skips work whose outcome is known (see [`sat`] and the narrow phase's pairs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NarrowPhase {
+    Reference,
+    #[default]
+    Fast,
+}
+
 /// The test itself, stopping early (with the separating axis) once an axis separates by more
 /// than `limit`. Fills `scratch.vb` and `scratch.nb`.
-fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
+///
+/// The face axes, the plain way: each face's separation is the other polyhedron's lowest vertex
+/// over its plane, a scan of all its vertices.
+fn sat_reference(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
     place(b, m, s);
     let mut best = Best {
         face_a: NONE,
@@ -498,6 +517,99 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
             }
         }
     }
+    edge_axes(a, b, m, limit, s, best)
+}
+
+/// The test as [`sat_reference`] makes it, with the same result to the bit, skipping the scans
+/// whose outcome is known. A face's separation `min_v n·v − offset` is at most `n·v − offset`
+/// for any one vertex v (rounding keeps the order: the same products, and a subtraction is
+/// monotone), so one vertex low enough shows that the face cannot be the best: it is not if that
+/// bound is at most the best separation so far, nor if it is below the separation `t` of a face
+/// known to be no better than the best (the last update's best face, `hint`) and at most
+/// `limit` (no early stop skipped). The vertex tried is the one nearest the other polyhedron's
+/// origin: inside it or near, it lies under almost all of the other's face planes. The faces not
+/// shown worse are scanned as in the plain test, in the same order; the first of the largest
+/// separation wins, and the first beyond `limit` stops the test, as there.
+fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch, hint: [Option<u32>; 2]) -> Best {
+    place(b, m, s);
+    let mut best = Best {
+        face_a: NONE,
+        face_b: NONE,
+        edges: NONE,
+    };
+    let nearest = |points: &[DVec3], origin: DVec3| {
+        let mut k = 0;
+        let mut d = f64::INFINITY;
+        for (i, p) in points.iter().enumerate() {
+            let e = (*p - origin).length_squared();
+            if e < d {
+                (k, d) = (i, e);
+            }
+        }
+        points[k]
+    };
+    // A's faces: B's lowest vertex over the face's plane.
+    let probe = nearest(&s.vb, DVec3::ZERO);
+    let known = hint[0].filter(|&k| (k as usize) < a.faces.len());
+    let t = known.map_or(f64::NEG_INFINITY, |k| {
+        let f = &a.faces[k as usize];
+        lowest(f.normal, &s.vb) - f.offset
+    });
+    for (i, f) in a.faces.iter().enumerate() {
+        let sep = if known == Some(i as u32) {
+            t
+        } else {
+            let bound = f.normal.dot(probe) - f.offset;
+            if bound <= best.face_a.distance || (bound < t && bound <= limit) {
+                continue;
+            }
+            lowest(f.normal, &s.vb) - f.offset
+        };
+        if sep > best.face_a.distance {
+            best.face_a = Separation {
+                distance: sep,
+                axis: f.normal,
+                feature: Feature::FaceA(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    // B's faces: A's lowest vertex over the face's plane (A's frame: the offset moves by pos).
+    let probe = nearest(&a.vertices, m.pos);
+    let known = hint[1].filter(|&k| (k as usize) < b.faces.len());
+    let t = known.map_or(f64::NEG_INFINITY, |k| {
+        let (f, n) = (&b.faces[k as usize], s.nb[k as usize]);
+        lowest(n, &a.vertices) - (f.offset + n.dot(m.pos))
+    });
+    for (i, (f, &n)) in b.faces.iter().zip(&s.nb).enumerate() {
+        let sep = if known == Some(i as u32) {
+            t
+        } else {
+            let offset = f.offset + n.dot(m.pos);
+            let bound = n.dot(probe) - offset;
+            if bound <= best.face_b.distance || (bound < t && bound <= limit) {
+                continue;
+            }
+            lowest(n, &a.vertices) - offset
+        };
+        if sep > best.face_b.distance {
+            best.face_b = Separation {
+                distance: sep,
+                axis: -n,
+                feature: Feature::FaceB(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    edge_axes(a, b, m, limit, s, best)
+}
+
+/// The edge pairs' axes after the faces' (`best`), as [`sat_reference`] finds them.
+fn edge_axes(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch, mut best: Best) -> Best {
     // Edge pairs whose arcs cross on the Gauss map. For A's edge between faces of normals a
     // and b (arc from a to b, on the great circle of normal u ∝ a × b) and B's edge between
     // faces of normals c and d (arc from −c to −d, great circle of normal v ∝ c × d): the
@@ -679,6 +791,9 @@ pub struct Manifold<D> {
     pub points: Vec<ContactPoint<D>>,
     /// The axis that last separated the pair beyond reach, tried first at the next update.
     separating: Option<Feature>,
+    /// The best face of A and of B at the last full test, whose separations the next one
+    /// computes first.
+    faces: [Option<u32>; 2],
     /// The points of the last update, to carry their data over.
     old: Vec<ContactPoint<D>>,
 }
@@ -688,6 +803,7 @@ impl<D> Default for Manifold<D> {
         Manifold {
             points: Vec::new(),
             separating: None,
+            faces: [None; 2],
             old: Vec::new(),
         }
     }
@@ -728,6 +844,19 @@ pub fn contacts<D: Copy + Default>(
     manifold: &mut Manifold<D>,
     s: &mut Scratch,
 ) {
+    contacts_with(a, b, m, prediction, manifold, s, NarrowPhase::Fast);
+}
+
+/// [`contacts`] by the chosen implementation of the separating-axis test (the same points).
+pub fn contacts_with<D: Copy + Default>(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    prediction: f64,
+    manifold: &mut Manifold<D>,
+    s: &mut Scratch,
+    narrow: NarrowPhase,
+) {
     std::mem::swap(&mut manifold.points, &mut manifold.old);
     manifold.points.clear();
     // Temporal coherence: the axis that separated the pair last time most often still does.
@@ -738,7 +867,16 @@ pub fn contacts<D: Copy + Default>(
             return;
         }
     }
-    let best = sat(a, b, m, prediction, s);
+    let best = match narrow {
+        NarrowPhase::Reference => sat_reference(a, b, m, prediction, s),
+        NarrowPhase::Fast => sat(a, b, m, prediction, s, manifold.faces),
+    };
+    // The best faces, to try first at the next update.
+    let face_of = |sep: Separation| match sep.feature {
+        Feature::FaceA(f) | Feature::FaceB(f) if sep.distance > f64::NEG_INFINITY => Some(f),
+        _ => None,
+    };
+    manifold.faces = [face_of(best.face_a), face_of(best.face_b)];
     let overall = best.overall();
     if overall.distance > prediction {
         manifold.separating = Some(overall.feature);
