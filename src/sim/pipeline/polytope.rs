@@ -425,6 +425,9 @@ pub struct Scratch {
     above_b: Vec<u64>,
     /// The edges of B near A, and their directions in A's frame.
     near_b: Vec<u32>,
+    /// Per face of A: which of the near edges of B have it on the positive side of their great
+    /// circle (`above_b` transposed).
+    columns: Vec<u64>,
     polygon: Vec<Corner>,
     clipped: Vec<Corner>,
     reference: Vec<(DVec3, u32)>,
@@ -605,7 +608,7 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch, hint
             }
         }
     }
-    edge_axes(a, b, m, limit, s, best)
+    edge_axes_fast(a, b, m, limit, s, best)
 }
 
 /// The edge pairs' axes after the faces' (`best`), as [`sat_reference`] finds them.
@@ -677,6 +680,104 @@ fn edge_axes(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch
             }
             // c·u and d·u with c, d the negated normals of B's faces.
             let (cu, du) = (-s.side[g0 as usize], -s.side[g1 as usize]);
+            if cu * du >= 0.0 {
+                continue;
+            }
+            let (av, bv) = (na.dot(v), nb.dot(v));
+            if av * bv >= 0.0 || cu * bv <= 0.0 {
+                continue;
+            }
+            let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
+                continue;
+            };
+            if sep.0 > best.edges.distance && supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)) {
+                best.edges = Separation {
+                    distance: sep.0,
+                    axis: sep.1,
+                    feature: Feature::Edges(i as u32, j),
+                };
+                if sep.0 > limit {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The edge pairs' axes as [`edge_axes`] finds them, to the bit, visiting only the pairs that
+/// can pass its first sign test. An edge of A between faces fa and fb passes with an edge of B
+/// only if fa and fb are on opposite sides of that edge's great circle: with A's faces'
+/// columns of the bits (which of the near edges of B have the face on their positive side), the
+/// edges of B to test are the bits where fa's and fb's columns differ, in the plain test's
+/// order, and an edge of A with none is passed over before its faces' products with B's
+/// normals are made. The other two sign tests are then made on the two normals of each edge
+/// of B tested, the same products as the plain test's. (With more than 64 near edges of B or
+/// 64 faces, the plain loop.)
+fn edge_axes_fast(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    limit: f64,
+    s: &mut Scratch,
+    mut best: Best,
+) -> Best {
+    if a.faces.len() > 64 || b.faces.len() > 64 {
+        return edge_axes(a, b, m, limit, s, best);
+    }
+    let faces_best = best.face_a.distance.max(best.face_b.distance);
+    let near = (-faces_best).max(limit) * (1.0 + 1e-9) + ON_PLANE * a.radius.min(b.radius);
+    s.near_b.clear();
+    s.near_b.extend((0..b.edges.len() as u32).filter(|&j| {
+        let e = &b.edges[j as usize];
+        (m.rot * e.middle + m.pos).length() - e.half - a.radius <= near
+    }));
+    if s.near_b.len() > 64 {
+        return edge_axes(a, b, m, limit, s, best);
+    }
+    s.eb.clear();
+    s.eb.extend(s.near_b.iter().map(|&j| m.rot * b.edges[j as usize].dir));
+    s.above_b.clear();
+    s.above_b.extend(s.eb.iter().map(|&v| {
+        a.faces.iter().enumerate().fold(0u64, |m, (f, face)| {
+            m | (u64::from(face.normal.dot(v) > 0.0) << f)
+        })
+    }));
+    s.columns.clear();
+    s.columns.resize(a.faces.len(), 0);
+    for (k, &ab) in s.above_b.iter().enumerate() {
+        let mut x = ab;
+        while x != 0 {
+            s.columns[x.trailing_zeros() as usize] |= 1 << k;
+            x &= x - 1;
+        }
+    }
+    for (i, ea) in a.edges.iter().enumerate() {
+        if (ea.middle - m.pos).length() - ea.half - b.radius > near {
+            continue;
+        }
+        let (fa, fb) = (ea.faces[0], ea.faces[1]);
+        let mut candidates = s.columns[fa as usize] ^ s.columns[fb as usize];
+        if candidates == 0 {
+            continue;
+        }
+        let u = ea.dir;
+        let (na, nb) = (a.faces[fa as usize].normal, a.faces[fb as usize].normal);
+        let pa = a.vertices[ea.vertices[0] as usize];
+        while candidates != 0 {
+            let k = candidates.trailing_zeros() as usize;
+            candidates &= candidates - 1;
+            let (j, v) = (s.near_b[k], s.eb[k]);
+            let eb = &b.edges[j as usize];
+            let (g0, g1) = (eb.faces[0], eb.faces[1]);
+            let (x0, x1) = (s.nb[g0 as usize].dot(u), s.nb[g1 as usize].dot(u));
+            // The plain test's bits: c·u > 0 is bit g0 clear (c = −n_g0); b·v > 0 is bit fb set.
+            let (c0, c1) = (x0 > 0.0, x1 > 0.0);
+            let a1 = (s.above_b[k] >> fb) & 1 == 1;
+            if c0 == c1 || c0 == a1 {
+                continue;
+            }
+            let (cu, du) = (-x0, -x1);
             if cu * du >= 0.0 {
                 continue;
             }
