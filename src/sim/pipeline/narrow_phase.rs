@@ -11,6 +11,7 @@
 //! With the floor: every hull vertex within the piece's reach of the plane.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::DVec3;
 
@@ -45,10 +46,33 @@ pub(crate) struct Point {
     pub gap: f64,
 }
 
+/// The hash of a pair of pieces' indices (a multiply and a rotate per word, as rustc's FxHash):
+/// the map of the pairs is looked up several times per contact point and step, and the indices
+/// need no protection against chosen collisions.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(u32::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, x: u32) {
+        self.0 = (self.0.rotate_left(5) ^ u64::from(x)).wrapping_mul(0xf135_7aea_2e62_a9c5);
+    }
+
+    fn finish(&self) -> u64 {
+        // The product's high bits are its best mixed; the table indexes by the low ones.
+        self.0.rotate_left(26)
+    }
+}
+
 /// The kept manifolds of the pairs that are near.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Pairs {
-    map: HashMap<(u32, u32), Pair>,
+    map: HashMap<(u32, u32), Pair, BuildHasherDefault<PairHasher>>,
     stamp: u64,
     scratch: Scratch,
     /// The separating-axis test's implementation.
