@@ -453,7 +453,7 @@ impl Best {
 /// largest separation, which is the signed distance of the pair when they overlap (see the
 /// module's notes for pairs apart).
 pub fn separation(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
-    sat(a, b, m, f64::INFINITY, scratch, [None; 2]).overall()
+    sat(a, b, m, f64::INFINITY, scratch, [None; 2], false).overall()
 }
 
 /// [`separation`] by the plain test (see [`NarrowPhase`]).
@@ -533,8 +533,18 @@ fn sat_reference(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scr
 /// origin: inside it or near, it lies under almost all of the other's face planes. The faces not
 /// shown worse are scanned as in the plain test, in the same order; the first of the largest
 /// separation wins, and the first beyond `limit` stops the test, as there.
-fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch, hint: [Option<u32>; 2]) -> Best {
-    place(b, m, s);
+fn sat(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    limit: f64,
+    s: &mut Scratch,
+    hint: [Option<u32>; 2],
+    placed: bool,
+) -> Best {
+    if !placed {
+        place(b, m, s);
+    }
     let mut best = Best {
         face_a: NONE,
         face_b: NONE,
@@ -730,7 +740,7 @@ fn edge_axes_fast(
     s.near_b.clear();
     s.near_b.extend((0..b.edges.len() as u32).filter(|&j| {
         let e = &b.edges[j as usize];
-        (m.rot * e.middle + m.pos).length() - e.half - a.radius <= near
+        !farther(m.rot * e.middle + m.pos, e.half, a.radius, near)
     }));
     if s.near_b.len() > 64 {
         return edge_axes(a, b, m, limit, s, best);
@@ -753,7 +763,7 @@ fn edge_axes_fast(
         }
     }
     for (i, ea) in a.edges.iter().enumerate() {
-        if (ea.middle - m.pos).length() - ea.half - b.radius > near {
+        if farther(ea.middle - m.pos, ea.half, b.radius, near) {
             continue;
         }
         let (fa, fb) = (ea.faces[0], ea.faces[1]);
@@ -801,6 +811,27 @@ fn edge_axes_fast(
         }
     }
     best
+}
+
+/// Whether a sphere (centre `d` from the other polyhedron's origin, radius `half`) is farther
+/// than `near` from the other's sphere (`radius`): `d.length() − half − radius > near`, to the
+/// bit, with the square root taken only when |d|² is within a relative 1e-9 of the bound's
+/// square (elsewhere the rounding of either side, a few units in the last place, cannot turn
+/// the comparison).
+#[inline]
+fn farther(d: DVec3, half: f64, radius: f64, near: f64) -> bool {
+    let x = d.length_squared();
+    let t = near + half + radius;
+    if near > 0.0 {
+        let t2 = t * t;
+        if x > t2 * (1.0 + 1e-9) {
+            return true;
+        }
+        if x < t2 * (1.0 - 1e-9) {
+            return false;
+        }
+    }
+    x.sqrt() - half - radius > near
 }
 
 /// The separation along the cross product of edge directions `u` (A's) and `v` (B's, in A's
@@ -961,6 +992,7 @@ pub fn contacts_with<D: Copy + Default>(
     std::mem::swap(&mut manifold.points, &mut manifold.old);
     manifold.points.clear();
     // Temporal coherence: the axis that separated the pair last time most often still does.
+    let placed = manifold.separating.is_some();
     if let Some(feature) = manifold.separating {
         place(b, m, s);
         if cached_separation(a, b, m, feature, s).is_some_and(|d| d > prediction) {
@@ -970,7 +1002,7 @@ pub fn contacts_with<D: Copy + Default>(
     }
     let best = match narrow {
         NarrowPhase::Reference => sat_reference(a, b, m, prediction, s),
-        NarrowPhase::Fast => sat(a, b, m, prediction, s, manifold.faces),
+        NarrowPhase::Fast => sat(a, b, m, prediction, s, manifold.faces, placed),
     };
     // The best faces, to try first at the next update.
     let face_of = |sep: Separation| match sep.feature {
