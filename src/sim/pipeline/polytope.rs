@@ -25,6 +25,13 @@
 //! separated a pair beyond the prediction distance is tried first at the next update: it most
 //! often still does, and then nothing else is computed.
 //!
+//! **Two implementations** ([`NarrowPhase`]), with the same axes and points to the bit: the plain
+//! one scans every vertex of the other polyhedron for each face and every edge of B for each
+//! edge of A; the fast one passes over a face that one vertex shows no better than the best
+//! face so far, or than the last update's best face (computed first), and over the edge pairs
+//! whose great circles fail the first sign test, found as a whole by bit operations (see
+//! `sat` and `edge_axes_fast`).
+//!
 //! **Contact points.** If the best axis is a face normal (the reference face), the other
 //! polyhedron's face most anti-parallel to it (the incident face, among those around its
 //! deepest vertex) is clipped against the side planes of the reference face (Sutherland–
@@ -472,7 +479,7 @@ fn place(b: &Polytope, m: &Motion, s: &mut Scratch) {
 /// Which implementation of the separating-axis test the narrow phase uses: the plain one (every
 /// face's support found by a scan of the other polyhedron's vertices, and a pair without contact
 /// points forgotten from one step to the next), or the fast one, which finds the same axes (the
-/// same bits) and skips work whose outcome is known (see [`sat`] and the narrow phase's pairs).
+/// same bits) and skips work whose outcome is known (see `sat` and the narrow phase's pairs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum NarrowPhase {
     Reference,
