@@ -572,13 +572,12 @@ fn the_fast_narrow_phase_gives_the_plain_ones_trajectory_to_the_bit() {
         fast.step_frame();
         plain.step_frame();
         assert!(poses(&fast) == poses(&plain), "frame {frame}");
-        solved += fast
-            .contact_impulses()
-            .iter()
-            .filter(|c| c.1.is_some())
-            .count();
+        solved += fast.contact_impulses().iter().filter(|c| c.1.is_some()).count();
     }
-    assert!(fast.impact().is_some() && solved > 1000, "{solved} piece contacts solved");
+    assert!(
+        fast.impact().is_some() && solved > 1000,
+        "{solved} piece contacts solved"
+    );
 }
 
 #[test]

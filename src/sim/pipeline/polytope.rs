@@ -438,6 +438,8 @@ pub struct Scratch {
     polygon: Vec<Corner>,
     clipped: Vec<Corner>,
     reference: Vec<(DVec3, u32)>,
+    /// The clipped polygon's corners within reach: position, depth, id.
+    kept: Vec<(DVec3, f64, [u32; 4])>,
 }
 
 /// The best axis of each kind: A's faces, B's faces, the edge pairs.
@@ -1163,7 +1165,7 @@ fn face_contact<D: Copy + Default>(
     let tag = if flip { REF_B } else { 0 };
     // The incident polygon, then clipped by each side plane of the reference face.
     let iface = ip.faces[g as usize];
-    let icorners: Vec<u32> = ip.corners(&iface).collect();
+    let icorners = &ip.loops[iface.start as usize..(iface.start + iface.len) as usize];
     s.polygon.clear();
     for (k, &v) in icorners.iter().enumerate() {
         let w = icorners[(k + 1) % icorners.len()];
@@ -1207,7 +1209,8 @@ fn face_contact<D: Copy + Default>(
             data: D::default(),
         });
     };
-    let mut kept: Vec<(DVec3, f64, [u32; 4])> = Vec::with_capacity(s.polygon.len());
+    let mut kept = std::mem::take(&mut s.kept);
+    kept.clear();
     for c in &s.polygon {
         let depth = n.dot(c.p) - offset;
         if depth < prediction && !kept.iter().any(|k| (k.0 - c.p).length_squared() <= eps * eps) {
@@ -1217,10 +1220,12 @@ fn face_contact<D: Copy + Default>(
     if kept.len() > 4 {
         reduce(&mut kept, n);
     }
-    if !kept.is_empty() {
-        for (p, depth, id) in kept {
-            push(p, depth, id);
-        }
+    let any = !kept.is_empty();
+    for &(p, depth, id) in &kept {
+        push(p, depth, id);
+    }
+    s.kept = kept;
+    if any {
         return;
     }
     // Nothing of the incident face over the reference face within reach: the faces meet (or
