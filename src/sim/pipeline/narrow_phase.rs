@@ -11,10 +11,11 @@
 //! With the floor: every hull vertex within the piece's reach of the plane.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::DVec3;
 
-use super::polytope::{self, Manifold, Motion, Polytope, Scratch};
+use super::polytope::{self, Manifold, Motion, NarrowPhase, Polytope, Scratch};
 use super::shapes::pose;
 use crate::sim::body::Body;
 
@@ -45,12 +46,37 @@ pub(crate) struct Point {
     pub gap: f64,
 }
 
+/// The hash of a pair of pieces' indices (a multiply and a rotate per word, as rustc's FxHash):
+/// the map of the pairs is looked up several times per contact point and step, and the indices
+/// need no protection against chosen collisions.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(u32::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, x: u32) {
+        self.0 = (self.0.rotate_left(5) ^ u64::from(x)).wrapping_mul(0xf135_7aea_2e62_a9c5);
+    }
+
+    fn finish(&self) -> u64 {
+        // The product's high bits are its best mixed; the table indexes by the low ones.
+        self.0.rotate_left(26)
+    }
+}
+
 /// The kept manifolds of the pairs that are near.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Pairs {
-    map: HashMap<(u32, u32), Pair>,
+    map: HashMap<(u32, u32), Pair, BuildHasherDefault<PairHasher>>,
     stamp: u64,
     scratch: Scratch,
+    /// The separating-axis test's implementation.
+    pub(crate) narrow: NarrowPhase,
 }
 
 impl Pairs {
@@ -68,10 +94,22 @@ impl Pairs {
     ) {
         self.stamp += 1;
         self.refresh(bodies, hulls, reach, pairs, crack, touching);
-        // A pair no longer near, or near without a point, starts afresh (and is no crack).
+        // A pair no longer near, or near without a point, starts afresh (and is no crack). The
+        // fast test keeps a pair near without a point, with its axis that separated it (tried
+        // first at the next update) and no point to carry over, as one started afresh would
+        // have: so it finds the same points.
         let stamp = self.stamp;
-        self.map
-            .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty());
+        match self.narrow {
+            NarrowPhase::Reference => self
+                .map
+                .retain(|_, p| p.stamp == stamp && !p.manifold.points.is_empty()),
+            NarrowPhase::Fast => self.map.retain(|_, p| {
+                if p.manifold.points.is_empty() {
+                    p.crack = false;
+                }
+                p.stamp == stamp
+            }),
+        }
     }
 
     /// Updates the manifolds of `pairs` as [`Pairs::update`] does, but forgets no other pair
@@ -99,7 +137,15 @@ impl Pairs {
             });
             pair.stamp = self.stamp;
             let motion = Motion::between(pose(b1), pose(b2));
-            polytope::contacts(h1, h2, &motion, prediction, &mut pair.manifold, &mut self.scratch);
+            polytope::contacts_with(
+                h1,
+                h2,
+                &motion,
+                prediction,
+                &mut pair.manifold,
+                &mut self.scratch,
+                self.narrow,
+            );
             if !pair.manifold.points.is_empty() {
                 touching.push((i, j));
             }

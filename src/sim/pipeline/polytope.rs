@@ -25,6 +25,13 @@
 //! separated a pair beyond the prediction distance is tried first at the next update: it most
 //! often still does, and then nothing else is computed.
 //!
+//! **Two implementations** ([`NarrowPhase`]), with the same axes and points to the bit: the plain
+//! one scans every vertex of the other polyhedron for each face and every edge of B for each
+//! edge of A; the fast one passes over a face that one vertex shows no better than the best
+//! face so far, or than the last update's best face (computed first), and over the edge pairs
+//! whose great circles fail the first sign test, found as a whole by bit operations (see
+//! `sat` and `edge_axes_fast`).
+//!
 //! **Contact points.** If the best axis is a face normal (the reference face), the other
 //! polyhedron's face most anti-parallel to it (the incident face, among those around its
 //! deepest vertex) is clipped against the side planes of the reference face (Sutherland–
@@ -425,9 +432,14 @@ pub struct Scratch {
     above_b: Vec<u64>,
     /// The edges of B near A, and their directions in A's frame.
     near_b: Vec<u32>,
+    /// Per face of A: which of the near edges of B have it on the positive side of their great
+    /// circle (`above_b` transposed).
+    columns: Vec<u64>,
     polygon: Vec<Corner>,
     clipped: Vec<Corner>,
     reference: Vec<(DVec3, u32)>,
+    /// The clipped polygon's corners within reach: position, depth, id.
+    kept: Vec<(DVec3, f64, [u32; 4])>,
 }
 
 /// The best axis of each kind: A's faces, B's faces, the edge pairs.
@@ -450,7 +462,12 @@ impl Best {
 /// largest separation, which is the signed distance of the pair when they overlap (see the
 /// module's notes for pairs apart).
 pub fn separation(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
-    sat(a, b, m, f64::INFINITY, scratch).overall()
+    sat(a, b, m, f64::INFINITY, scratch, [None; 2], false).overall()
+}
+
+/// [`separation`] by the plain test (see [`NarrowPhase`]).
+pub fn separation_reference(a: &Polytope, b: &Polytope, m: &Motion, scratch: &mut Scratch) -> Separation {
+    sat_reference(a, b, m, f64::INFINITY, scratch).overall()
 }
 
 /// B's vertices and face normals in A's frame, into `s.vb` and `s.nb`.
@@ -461,9 +478,23 @@ fn place(b: &Polytope, m: &Motion, s: &mut Scratch) {
     s.nb.extend(b.faces.iter().map(|f| m.rot * f.normal));
 }
 
+/// Which implementation of the separating-axis test the narrow phase uses: the plain one (every
+/// face's support found by a scan of the other polyhedron's vertices, and a pair without contact
+/// points forgotten from one step to the next), or the fast one, which finds the same axes (the
+/// same bits) and skips work whose outcome is known (see `sat` and the narrow phase's pairs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NarrowPhase {
+    Reference,
+    #[default]
+    Fast,
+}
+
 /// The test itself, stopping early (with the separating axis) once an axis separates by more
 /// than `limit`. Fills `scratch.vb` and `scratch.nb`.
-fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
+///
+/// The face axes, the plain way: each face's separation is the other polyhedron's lowest vertex
+/// over its plane, a scan of all its vertices.
+fn sat_reference(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> Best {
     place(b, m, s);
     let mut best = Best {
         face_a: NONE,
@@ -498,6 +529,109 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
             }
         }
     }
+    edge_axes(a, b, m, limit, s, best)
+}
+
+/// The test as [`sat_reference`] makes it, with the same result to the bit, skipping the scans
+/// whose outcome is known. A face's separation `min_v n·v − offset` is at most `n·v − offset`
+/// for any one vertex v (rounding keeps the order: the same products, and a subtraction is
+/// monotone), so one vertex low enough shows that the face cannot be the best: it is not if that
+/// bound is at most the best separation so far, nor if it is below the separation `t` of a face
+/// known to be no better than the best (the last update's best face, `hint`) and at most
+/// `limit` (no early stop skipped). The vertex tried is the one nearest the other polyhedron's
+/// origin: inside it or near, it lies under almost all of the other's face planes. The faces not
+/// shown worse are scanned as in the plain test, in the same order; the first of the largest
+/// separation wins, and the first beyond `limit` stops the test, as there.
+fn sat(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    limit: f64,
+    s: &mut Scratch,
+    hint: [Option<u32>; 2],
+    placed: bool,
+) -> Best {
+    if !placed {
+        place(b, m, s);
+    }
+    let mut best = Best {
+        face_a: NONE,
+        face_b: NONE,
+        edges: NONE,
+    };
+    let nearest = |points: &[DVec3], origin: DVec3| {
+        let mut k = 0;
+        let mut d = f64::INFINITY;
+        for (i, p) in points.iter().enumerate() {
+            let e = (*p - origin).length_squared();
+            if e < d {
+                (k, d) = (i, e);
+            }
+        }
+        points[k]
+    };
+    // A's faces: B's lowest vertex over the face's plane.
+    let probe = nearest(&s.vb, DVec3::ZERO);
+    let known = hint[0].filter(|&k| (k as usize) < a.faces.len());
+    let t = known.map_or(f64::NEG_INFINITY, |k| {
+        let f = &a.faces[k as usize];
+        lowest(f.normal, &s.vb) - f.offset
+    });
+    for (i, f) in a.faces.iter().enumerate() {
+        let sep = if known == Some(i as u32) {
+            t
+        } else {
+            let bound = f.normal.dot(probe) - f.offset;
+            if bound <= best.face_a.distance || (bound < t && bound <= limit) {
+                continue;
+            }
+            lowest(f.normal, &s.vb) - f.offset
+        };
+        if sep > best.face_a.distance {
+            best.face_a = Separation {
+                distance: sep,
+                axis: f.normal,
+                feature: Feature::FaceA(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    // B's faces: A's lowest vertex over the face's plane (A's frame: the offset moves by pos).
+    let probe = nearest(&a.vertices, m.pos);
+    let known = hint[1].filter(|&k| (k as usize) < b.faces.len());
+    let t = known.map_or(f64::NEG_INFINITY, |k| {
+        let (f, n) = (&b.faces[k as usize], s.nb[k as usize]);
+        lowest(n, &a.vertices) - (f.offset + n.dot(m.pos))
+    });
+    for (i, (f, &n)) in b.faces.iter().zip(&s.nb).enumerate() {
+        let sep = if known == Some(i as u32) {
+            t
+        } else {
+            let offset = f.offset + n.dot(m.pos);
+            let bound = n.dot(probe) - offset;
+            if bound <= best.face_b.distance || (bound < t && bound <= limit) {
+                continue;
+            }
+            lowest(n, &a.vertices) - offset
+        };
+        if sep > best.face_b.distance {
+            best.face_b = Separation {
+                distance: sep,
+                axis: -n,
+                feature: Feature::FaceB(i as u32),
+            };
+            if sep > limit {
+                return best;
+            }
+        }
+    }
+    edge_axes_fast(a, b, m, limit, s, best)
+}
+
+/// The edge pairs' axes after the faces' (`best`), as [`sat_reference`] finds them.
+fn edge_axes(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch, mut best: Best) -> Best {
     // Edge pairs whose arcs cross on the Gauss map. For A's edge between faces of normals a
     // and b (arc from a to b, on the great circle of normal u ∝ a × b) and B's edge between
     // faces of normals c and d (arc from −c to −d, great circle of normal v ∝ c × d): the
@@ -590,6 +724,125 @@ fn sat(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch) -> B
     best
 }
 
+/// The edge pairs' axes as [`edge_axes`] finds them, to the bit, visiting only the pairs that
+/// can pass its first sign test. An edge of A between faces fa and fb passes with an edge of B
+/// only if fa and fb are on opposite sides of that edge's great circle: with A's faces'
+/// columns of the bits (which of the near edges of B have the face on their positive side), the
+/// edges of B to test are the bits where fa's and fb's columns differ, in the plain test's
+/// order, and an edge of A with none is passed over before its faces' products with B's
+/// normals are made. The other two sign tests are then made on the two normals of each edge
+/// of B tested, the same products as the plain test's. (With more than 64 near edges of B or
+/// 64 faces, the plain loop.)
+fn edge_axes_fast(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    limit: f64,
+    s: &mut Scratch,
+    mut best: Best,
+) -> Best {
+    if a.faces.len() > 64 || b.faces.len() > 64 {
+        return edge_axes(a, b, m, limit, s, best);
+    }
+    let faces_best = best.face_a.distance.max(best.face_b.distance);
+    let near = (-faces_best).max(limit) * (1.0 + 1e-9) + ON_PLANE * a.radius.min(b.radius);
+    s.near_b.clear();
+    s.near_b.extend((0..b.edges.len() as u32).filter(|&j| {
+        let e = &b.edges[j as usize];
+        !farther(m.rot * e.middle + m.pos, e.half, a.radius, near)
+    }));
+    if s.near_b.len() > 64 {
+        return edge_axes(a, b, m, limit, s, best);
+    }
+    s.eb.clear();
+    s.eb.extend(s.near_b.iter().map(|&j| m.rot * b.edges[j as usize].dir));
+    s.above_b.clear();
+    s.above_b.extend(s.eb.iter().map(|&v| {
+        a.faces.iter().enumerate().fold(0u64, |m, (f, face)| {
+            m | (u64::from(face.normal.dot(v) > 0.0) << f)
+        })
+    }));
+    s.columns.clear();
+    s.columns.resize(a.faces.len(), 0);
+    for (k, &ab) in s.above_b.iter().enumerate() {
+        let mut x = ab;
+        while x != 0 {
+            s.columns[x.trailing_zeros() as usize] |= 1 << k;
+            x &= x - 1;
+        }
+    }
+    for (i, ea) in a.edges.iter().enumerate() {
+        if farther(ea.middle - m.pos, ea.half, b.radius, near) {
+            continue;
+        }
+        let (fa, fb) = (ea.faces[0], ea.faces[1]);
+        let mut candidates = s.columns[fa as usize] ^ s.columns[fb as usize];
+        if candidates == 0 {
+            continue;
+        }
+        let u = ea.dir;
+        let (na, nb) = (a.faces[fa as usize].normal, a.faces[fb as usize].normal);
+        let pa = a.vertices[ea.vertices[0] as usize];
+        while candidates != 0 {
+            let k = candidates.trailing_zeros() as usize;
+            candidates &= candidates - 1;
+            let (j, v) = (s.near_b[k], s.eb[k]);
+            let eb = &b.edges[j as usize];
+            let (g0, g1) = (eb.faces[0], eb.faces[1]);
+            let (x0, x1) = (s.nb[g0 as usize].dot(u), s.nb[g1 as usize].dot(u));
+            // The plain test's bits: c·u > 0 is bit g0 clear (c = −n_g0); b·v > 0 is bit fb set.
+            let (c0, c1) = (x0 > 0.0, x1 > 0.0);
+            let a1 = (s.above_b[k] >> fb) & 1 == 1;
+            if c0 == c1 || c0 == a1 {
+                continue;
+            }
+            let (cu, du) = (-x0, -x1);
+            if cu * du >= 0.0 {
+                continue;
+            }
+            let (av, bv) = (na.dot(v), nb.dot(v));
+            if av * bv >= 0.0 || cu * bv <= 0.0 {
+                continue;
+            }
+            let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
+                continue;
+            };
+            if sep.0 > best.edges.distance && supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)) {
+                best.edges = Separation {
+                    distance: sep.0,
+                    axis: sep.1,
+                    feature: Feature::Edges(i as u32, j),
+                };
+                if sep.0 > limit {
+                    return best;
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Whether a sphere (centre `d` from the other polyhedron's origin, radius `half`) is farther
+/// than `near` from the other's sphere (`radius`): `d.length() − half − radius > near`, to the
+/// bit, with the square root taken only when |d|² is within a relative 1e-9 of the bound's
+/// square (elsewhere the rounding of either side, a few units in the last place, cannot turn
+/// the comparison).
+#[inline]
+fn farther(d: DVec3, half: f64, radius: f64, near: f64) -> bool {
+    let x = d.length_squared();
+    let t = near + half + radius;
+    if near > 0.0 {
+        let t2 = t * t;
+        if x > t2 * (1.0 + 1e-9) {
+            return true;
+        }
+        if x < t2 * (1.0 - 1e-9) {
+            return false;
+        }
+    }
+    x.sqrt() - half - radius > near
+}
+
 /// The separation along the cross product of edge directions `u` (A's) and `v` (B's, in A's
 /// frame), oriented outward from A (towards `outward`, the sum of its edge's faces' normals),
 /// from A's edge through `pa` to B's through `pb`: (separation, axis), or `None` for parallel
@@ -679,6 +932,9 @@ pub struct Manifold<D> {
     pub points: Vec<ContactPoint<D>>,
     /// The axis that last separated the pair beyond reach, tried first at the next update.
     separating: Option<Feature>,
+    /// The best face of A and of B at the last full test, whose separations the next one
+    /// computes first.
+    faces: [Option<u32>; 2],
     /// The points of the last update, to carry their data over.
     old: Vec<ContactPoint<D>>,
 }
@@ -688,6 +944,7 @@ impl<D> Default for Manifold<D> {
         Manifold {
             points: Vec::new(),
             separating: None,
+            faces: [None; 2],
             old: Vec::new(),
         }
     }
@@ -728,9 +985,23 @@ pub fn contacts<D: Copy + Default>(
     manifold: &mut Manifold<D>,
     s: &mut Scratch,
 ) {
+    contacts_with(a, b, m, prediction, manifold, s, NarrowPhase::Fast);
+}
+
+/// [`contacts`] by the chosen implementation of the separating-axis test (the same points).
+pub fn contacts_with<D: Copy + Default>(
+    a: &Polytope,
+    b: &Polytope,
+    m: &Motion,
+    prediction: f64,
+    manifold: &mut Manifold<D>,
+    s: &mut Scratch,
+    narrow: NarrowPhase,
+) {
     std::mem::swap(&mut manifold.points, &mut manifold.old);
     manifold.points.clear();
     // Temporal coherence: the axis that separated the pair last time most often still does.
+    let placed = manifold.separating.is_some();
     if let Some(feature) = manifold.separating {
         place(b, m, s);
         if cached_separation(a, b, m, feature, s).is_some_and(|d| d > prediction) {
@@ -738,7 +1009,16 @@ pub fn contacts<D: Copy + Default>(
             return;
         }
     }
-    let best = sat(a, b, m, prediction, s);
+    let best = match narrow {
+        NarrowPhase::Reference => sat_reference(a, b, m, prediction, s),
+        NarrowPhase::Fast => sat(a, b, m, prediction, s, manifold.faces, placed),
+    };
+    // The best faces, to try first at the next update.
+    let face_of = |sep: Separation| match sep.feature {
+        Feature::FaceA(f) | Feature::FaceB(f) if sep.distance > f64::NEG_INFINITY => Some(f),
+        _ => None,
+    };
+    manifold.faces = [face_of(best.face_a), face_of(best.face_b)];
     let overall = best.overall();
     if overall.distance > prediction {
         manifold.separating = Some(overall.feature);
@@ -885,7 +1165,7 @@ fn face_contact<D: Copy + Default>(
     let tag = if flip { REF_B } else { 0 };
     // The incident polygon, then clipped by each side plane of the reference face.
     let iface = ip.faces[g as usize];
-    let icorners: Vec<u32> = ip.corners(&iface).collect();
+    let icorners = &ip.loops[iface.start as usize..(iface.start + iface.len) as usize];
     s.polygon.clear();
     for (k, &v) in icorners.iter().enumerate() {
         let w = icorners[(k + 1) % icorners.len()];
@@ -929,7 +1209,8 @@ fn face_contact<D: Copy + Default>(
             data: D::default(),
         });
     };
-    let mut kept: Vec<(DVec3, f64, [u32; 4])> = Vec::with_capacity(s.polygon.len());
+    let mut kept = std::mem::take(&mut s.kept);
+    kept.clear();
     for c in &s.polygon {
         let depth = n.dot(c.p) - offset;
         if depth < prediction && !kept.iter().any(|k| (k.0 - c.p).length_squared() <= eps * eps) {
@@ -939,10 +1220,12 @@ fn face_contact<D: Copy + Default>(
     if kept.len() > 4 {
         reduce(&mut kept, n);
     }
-    if !kept.is_empty() {
-        for (p, depth, id) in kept {
-            push(p, depth, id);
-        }
+    let any = !kept.is_empty();
+    for &(p, depth, id) in &kept {
+        push(p, depth, id);
+    }
+    s.kept = kept;
+    if any {
         return;
     }
     // Nothing of the incident face over the reference face within reach: the faces meet (or
