@@ -388,7 +388,7 @@ impl Renderer {
                 };
                 let photons = trainer.photons(
                     self.lights.all(),
-                    caustic_paths.saturating_mul(GUIDE_TRAINING),
+                    caustic_paths.saturating_mul(GUIDE_TRAINING).min(GUIDE_TRAINING_MAX),
                     settings.seed,
                     pool.as_ref(),
                 );
@@ -503,6 +503,9 @@ impl Renderer {
 /// Light paths that train the caustic guide, per light path of the light tracer: a light path
 /// that only has to reach its first landing is cheap, and finer cells need more photons.
 const GUIDE_TRAINING: u32 = 4;
+/// At most this many: the guide's cells are fixed in space, so a large image needs no more
+/// photons per cell than a small one, and the photons' memory (64 bytes each) stays bounded.
+const GUIDE_TRAINING_MAX: u32 = 1 << 20;
 
 /// The number of light paths for the caustics of a `width` × `height` film at `spp`:
 /// `per_sample` for every camera sample, so the light tracer's share of the noise falls as
