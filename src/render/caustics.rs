@@ -29,6 +29,9 @@
 //! outside it meets something else first, and that path is the path tracer's). The connection
 //! to the camera is checked as the camera ray would see it (a hidden lamp does not block it).
 //!
+//! The same light paths, traced only to their first landing after the glass (`photons`), train
+//! the caustic guide (`guide`), which helps the path tracer with what is seen through the ice.
+//!
 //! Importance, not radiance, flows along a light path: at a refraction the radiance scaling
 //! 1/η'² that the BSDF's weight holds is undone (pbrt-v4's `TransportMode::Importance`).
 //!

@@ -388,7 +388,9 @@ impl Renderer {
                 };
                 let photons = trainer.photons(
                     self.lights.all(),
-                    caustic_paths.saturating_mul(GUIDE_TRAINING).min(GUIDE_TRAINING_MAX),
+                    caustic_paths
+                        .saturating_mul(GUIDE_TRAINING)
+                        .min(GUIDE_TRAINING_MAX),
                     settings.seed,
                     pool.as_ref(),
                 );
