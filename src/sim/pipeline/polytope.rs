@@ -675,8 +675,16 @@ fn edge_axes(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch
         s.side.clear();
         s.side.extend(s.nb.iter().map(|n| n.dot(u)));
         let (fa, fb) = (ea.faces[0], ea.faces[1]);
-        let (na, nb) = (a.faces[fa as usize].normal, a.faces[fb as usize].normal);
-        let pa = a.vertices[ea.vertices[0] as usize];
+        let edge = EdgeOfA {
+            i: i as u32,
+            u,
+            na: a.faces[fa as usize].normal,
+            nb: a.faces[fb as usize].normal,
+            pa: a.vertices[ea.vertices[0] as usize],
+            va: &a.vertices,
+            vb: &s.vb,
+            radius: a.radius.min(b.radius),
+        };
         let above_a = if bits {
             s.side
                 .iter()
@@ -699,25 +707,8 @@ fn edge_axes(a: &Polytope, b: &Polytope, m: &Motion, limit: f64, s: &mut Scratch
             }
             // c·u and d·u with c, d the negated normals of B's faces.
             let (cu, du) = (-s.side[g0 as usize], -s.side[g1 as usize]);
-            if cu * du >= 0.0 {
-                continue;
-            }
-            let (av, bv) = (na.dot(v), nb.dot(v));
-            if av * bv >= 0.0 || cu * bv <= 0.0 {
-                continue;
-            }
-            let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
-                continue;
-            };
-            if sep.0 > best.edges.distance && supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)) {
-                best.edges = Separation {
-                    distance: sep.0,
-                    axis: sep.1,
-                    feature: Feature::Edges(i as u32, j),
-                };
-                if sep.0 > limit {
-                    return best;
-                }
+            if edge.pair(&mut best, j, v, s.vb[eb.vertices[0] as usize], (cu, du), limit) {
+                return best;
             }
         }
     }
@@ -781,8 +772,16 @@ fn edge_axes_fast(
             continue;
         }
         let u = ea.dir;
-        let (na, nb) = (a.faces[fa as usize].normal, a.faces[fb as usize].normal);
-        let pa = a.vertices[ea.vertices[0] as usize];
+        let edge = EdgeOfA {
+            i: i as u32,
+            u,
+            na: a.faces[fa as usize].normal,
+            nb: a.faces[fb as usize].normal,
+            pa: a.vertices[ea.vertices[0] as usize],
+            va: &a.vertices,
+            vb: &s.vb,
+            radius: a.radius.min(b.radius),
+        };
         while candidates != 0 {
             let k = candidates.trailing_zeros() as usize;
             candidates &= candidates - 1;
@@ -796,30 +795,58 @@ fn edge_axes_fast(
             if c0 == c1 || c0 == a1 {
                 continue;
             }
-            let (cu, du) = (-x0, -x1);
-            if cu * du >= 0.0 {
-                continue;
-            }
-            let (av, bv) = (na.dot(v), nb.dot(v));
-            if av * bv >= 0.0 || cu * bv <= 0.0 {
-                continue;
-            }
-            let Some(sep) = edge_separation(u, v, na + nb, pa, s.vb[eb.vertices[0] as usize]) else {
-                continue;
-            };
-            if sep.0 > best.edges.distance && supports(sep, &a.vertices, &s.vb, a.radius.min(b.radius)) {
-                best.edges = Separation {
-                    distance: sep.0,
-                    axis: sep.1,
-                    feature: Feature::Edges(i as u32, j),
-                };
-                if sep.0 > limit {
-                    return best;
-                }
+            if edge.pair(&mut best, j, v, s.vb[eb.vertices[0] as usize], (-x0, -x1), limit) {
+                return best;
             }
         }
     }
     best
+}
+
+/// An edge of A (the `i`-th) in the edge stage, with what its pairs with B's edges are tested
+/// against; both implementations of the stage end each pair here.
+struct EdgeOfA<'x> {
+    i: u32,
+    /// Its direction, its faces' normals and a point on it.
+    u: DVec3,
+    na: DVec3,
+    nb: DVec3,
+    pa: DVec3,
+    /// A's vertices, B's vertices in A's frame, the smaller polyhedron's radius.
+    va: &'x [DVec3],
+    vb: &'x [DVec3],
+    radius: f64,
+}
+
+impl EdgeOfA<'_> {
+    /// The pair with B's `j`-th edge (direction `v`, a point `pb` on it), whose faces' negated
+    /// normals c, d have c·u and d·u = `cu`, `du`: the Gauss-map test's sign tests (the arcs
+    /// cross when −c and −d are on opposite sides of u's great circle, a and b on opposite sides
+    /// of v's, and c·u has the sign of b·v), then the pair's separation, kept as the best edge
+    /// axis if it beats it and the polyhedra's supports agree. True when that separation
+    /// exceeds `limit` (the test can stop).
+    #[inline(always)]
+    fn pair(&self, best: &mut Best, j: u32, v: DVec3, pb: DVec3, (cu, du): (f64, f64), limit: f64) -> bool {
+        if cu * du >= 0.0 {
+            return false;
+        }
+        let (av, bv) = (self.na.dot(v), self.nb.dot(v));
+        if av * bv >= 0.0 || cu * bv <= 0.0 {
+            return false;
+        }
+        let Some(sep) = edge_separation(self.u, v, self.na + self.nb, self.pa, pb) else {
+            return false;
+        };
+        if sep.0 > best.edges.distance && supports(sep, self.va, self.vb, self.radius) {
+            best.edges = Separation {
+                distance: sep.0,
+                axis: sep.1,
+                feature: Feature::Edges(self.i, j),
+            };
+            return sep.0 > limit;
+        }
+        false
+    }
 }
 
 /// Whether a sphere (centre `d` from the other polyhedron's origin, radius `half`) is farther
