@@ -173,15 +173,6 @@ impl CausticGuide {
     pub fn at(&self, p: Vec3A, n: Vec3A) -> Option<&Directions> {
         self.cells.get(&key(p, n, self.cell))
     }
-
-    /// Cells that guide.
-    pub fn len(&self) -> usize {
-        self.cells.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
-    }
 }
 
 fn key(p: Vec3A, n: Vec3A, cell: f32) -> CellKey {
@@ -194,17 +185,14 @@ impl Directions {
         self.cdf[b] - if b == 0 { 0.0 } else { self.cdf[b - 1] }
     }
 
-    /// A world direction drawn from the histogram with `u0` (the bin) and `u` (within it), and
-    /// its solid-angle pdf.
+    /// A world direction drawn from the histogram with `u0` (the bin) and `u` (within it); its
+    /// pdf is [`Directions::pdf`].
     #[inline]
-    pub fn sample(&self, u0: f32, u: Vec2) -> (Vec3A, f32) {
+    pub fn sample(&self, u0: f32, u: Vec2) -> Vec3A {
         let b = self.cdf.partition_point(|&c| c <= u0).min(BINS - 1);
         let (ix, iy) = (b % SIDE, b / SIDE);
         let p = Vec2::new((ix as f32 + u.x) / SIDE as f32, (iy as f32 + u.y) / SIDE as f32);
-        let w = square_to_sphere(p).normalize();
-        // The bin of the drawn direction is `b` up to rounding at its edges; the pdf is the
-        // drawn bin's, which keeps sample and pdf consistent even there.
-        (w, self.pdf(w))
+        square_to_sphere(p).normalize()
     }
 
     /// The solid-angle pdf of world direction `w` (unit).
@@ -255,9 +243,9 @@ mod tests {
         // Samples land in the bins the photons came from, with the pdf of their bin.
         for k in 0..1000 {
             let u0 = (k as f32 + 0.5) / 1000.0;
-            let (w, pdf) = d.sample(u0, Vec2::new(0.37, 0.71));
+            let w = d.sample(u0, Vec2::new(0.37, 0.71));
             assert!((w.length() - 1.0).abs() < 1e-5);
-            assert!(pdf > 0.0 && (pdf - d.pdf(w)).abs() <= 1e-6 * pdf);
+            assert!(d.pdf(w) > 0.0);
             assert!(bin(w) == bin(photons[0].w) || bin(w) == bin(photons[1].w));
         }
     }

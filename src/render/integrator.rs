@@ -132,17 +132,17 @@ fn mixture_sample(
     wo: Vec3A,
     u: [f32; 4],
 ) -> Option<(BsdfSample, Vec3A, f32)> {
-    let (wi, world) = if u[0] < GUIDED {
-        let (world, _) = directions.sample(u[0] / GUIDED, Vec2::new(u[1], u[2]));
-        (frame.to_local(world), world)
+    // The direction, f·cos and the BSDF's pdf of it.
+    let (wi, world, f, pdf_bsdf) = if u[0] < GUIDED {
+        let world = directions.sample(u[0] / GUIDED, Vec2::new(u[1], u[2]));
+        let wi = frame.to_local(world);
+        (wi, world, bsdf.eval(wo, wi) * wi.z.abs(), bsdf.pdf(wo, wi))
     } else {
         let u_lobe = ((u[0] - GUIDED) / (1.0 - GUIDED)).min(1.0 - f32::EPSILON);
         let bs = bsdf.sample(wo, u_lobe, Vec2::new(u[1], u[2]))?;
-        (bs.wi, frame.to_world(bs.wi))
+        (bs.wi, frame.to_world(bs.wi), bs.weight * bs.pdf, bs.pdf)
     };
-    let pdf_bsdf = bsdf.pdf(wo, wi);
     let pdf = GUIDED * directions.pdf(world) + (1.0 - GUIDED) * pdf_bsdf;
-    let f = bsdf.eval(wo, wi) * wi.z.abs();
     if !(pdf > 0.0 && pdf_bsdf > 0.0) || f == Vec3A::ZERO {
         return None;
     }
