@@ -242,6 +242,20 @@ fn parry_hull(mesh: &TriMesh) -> ConvexPolyhedron {
     ConvexPolyhedron::from_convex_hull(&points).unwrap()
 }
 
+/// The cells of a 0.3 m cube cut into 64 (seed `seed`), each centred on its centroid, and
+/// their hulls.
+fn centred_cells(seed: u64) -> (Vec<TriMesh>, Vec<Polytope>) {
+    let cells: Vec<TriMesh> = fractured_cube(DVec3::ZERO, DVec3::splat(0.3), 64, seed)
+        .iter()
+        .map(centred)
+        .collect();
+    let hulls = cells
+        .iter()
+        .map(|c| Polytope::from_points(&c.positions).unwrap())
+        .collect();
+    (cells, hulls)
+}
+
 fn parry_pose(q: DQuat, x: DVec3) -> Pose {
     Pose::from_parts(
         Vector::new(x.x, x.y, x.z),
@@ -257,14 +271,7 @@ fn the_signed_distance_of_random_cell_pairs_agrees_with_independent_computations
     // depth; apart, at most the brute-force maximum and parry's GJK distance, and equal to the
     // latter where the nearest features are a face and a vertex or two edges (GJK's direction
     // one of the test's axes).
-    let cells: Vec<TriMesh> = fractured_cube(DVec3::ZERO, DVec3::splat(0.3), 64, 5)
-        .iter()
-        .map(centred)
-        .collect();
-    let hulls: Vec<Polytope> = cells
-        .iter()
-        .map(|c| Polytope::from_points(&c.positions).unwrap())
-        .collect();
+    let (cells, hulls) = centred_cells(5);
     let parry: Vec<ConvexPolyhedron> = cells.iter().map(parry_hull).collect();
     let mut rng = Lcg(2024);
     let mut scratch = Scratch::default();
@@ -426,14 +433,7 @@ fn the_fast_separating_axis_test_finds_the_plain_tests_points_to_the_bit() {
     // back), each pair's manifold updated by both implementations: the fast one starts from
     // the last update's best faces and skips the faces it shows no better, the plain one scans
     // them all; the separations and every contact point must be the same bits.
-    let cells: Vec<TriMesh> = fractured_cube(DVec3::ZERO, DVec3::splat(0.3), 64, 3)
-        .iter()
-        .map(centred)
-        .collect();
-    let hulls: Vec<Polytope> = cells
-        .iter()
-        .map(|c| Polytope::from_points(&c.positions).unwrap())
-        .collect();
+    let (cells, hulls) = centred_cells(3);
     let mut rng = Lcg(77);
     let (mut fast_scratch, mut plain_scratch) = (Scratch::default(), Scratch::default());
     let (mut points, mut apart) = (0, 0);
